@@ -1,0 +1,27 @@
+// The server's smoothing average (paper Eq. smooth_avg) and its alpha schedules.
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "agents/policy.hpp"
+
+namespace fedrl {
+
+struct SmoothingWeights {
+  double alpha = 1.0;  // weight of the agent's own parameters
+  double beta = 0.0;   // weight of each other agent's parameters: (1 - alpha) / (m - 1)
+  int m = 1;           // number of agents in the aggregation
+};
+
+// alpha_k for round k >= 1 over m agents. "linear": max(1/m, 1 - (1 - 1/m) k / t), a decay
+// from 1 (purely local) to 1/m at round t; "constant": 1/m. m == 1 gives alpha = 1, beta = 0.
+SmoothingWeights smoothing_weights(const std::string& schedule, long k, double t, int m);
+
+// out[i] = alpha * x_i + beta * sum_{j != i} x_j for every input. Inputs are (agent id, params);
+// the sum runs in increasing agent id, so the result does not depend on the input order.
+std::vector<std::pair<int, Params>> smoothing_average(
+    std::vector<std::pair<int, const Params*>> inputs, const SmoothingWeights& w);
+
+}  // namespace fedrl

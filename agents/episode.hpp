@@ -1,0 +1,25 @@
+// Running one episode of a policy in an environment.
+#pragma once
+
+#include "agents/environment.hpp"
+#include "agents/learner.hpp"
+#include "agents/policy.hpp"
+
+namespace fedrl {
+
+class Rng;
+
+struct EpisodeOutcome {
+  double total_reward = 0.0;  // undiscounted cumulative reward
+  int steps = 0;
+  bool win = false;
+  double progress = 0.0;  // Environment::progress() at the end
+};
+
+// Runs until the environment ends the episode or max_steps (> 0) steps were taken. Actions are
+// sampled from the policy, or the most probable one if greedy (ties: the lowest index).
+// Appends the transitions to `record` if it is not null.
+EpisodeOutcome run_episode(Environment& env, const Policy& policy, Rng& rng, bool greedy,
+                           int max_steps, Trajectory* record);
+
+}  // namespace fedrl

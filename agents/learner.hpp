@@ -1,0 +1,52 @@
+// REINFORCE with SGD or Adam (per agent; the optimizer state persists across rounds), optional
+// entropy regularizer, return normalisation and gradient clipping by global norm.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "agents/environment.hpp"
+#include "agents/policy.hpp"
+
+namespace fedrl {
+
+struct LearnerConfig {
+  std::string optimizer = "adam";  // "sgd" | "adam"
+  double learning_rate = 0.2;
+  double gamma = 0.95;
+  double entropy = 0.0;    // weight of the entropy bonus
+  double clip_norm = 0.0;  // 0: no clipping
+  bool normalize_returns = false;
+  double adam_beta1 = 0.9;
+  double adam_beta2 = 0.999;
+  double adam_epsilon = 1e-8;
+};
+
+struct Transition {
+  Observation obs;
+  int action;
+  double reward;
+};
+using Trajectory = std::vector<Transition>;
+
+// Discounted returns G_t = sum_{u>=t} gamma^{u-t} r_u.
+std::vector<double> discounted_returns(const Trajectory& traj, double gamma);
+
+class Learner {
+ public:
+  explicit Learner(LearnerConfig cfg) : cfg_(std::move(cfg)) {}
+  const LearnerConfig& config() const { return cfg_; }
+  // The REINFORCE gradient (ascent direction) of the episode, before clipping.
+  void gradient(const Policy& policy, const Trajectory& traj, Params& grad) const;
+  // Computes the gradient and applies one optimizer step to policy.params().
+  void update(Policy& policy, const Trajectory& traj);
+  // Applies one optimizer step for a given ascent direction (clipping included).
+  void apply(Params& theta, Params grad);
+
+ private:
+  LearnerConfig cfg_;
+  Params m_, v_;
+  long step_ = 0;
+};
+
+}  // namespace fedrl

@@ -1,0 +1,56 @@
+#include "agents/policy.hpp"
+
+#include <cmath>
+
+#include "engine/check.hpp"
+
+namespace fedrl {
+
+void softmax(const double* x, int n, double* out) {
+  double mx = x[0];
+  for (int i = 1; i < n; ++i) mx = std::max(mx, x[i]);
+  double sum = 0.0;
+  for (int i = 0; i < n; ++i) {
+    out[i] = std::exp(x[i] - mx);
+    sum += out[i];
+  }
+  for (int i = 0; i < n; ++i) out[i] /= sum;
+}
+
+TabularSoftmaxPolicy::TabularSoftmaxPolicy(int num_states, int num_actions)
+    : states_(num_states), actions_(num_actions) {
+  FEDRL_CHECK(num_states > 0 && num_actions > 0);
+  theta_ = Params::Zero(static_cast<Eigen::Index>(num_states) * num_actions);
+}
+
+void TabularSoftmaxPolicy::probabilities(const Observation& obs, Eigen::VectorXd& out) const {
+  FEDRL_CHECK(obs.index >= 0 && obs.index < states_);
+  out.resize(actions_);
+  softmax(theta_.data() + static_cast<Eigen::Index>(obs.index) * actions_, actions_, out.data());
+}
+
+void TabularSoftmaxPolicy::accumulate_gradient(const Observation& obs, int action, double weight,
+                                               double entropy_weight, Params& grad) const {
+  FEDRL_CHECK(action >= 0 && action < actions_);
+  double p[64];
+  FEDRL_CHECK(actions_ <= 64);
+  const Eigen::Index row = static_cast<Eigen::Index>(obs.index) * actions_;
+  softmax(theta_.data() + row, actions_, p);
+  // d log pi(a|s) / d theta[s, b] = 1{a == b} - p_b.
+  for (int b = 0; b < actions_; ++b) grad[row + b] += weight * ((b == action ? 1.0 : 0.0) - p[b]);
+  if (entropy_weight != 0.0) {
+    // H = -sum p log p; dH/dtheta_b = -p_b (log p_b + H).
+    double h = 0.0;
+    for (int b = 0; b < actions_; ++b) h -= p[b] > 0 ? p[b] * std::log(p[b]) : 0.0;
+    for (int b = 0; b < actions_; ++b) {
+      const double lp = p[b] > 0 ? std::log(p[b]) : 0.0;
+      grad[row + b] += entropy_weight * (-p[b] * (lp + h));
+    }
+  }
+}
+
+std::unique_ptr<Policy> TabularSoftmaxPolicy::clone() const {
+  return std::make_unique<TabularSoftmaxPolicy>(*this);
+}
+
+}  // namespace fedrl

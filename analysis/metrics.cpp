@@ -1,0 +1,40 @@
+#include "analysis/metrics.hpp"
+
+#include <cmath>
+
+namespace fedrl {
+
+std::optional<double> probability_successful_attack(double with_adversary, double baseline) {
+  if (baseline <= 0.0) return std::nullopt;
+  return 1.0 - with_adversary / baseline;
+}
+
+Params mean_params(const std::vector<const Params*>& ps) {
+  if (ps.empty()) return Params();
+  Params m = Params::Zero(ps.front()->size());
+  for (const Params* p : ps) m += *p;
+  return m / static_cast<double>(ps.size());
+}
+
+double element_std(const Params& v) {
+  if (v.size() == 0) return 0.0;
+  const double mu = v.mean();
+  return std::sqrt((v.array() - mu).square().mean());
+}
+
+double mean(const std::vector<double>& v) {
+  if (v.empty()) return 0.0;
+  double s = 0.0;
+  for (double x : v) s += x;
+  return s / static_cast<double>(v.size());
+}
+
+double stddev(const std::vector<double>& v) {
+  if (v.size() < 2) return 0.0;
+  const double mu = mean(v);
+  double s = 0.0;
+  for (double x : v) s += (x - mu) * (x - mu);
+  return std::sqrt(s / static_cast<double>(v.size() - 1));
+}
+
+}  // namespace fedrl

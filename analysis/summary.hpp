@@ -1,0 +1,21 @@
+// Run outputs: DIR/summary.json (resolved config, metrics, counts, fingerprints) and
+// DIR/episodes.csv (one row per agent and episode). Files are written to temporary names and
+// renamed into place, so a reader never sees a half-written file.
+#pragma once
+
+#include <string>
+
+#include "scenarios/params.hpp"
+#include "scenarios/runner.hpp"
+
+namespace fedrl {
+
+// The resolved parameters as a JSON object nested by section.
+std::string config_json(const ParamSet& p);
+std::string summary_json(const Scenario& s, const RunResult& r);
+std::string episodes_csv(const Scenario& s, const RunResult& r);
+// Writes `content` to `path` atomically (temporary file + rename). Throws std::runtime_error.
+void write_file_atomic(const std::string& path, const std::string& content);
+void write_outputs(const std::string& dir, const Scenario& s, const RunResult& r);
+
+}  // namespace fedrl

@@ -1,0 +1,89 @@
+#include "scenarios/bench.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+
+#include "engine/event_queue.hpp"
+#include "engine/rng.hpp"
+#include "engine/simulation.hpp"
+#include "scenarios/runner.hpp"
+#include "scenarios/scenario.hpp"
+
+namespace fedrl {
+namespace {
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
+int run_bench(const std::vector<std::string>& args) {
+  const bool quick = std::find(args.begin(), args.end(), "--quick") != args.end();
+  const std::uint64_t n = quick ? 1'000'000 : 10'000'000;
+  Rng rng(42);
+  std::uint64_t checksum = 0;
+
+  {  // Bulk: schedule n events at random times, then pop them all.
+    EventQueue<std::uint32_t> q;
+    q.reserve(n);
+    const auto t0 = std::chrono::steady_clock::now();
+    for (std::uint64_t i = 0; i < n; ++i)
+      q.push(static_cast<Time>(rng.uniform_int(1'000'000'000)), static_cast<std::uint32_t>(i));
+    while (!q.empty()) checksum += q.pop().payload;
+    const double s = seconds_since(t0);
+    std::printf("event queue, bulk   (%llu schedules, then %llu pops): %.3f s, %.1f M events/s\n",
+                static_cast<unsigned long long>(n), static_cast<unsigned long long>(n), s,
+                n / s / 1e6);
+  }
+  {  // Hold model: 1000 pending events; each pop schedules one more at a later random time.
+    EventQueue<std::uint32_t> q;
+    for (int i = 0; i < 1000; ++i) q.push(static_cast<Time>(rng.uniform_int(1'000'000)), i);
+    const auto t0 = std::chrono::steady_clock::now();
+    for (std::uint64_t i = 0; i < n; ++i) {
+      auto e = q.pop();
+      checksum += e.payload;
+      q.push(e.time + static_cast<Time>(rng.uniform_int(1'000'000)), e.payload);
+    }
+    const double s = seconds_since(t0);
+    std::printf("event queue, hold   (1000 pending, %llu pop+schedule): %.3f s, %.1f M events/s\n",
+                static_cast<unsigned long long>(n), s, n / s / 1e6);
+  }
+  {  // The Simulation with handlers (std::function) in the hold model.
+    Simulation sim;
+    std::uint64_t fired = 0;
+    const std::uint64_t target = n;
+    Rng r2(7);
+    std::function<void()> tick = [&]() {
+      ++fired;
+      if (fired + 1000 <= target)
+        sim.schedule_in(static_cast<Time>(r2.uniform_int(1'000'000)), tick);
+    };
+    for (int i = 0; i < 1000; ++i)
+      sim.schedule_at(static_cast<Time>(r2.uniform_int(1'000'000)), tick);
+    const auto t0 = std::chrono::steady_clock::now();
+    sim.run();
+    const double s = seconds_since(t0);
+    std::printf("simulation, handlers (hold, %llu events): %.3f s, %.1f M events/s\n",
+                static_cast<unsigned long long>(fired), s, fired / s / 1e6);
+  }
+  {  // The paper's GridWorld FedRL run (12 agents x 1000 episodes), best of 3.
+    const std::string path = data_root() + "/scenarios/paper/gridworld-fedrl.toml";
+    const Scenario sc = load_scenario(path, {});
+    double best = 1e300;
+    RunResult r;
+    for (int rep = 0; rep < (quick ? 1 : 3); ++rep) {
+      const auto t0 = std::chrono::steady_clock::now();
+      r = run_scenario(sc);
+      best = std::min(best, seconds_since(t0));
+    }
+    std::printf(
+        "paper GridWorld FedRL run (%d agents x %d episodes, %llu events): %.3f s "
+        "(best of %d), win ratio %.3f\n",
+        sc.n_agents, sc.episodes, static_cast<unsigned long long>(r.events), best, quick ? 1 : 3,
+        r.win_ratio);
+  }
+  std::printf("(checksum %llu)\n", static_cast<unsigned long long>(checksum));
+  return 0;
+}
+
+}  // namespace fedrl

@@ -1,0 +1,16 @@
+// The environment and policy registry: builds agent i's environment and a matching policy from
+// a scenario, by the environment kind the scenario names.
+#pragma once
+
+#include <memory>
+
+#include "agents/environment.hpp"
+#include "agents/policy.hpp"
+#include "scenarios/scenario.hpp"
+
+namespace fedrl {
+
+std::unique_ptr<Environment> make_environment(const Scenario& s, int agent);
+std::unique_ptr<Policy> make_policy(const Scenario& s, const Environment& env);
+
+}  // namespace fedrl

@@ -1,0 +1,139 @@
+// The fedrl command line: run scenarios, print the parameter reference, benchmark.
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "analysis/summary.hpp"
+#include "scenarios/bench.hpp"
+#include "scenarios/input_error.hpp"
+#include "scenarios/runner.hpp"
+#include "scenarios/scenario.hpp"
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: fedrl run SCENARIO [--set key=value]... [--seed N] [--out DIR] [--quiet]\n"
+    "       fedrl explain            print every scenario key with type, default, unit, meaning\n"
+    "       fedrl bench [--quick]    event-queue rate and the paper GridWorld run's wall time\n";
+
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+std::string stem(const std::string& path) {
+  auto slash = path.find_last_of('/');
+  std::string s = slash == std::string::npos ? path : path.substr(slash + 1);
+  auto dot = s.find_last_of('.');
+  return dot == std::string::npos ? s : s.substr(0, dot);
+}
+
+// Reports progress on stderr once a run has taken more than two seconds of wall time.
+class Progress {
+ public:
+  explicit Progress(bool quiet) : quiet_(quiet), t0_(std::chrono::steady_clock::now()) {}
+  void operator()(double f) {
+    if (quiet_) return;
+    const auto now = std::chrono::steady_clock::now();
+    const double el = std::chrono::duration<double>(now - t0_).count();
+    if (el < 2.0 || el - last_ < 1.0) return;
+    last_ = el;
+    const double left = f > 0 ? el * (1 - f) / f : 0.0;
+    std::fprintf(stderr, "fedrl: %5.1f%% done, %.0f s elapsed, about %.0f s left\n", 100 * f, el,
+                 left);
+  }
+
+ private:
+  bool quiet_;
+  std::chrono::steady_clock::time_point t0_;
+  double last_ = 0;
+};
+
+int cmd_run(const std::vector<std::string>& args) {
+  std::string path, out;
+  std::vector<std::string> overrides;
+  bool quiet = false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto need = [&](const char* what) -> const std::string& {
+      if (i + 1 >= args.size()) throw UsageError(a + " needs " + what);
+      return args[++i];
+    };
+    if (a == "--set") {
+      overrides.push_back(need("key=value"));
+    } else if (a.rfind("--set=", 0) == 0) {
+      overrides.push_back(a.substr(6));
+    } else if (a == "--seed") {
+      const std::string& v = need("a seed");
+      overrides.push_back("run.seed=" + v);
+    } else if (a == "--out") {
+      out = need("a directory");
+    } else if (a == "--quiet") {
+      quiet = true;
+    } else if (!a.empty() && a[0] == '-') {
+      throw UsageError("unknown option " + a);
+    } else if (path.empty()) {
+      path = a;
+    } else {
+      throw UsageError("more than one scenario given (" + path + ", " + a + ")");
+    }
+  }
+  if (path.empty()) throw UsageError("fedrl run needs a scenario file");
+  const fedrl::Scenario s = fedrl::load_scenario(path, overrides);
+  if (out.empty()) out = "runs/" + stem(path);
+  Progress progress(quiet);
+  const fedrl::RunResult r = fedrl::run_scenario(s, [&](double f) { progress(f); });
+  fedrl::write_outputs(out, s, r);
+
+  int n_adv = static_cast<int>(s.adversaries.size());
+  std::printf("fedrl run %s (seed %llu)\n", path.c_str(), static_cast<unsigned long long>(s.seed));
+  std::printf("  %-20s %d (%d adversarial)\n", "agents", s.n_agents, n_adv);
+  std::printf("  %-20s %d\n", "episodes per agent", s.episodes);
+  std::printf("  %-20s %.4f\n", "win ratio", r.win_ratio);
+  std::printf("  %-20s %.4f\n", "train win ratio", r.train_win_ratio);
+  if (r.baseline_win_ratio)
+    std::printf("  %-20s %.4f\n", "baseline win ratio", *r.baseline_win_ratio);
+  if (r.p_sa) std::printf("  %-20s %.2f%%\n", "p_sa", 100 * *r.p_sa);
+  std::printf("  %-20s %.4f\n", "consensus std", r.consensus_std);
+  std::printf("  %-20s %.3f s\n", "simulated time", r.sim_time_seconds);
+  std::printf("  %-20s %.3f s\n", "wall time", r.wall_seconds);
+  std::printf("  %-20s %llu events, %llu messages, %llu bytes\n", "counts",
+              static_cast<unsigned long long>(r.events),
+              static_cast<unsigned long long>(r.messages),
+              static_cast<unsigned long long>(r.bytes));
+  std::printf("  %-20s %s\n", "fingerprint", r.fingerprint.c_str());
+  std::printf("  %-20s %s/summary.json, %s/episodes.csv\n", "outputs", out.c_str(), out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    std::fputs(kUsage, args.empty() ? stderr : stdout);
+    return args.empty() ? 2 : 0;
+  }
+  const std::string cmd = args[0];
+  args.erase(args.begin());
+  try {
+    if (cmd == "run") return cmd_run(args);
+    if (cmd == "explain") {
+      std::fputs(fedrl::explain_params().c_str(), stdout);
+      return 0;
+    }
+    if (cmd == "bench") return fedrl::run_bench(args);
+    throw UsageError("unknown command '" + cmd + "'");
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "fedrl: %s\n%s", e.what(), kUsage);
+    return 2;
+  } catch (const fedrl::InputError& e) {
+    std::fprintf(stderr, "fedrl: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fedrl: error: %s\n", e.what());
+    return 1;
+  }
+}

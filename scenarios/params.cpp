@@ -1,0 +1,513 @@
+#include "scenarios/params.hpp"
+
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "scenarios/input_error.hpp"
+
+namespace fedrl {
+
+std::string input_message(const std::string& file, int line, const std::string& key,
+                          const std::string& expected, const std::string& found) {
+  std::string s = file;
+  if (line > 0) s += ":" + std::to_string(line);
+  s += ": ";
+  if (!key.empty()) s += key + ": ";
+  s += "expected " + expected + ", found " + found;
+  return s;
+}
+
+namespace {
+
+using IL = std::vector<std::int64_t>;
+using DL = std::vector<double>;
+using SL = std::vector<std::string>;
+
+}  // namespace
+
+ParamSpec make_spec(std::string key, ParamType t, ParamValue def, std::string unit, std::string doc,
+                    std::optional<double> min, std::optional<double> max,
+                    std::vector<std::string> choices, bool min_exclusive) {
+  ParamSpec s;
+  s.key = std::move(key);
+  s.type = t;
+  s.def = std::move(def);
+  s.unit = std::move(unit);
+  s.doc = std::move(doc);
+  s.min = min;
+  s.max = max;
+  s.choices = std::move(choices);
+  s.min_exclusive = min_exclusive;
+  return s;
+}
+
+namespace {
+ParamSpec spec(std::string key, ParamType t, ParamValue def, std::string unit, std::string doc,
+               std::optional<double> min = std::nullopt, std::optional<double> max = std::nullopt,
+               std::vector<std::string> choices = {}, bool min_exclusive = false) {
+  return make_spec(std::move(key), t, std::move(def), std::move(unit), std::move(doc), min, max,
+                   std::move(choices), min_exclusive);
+}
+
+std::vector<ParamSpec> build_specs() {
+  using T = ParamType;
+  const SL mazes = {"maze00", "maze01", "maze02", "maze03", "maze04", "maze05",
+                    "maze06", "maze07", "maze08", "maze09", "maze10", "maze11"};
+  std::vector<ParamSpec> v;
+  // run
+  v.push_back(spec("run.name", T::kString, std::string(""), "", "a label copied into the outputs"));
+  v.push_back(spec("run.seed", T::kInt, std::int64_t{1}, "",
+                   "root seed; every entity's random stream derives from it", 0.0));
+  v.push_back(spec("run.episodes", T::kInt, std::int64_t{1000}, "episodes",
+                   "training episodes per agent (one FedRL round per episode)", 1.0));
+  v.push_back(spec("run.eval_episodes", T::kInt, std::int64_t{100}, "episodes",
+                   "evaluation episodes of each agent's final parameters in its own environment",
+                   0.0));
+  v.push_back(spec("run.eval_greedy", T::kBool, false, "",
+                   "evaluate with the most probable action instead of sampling"));
+  v.push_back(spec("run.baseline", T::kBool, false, "",
+                   "also run the no-adversary twin (same seed, every agent honest) for p_sa"));
+  // federation
+  v.push_back(spec("federation.n_agents", T::kInt, std::int64_t{12}, "agents",
+                   "number of agents, each in its own environment", 2.0, 100000.0));
+  v.push_back(spec("federation.strategy", T::kString, std::string("fedrl"), "",
+                   "server strategy: fedrl (paper Alg. 1)", std::nullopt, std::nullopt, {"fedrl"}));
+  v.push_back(spec("federation.rounds", T::kString, std::string("sync"), "",
+                   "round semantics: sync (the server waits for every expected update)",
+                   std::nullopt, std::nullopt, {"sync"}));
+  v.push_back(spec("federation.alpha_schedule", T::kString, std::string("linear"), "",
+                   "linear: alpha decays from 1 to 1/m at round alpha_t; constant: 1/m",
+                   std::nullopt, std::nullopt, {"linear", "constant"}));
+  v.push_back(spec("federation.alpha_t", T::kDouble, 100.0, "rounds",
+                   "round at which the linear alpha schedule reaches 1/m", 0.0, std::nullopt, {},
+                   true));
+  v.push_back(spec("federation.aggregation_time", T::kDouble, 0.0005, "s",
+                   "server time to aggregate one round", 0.0));
+  v.push_back(spec("federation.init_value", T::kDouble, 0.0, "",
+                   "every agent's initial parameter value (identical for all agents)"));
+  // environment
+  v.push_back(spec("env.kind", T::kString, std::string("gridworld"), "", "environment family",
+                   std::nullopt, std::nullopt, {"gridworld"}));
+  v.push_back(spec("env.mazes", T::kStringList, mazes, "",
+                   "maze per agent (cycled): a shipped maze name or a path relative to the "
+                   "scenario file"));
+  v.push_back(spec("env.max_steps", T::kInt, std::int64_t{100}, "steps",
+                   "step cap of an episode (reaching it is no win)", 1.0));
+  // learner
+  v.push_back(spec("learner.optimizer", T::kString, std::string("adam"), "",
+                   "sgd (theta += lr * grad) or adam (per agent, state kept across rounds)",
+                   std::nullopt, std::nullopt, {"sgd", "adam"}));
+  v.push_back(spec("learner.lr", T::kDouble, 0.2, "", "learning rate (step size)", 0.0));
+  v.push_back(spec("learner.gamma", T::kDouble, 0.95, "", "discount factor", 0.0, 1.0));
+  v.push_back(spec("learner.entropy", T::kDouble, 0.0, "", "weight of the entropy bonus", 0.0));
+  v.push_back(spec("learner.clip_norm", T::kDouble, 0.0, "",
+                   "clip the gradient to this global norm (0: no clipping)", 0.0));
+  v.push_back(spec("learner.normalize_returns", T::kBool, false, "",
+                   "normalise the returns of an episode to zero mean and unit variance"));
+  // timing
+  v.push_back(spec("timing.step_time", T::kDoubleList, DL{0.001}, "s",
+                   "time of one environment step, per agent (a single value: every agent)", 0.0));
+  v.push_back(spec("timing.update_time", T::kDoubleList, DL{0.002}, "s",
+                   "time of one local training update, per agent", 0.0));
+  // adversaries
+  v.push_back(spec("adversary.agents", T::kIntList, IL{}, "",
+                   "indices of the adversarial agents (empty: none)", 0.0));
+  v.push_back(spec("adversary.attack", T::kStringList, SL{"adaming"}, "",
+                   "attack per adversary (a single value: all)", std::nullopt, std::nullopt,
+                   {"random", "opposite_goal", "adaming"}));
+  v.push_back(spec("adversary.lambda", T::kDoubleList, DL{1.0}, "",
+                   "scaling factor lambda per adversary", 0.0));
+  v.push_back(spec("adversary.start_episode", T::kIntList, IL{1}, "episode",
+                   "episode from which each adversary attacks (before it: honest training)", 1.0));
+  v.push_back(spec("adversary.norm_match", T::kBool, true, "",
+                   "rescale the attack direction to the recovered norm of the honest mean"));
+  v.push_back(spec("adversary.sigma", T::kDouble, 1.0, "",
+                   "Random attack: standard deviation of the draw", 0.0, std::nullopt, {}, true));
+  declare_network_params(v);
+  return v;
+}
+
+std::string num(double d) {
+  std::ostringstream os;
+  os.precision(17);
+  os << d;
+  std::string s = os.str();
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
+}
+
+std::string quoted(const std::string& s) {
+  std::string o = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') o += '\\';
+    o += c;
+  }
+  return o + "\"";
+}
+
+std::string expected_text(const ParamSpec& s) {
+  std::string base;
+  switch (s.type) {
+    case ParamType::kBool:
+      base = "true or false";
+      break;
+    case ParamType::kInt:
+      base = "an integer";
+      break;
+    case ParamType::kDouble:
+      base = "a finite number";
+      break;
+    case ParamType::kString:
+      base = "a string";
+      break;
+    case ParamType::kIntList:
+      base = "an integer or an array of integers";
+      break;
+    case ParamType::kDoubleList:
+      base = "a number or an array of numbers";
+      break;
+    case ParamType::kStringList:
+      base = "a string or an array of strings";
+      break;
+  }
+  auto bound = [](double d) {
+    std::ostringstream os;
+    os << d;
+    return os.str();
+  };
+  if (s.min && s.max)
+    base += " in [" + bound(*s.min) + ", " + bound(*s.max) + "]";
+  else if (s.min)
+    base += (s.min_exclusive ? " > " : " >= ") + bound(*s.min);
+  else if (s.max)
+    base += " <= " + bound(*s.max);
+  if (!s.choices.empty()) {
+    base += " (one of";
+    for (std::size_t i = 0; i < s.choices.size(); ++i)
+      base += (i ? ", " : " ") + quoted(s.choices[i]);
+    base += ")";
+  }
+  return base;
+}
+
+std::string describe_node(const toml::node& n) {
+  if (auto v = n.as_integer()) return std::to_string(v->get()) + " (an integer)";
+  if (auto v = n.as_floating_point()) return num(v->get()) + " (a number)";
+  if (auto v = n.as_boolean()) return std::string(v->get() ? "true" : "false") + " (a boolean)";
+  if (auto v = n.as_string()) return quoted(v->get()) + " (a string)";
+  if (n.is_array()) return "an array";
+  if (n.is_table()) return "a table";
+  return "a date or time";
+}
+
+// Converts one TOML scalar to the spec's element type; nullopt-equivalent via bool return.
+bool scalar_to_double(const toml::node& n, double& out) {
+  if (auto v = n.as_integer()) {
+    out = static_cast<double>(v->get());
+    return true;
+  }
+  if (auto v = n.as_floating_point()) {
+    out = v->get();
+    return true;
+  }
+  return false;
+}
+
+void check_number(const ParamSpec& s, double d, const std::string& file, int line,
+                  const std::string& found) {
+  const bool ok = std::isfinite(d) && (!s.min || (s.min_exclusive ? d > *s.min : d >= *s.min)) &&
+                  (!s.max || d <= *s.max);
+  if (!ok) throw InputError(input_message(file, line, s.key, expected_text(s), found));
+}
+
+void check_choice(const ParamSpec& s, const std::string& v, const std::string& file, int line) {
+  if (s.choices.empty()) return;
+  if (std::find(s.choices.begin(), s.choices.end(), v) == s.choices.end())
+    throw InputError(input_message(file, line, s.key, expected_text(s), quoted(v)));
+}
+
+// The value of node n for spec s, validated; throws InputError naming file and line.
+ParamValue convert(const ParamSpec& s, const toml::node& n, const std::string& file, int line) {
+  auto bad = [&]() -> InputError {
+    return InputError(input_message(file, line, s.key, expected_text(s), describe_node(n)));
+  };
+  auto elements = [&](auto&& each) {
+    if (auto arr = n.as_array()) {
+      for (std::size_t i = 0; i < arr->size(); ++i) each(*arr->get(i));
+    } else {
+      each(n);
+    }
+  };
+  switch (s.type) {
+    case ParamType::kBool:
+      if (auto v = n.as_boolean()) return v->get();
+      throw bad();
+    case ParamType::kInt: {
+      auto v = n.as_integer();
+      if (!v) throw bad();
+      check_number(s, static_cast<double>(v->get()), file, line, describe_node(n));
+      return v->get();
+    }
+    case ParamType::kDouble: {
+      double d;
+      if (!scalar_to_double(n, d)) throw bad();
+      check_number(s, d, file, line, describe_node(n));
+      return d;
+    }
+    case ParamType::kString: {
+      auto v = n.as_string();
+      if (!v) throw bad();
+      check_choice(s, v->get(), file, line);
+      return v->get();
+    }
+    case ParamType::kIntList: {
+      IL out;
+      elements([&](const toml::node& e) {
+        auto v = e.as_integer();
+        if (!v)
+          throw InputError(input_message(file, line, s.key, expected_text(s), describe_node(e)));
+        check_number(s, static_cast<double>(v->get()), file, line, describe_node(e));
+        out.push_back(v->get());
+      });
+      return out;
+    }
+    case ParamType::kDoubleList: {
+      DL out;
+      elements([&](const toml::node& e) {
+        double d;
+        if (!scalar_to_double(e, d))
+          throw InputError(input_message(file, line, s.key, expected_text(s), describe_node(e)));
+        check_number(s, d, file, line, describe_node(e));
+        out.push_back(d);
+      });
+      return out;
+    }
+    case ParamType::kStringList: {
+      SL out;
+      elements([&](const toml::node& e) {
+        auto v = e.as_string();
+        if (!v)
+          throw InputError(input_message(file, line, s.key, expected_text(s), describe_node(e)));
+        check_choice(s, v->get(), file, line);
+        out.push_back(v->get());
+      });
+      return out;
+    }
+  }
+  throw bad();
+}
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j)
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] != b[j - 1])});
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+void unknown_key(const std::string& key, const std::string& file, int line) {
+  throw InputError(input_message(file, line, key,
+                                 "a declared key (did you mean '" + closest_key(key) + "'?)",
+                                 "an unknown key"));
+}
+
+void read_table(const toml::table& t, const std::string& prefix, ParamSet& out,
+                const std::string& file) {
+  for (auto&& [k, node] : t) {
+    const std::string key =
+        prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    const int line = static_cast<int>(node.source().begin.line);
+    if (const auto* sub = node.as_table()) {
+      // A table is a section only if some declared key lives under it.
+      const bool section =
+          std::any_of(param_specs().begin(), param_specs().end(),
+                      [&](const ParamSpec& s) { return s.key.rfind(key + ".", 0) == 0; });
+      if (!section) unknown_key(key, file, line);
+      read_table(*sub, key, out, file);
+      continue;
+    }
+    const ParamSpec* s = find_spec(key);
+    if (s == nullptr) unknown_key(key, file, line);
+    out.set(key, convert(*s, node, file, line), ParamOrigin{file, line});
+  }
+}
+
+}  // namespace
+
+const std::vector<ParamSpec>& param_specs() {
+  static const std::vector<ParamSpec> specs = build_specs();
+  return specs;
+}
+
+const ParamSpec* find_spec(const std::string& key) {
+  for (const auto& s : param_specs())
+    if (s.key == key) return &s;
+  return nullptr;
+}
+
+std::string closest_key(const std::string& key) {
+  std::string best;
+  std::size_t best_d = ~std::size_t{0};
+  for (const auto& s : param_specs()) {
+    // Compare against the whole key and against its last component.
+    std::size_t d = edit_distance(key, s.key);
+    const auto dot = s.key.find('.');
+    const auto kdot = key.find('.');
+    if (kdot == std::string::npos && dot != std::string::npos)
+      d = std::min(d, edit_distance(key, s.key.substr(dot + 1)) + 1);
+    if (d < best_d) {
+      best_d = d;
+      best = s.key;
+    }
+  }
+  return best;
+}
+
+ParamSet::ParamSet() {
+  for (const auto& s : param_specs()) {
+    values_[s.key] = s.def;
+    origins_[s.key] = ParamOrigin{"default", 0};
+    set_[s.key] = false;
+  }
+}
+
+ParamSet ParamSet::from_file(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw InputError(path + ": cannot open the scenario file");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return from_string(ss.str(), path);
+}
+
+ParamSet ParamSet::from_string(const std::string& text, const std::string& file) {
+  ParamSet out;
+  out.file_ = file;
+  toml::table t;
+  try {
+    t = toml::parse(text, file);
+  } catch (const toml::parse_error& e) {
+    throw InputError(file + ":" + std::to_string(e.source().begin.line) +
+                     ": TOML syntax error: " + std::string(e.description()));
+  }
+  read_table(t, "", out, file);
+  return out;
+}
+
+void ParamSet::apply_override(const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  const std::string where = "--set " + assignment;
+  if (eq == std::string::npos || eq == 0)
+    throw InputError(input_message("--set", 0, "", "key=value", quoted(assignment)));
+  const std::string key = assignment.substr(0, eq);
+  const std::string text = assignment.substr(eq + 1);
+  const ParamSpec* s = find_spec(key);
+  if (s == nullptr) unknown_key(key, "--set", 0);
+  toml::table t;
+  try {
+    t = toml::parse(std::string_view("v = " + text), std::string_view("--set"));
+  } catch (const toml::parse_error&) {
+    t = toml::table{};
+    t.insert("v", text);  // a bare word: a string
+  }
+  set(key, convert(*s, *t.get("v"), "--set", 0), ParamOrigin{"--set", 0});
+}
+
+void ParamSet::set(const std::string& key, ParamValue v, ParamOrigin origin) {
+  values_[key] = std::move(v);
+  origins_[key] = std::move(origin);
+  set_[key] = true;
+}
+
+const ParamValue& ParamSet::value(const std::string& k) const {
+  auto it = values_.find(k);
+  if (it == values_.end()) throw std::logic_error("undeclared parameter " + k);
+  return it->second;
+}
+const ParamOrigin& ParamSet::origin(const std::string& k) const { return origins_.at(k); }
+bool ParamSet::is_set(const std::string& k) const { return set_.at(k); }
+bool ParamSet::get_bool(const std::string& k) const { return std::get<bool>(value(k)); }
+std::int64_t ParamSet::get_int(const std::string& k) const {
+  return std::get<std::int64_t>(value(k));
+}
+double ParamSet::get_double(const std::string& k) const { return std::get<double>(value(k)); }
+const std::string& ParamSet::get_string(const std::string& k) const {
+  return std::get<std::string>(value(k));
+}
+const IL& ParamSet::get_int_list(const std::string& k) const { return std::get<IL>(value(k)); }
+const DL& ParamSet::get_double_list(const std::string& k) const { return std::get<DL>(value(k)); }
+const SL& ParamSet::get_string_list(const std::string& k) const { return std::get<SL>(value(k)); }
+
+std::string ParamSet::dir() const {
+  const auto slash = file_.find_last_of('/');
+  return slash == std::string::npos ? "." : file_.substr(0, slash);
+}
+
+void ParamSet::fail(const std::string& k, const std::string& expected,
+                    const std::string& found) const {
+  const ParamOrigin& o = origin(k);
+  throw InputError(input_message(o.file, o.line, k, expected, found));
+}
+
+std::string type_name(ParamType t) {
+  switch (t) {
+    case ParamType::kBool:
+      return "bool";
+    case ParamType::kInt:
+      return "int";
+    case ParamType::kDouble:
+      return "float";
+    case ParamType::kString:
+      return "string";
+    case ParamType::kIntList:
+      return "int list";
+    case ParamType::kDoubleList:
+      return "float list";
+    case ParamType::kStringList:
+      return "string list";
+  }
+  return "?";
+}
+
+namespace {
+struct TomlRender {
+  std::string operator()(bool b) const { return b ? "true" : "false"; }
+  std::string operator()(std::int64_t i) const { return std::to_string(i); }
+  std::string operator()(double d) const { return num(d); }
+  std::string operator()(const std::string& s) const { return quoted(s); }
+  template <class T>
+  std::string operator()(const std::vector<T>& l) const {
+    std::string o = "[";
+    for (std::size_t i = 0; i < l.size(); ++i) o += (i ? ", " : "") + (*this)(l[i]);
+    return o + "]";
+  }
+};
+}  // namespace
+
+std::string to_toml(const ParamValue& v) { return std::visit(TomlRender{}, v); }
+
+std::string explain_params() {
+  std::ostringstream os;
+  os << "fedrl scenario keys (TOML; sections are the part before the dot)\n\n";
+  std::string section;
+  for (const auto& s : param_specs()) {
+    const std::string sec = s.key.substr(0, s.key.find('.'));
+    if (sec != section) {
+      os << "[" << sec << "]\n";
+      section = sec;
+    }
+    os << "  " << s.key << " (" << type_name(s.type) << (s.unit.empty() ? "" : ", " + s.unit)
+       << ") = " << to_toml(s.def) << "\n      " << s.doc << "\n      accepts " << expected_text(s)
+       << "\n";
+  }
+  return os.str();
+}
+
+}  // namespace fedrl

@@ -1,0 +1,51 @@
+// Runs a Scenario: builds the environments, policies, attacks, network and federation on a
+// fresh Simulation, runs it to the end, evaluates the final parameters and gathers the metrics.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "agents/federation.hpp"
+#include "scenarios/scenario.hpp"
+
+namespace fedrl {
+
+struct AgentSummary {
+  int id = 0;
+  std::string role;  // "honest" or "adversary:<attack>"
+  std::string environment;
+  double win_ratio = 0;        // evaluation episodes of the final parameters
+  double train_win_ratio = 0;  // over training episodes
+  double eval_return = 0;      // mean cumulative reward of the evaluation episodes
+  std::uint64_t bytes_sent = 0, messages_sent = 0, bytes_received = 0;
+};
+
+struct RunResult {
+  double win_ratio = 0;        // mean over honest agents
+  double train_win_ratio = 0;  // mean over honest agents
+  std::optional<double> baseline_win_ratio;
+  std::optional<double> p_sa;
+  double consensus_std = 0;   // std of the elements of the honest agents' mean final theta
+  double consensus_norm = 0;  // its Euclidean norm
+  std::vector<AgentSummary> agents;
+  std::vector<EpisodeRecord> episodes;
+  std::vector<RoundRecord> rounds;
+  double sim_time_seconds = 0;
+  double wall_seconds = 0;
+  std::uint64_t events = 0, messages = 0, bytes = 0, retransmissions = 0, lost = 0;
+  std::string fingerprint;         // ordered event trace and final parameters
+  std::string params_fingerprint;  // final parameters only
+};
+
+// Progress: fraction of training episodes done, in [0, 1].
+using ProgressFn = std::function<void(double)>;
+
+// Runs one simulation of the scenario (adversaries as configured).
+RunResult run_once(const Scenario& s, const ProgressFn& progress = {});
+// Runs the scenario and, if s.baseline and there are adversaries, its honest twin; fills
+// baseline_win_ratio and p_sa = 1 - WR_adv / WR_no-adv.
+RunResult run_scenario(const Scenario& s, const ProgressFn& progress = {});
+
+}  // namespace fedrl

@@ -1,0 +1,138 @@
+#include "scenarios/scenario.hpp"
+
+#include <cstdlib>
+#include <set>
+
+#include "scenarios/input_error.hpp"
+
+#ifndef FEDRL_SOURCE_DIR
+#define FEDRL_SOURCE_DIR "."
+#endif
+
+namespace fedrl {
+
+std::string data_root() {
+  const char* env = std::getenv("FEDRL_DATA");
+  return env != nullptr && *env != '\0' ? std::string(env) : std::string(FEDRL_SOURCE_DIR);
+}
+
+bool Scenario::is_adversary(int agent) const {
+  for (const auto& a : adversaries)
+    if (a.agent == agent) return true;
+  return false;
+}
+
+Scenario Scenario::honest_twin() const {
+  Scenario s = *this;
+  s.adversaries.clear();
+  s.params.set("adversary.agents", std::vector<std::int64_t>{}, ParamOrigin{"twin", 0});
+  s.params.set("run.baseline", false, ParamOrigin{"twin", 0});
+  return s;
+}
+
+namespace {
+// Expands a per-entity list: one value for all, or exactly `n` values.
+template <class T>
+std::vector<T> per_entity(const ParamSet& p, const std::string& key, const std::vector<T>& v,
+                          std::size_t n, const std::string& what) {
+  if (v.size() == 1) return std::vector<T>(n, v.front());
+  if (v.size() == n) return v;
+  p.fail(key, "1 value or " + std::to_string(n) + " values (one per " + what + ")",
+         std::to_string(v.size()) + " values");
+}
+
+std::string resolve_maze(const ParamSet& p, const std::string& entry) {
+  const bool is_path = entry.find('/') != std::string::npos ||
+                       (entry.size() > 4 && entry.substr(entry.size() - 4) == ".txt");
+  if (!is_path) return data_root() + "/scenarios/gridworld/mazes/" + entry + ".txt";
+  if (!entry.empty() && entry[0] == '/') return entry;
+  return p.dir() + "/" + entry;
+}
+}  // namespace
+
+Scenario build_scenario(const ParamSet& p) {
+  Scenario s;
+  s.params = p;
+  s.name = p.get_string("run.name");
+  s.seed = static_cast<std::uint64_t>(p.get_int("run.seed"));
+  s.episodes = static_cast<int>(p.get_int("run.episodes"));
+  s.eval_episodes = static_cast<int>(p.get_int("run.eval_episodes"));
+  s.eval_greedy = p.get_bool("run.eval_greedy");
+  s.baseline = p.get_bool("run.baseline");
+  s.n_agents = static_cast<int>(p.get_int("federation.n_agents"));
+  s.strategy = p.get_string("federation.strategy");
+  s.rounds = p.get_string("federation.rounds");
+  s.alpha_schedule = p.get_string("federation.alpha_schedule");
+  s.alpha_t = p.get_double("federation.alpha_t");
+  s.aggregation_time = p.get_double("federation.aggregation_time");
+  s.init_value = p.get_double("federation.init_value");
+  s.env_kind = p.get_string("env.kind");
+  s.max_steps = static_cast<int>(p.get_int("env.max_steps"));
+  const std::size_t n = static_cast<std::size_t>(s.n_agents);
+
+  const auto& mazes = p.get_string_list("env.mazes");
+  if (mazes.empty()) p.fail("env.mazes", "at least one maze", "an empty array");
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string path = resolve_maze(p, mazes[i % mazes.size()]);
+    try {
+      s.mazes.push_back(load_maze(path));
+    } catch (const InputError& e) {
+      const ParamOrigin& o = p.origin("env.mazes");
+      throw InputError(o.file + (o.line > 0 ? ":" + std::to_string(o.line) : "") +
+                       ": env.mazes: " + e.what());
+    }
+  }
+
+  s.learner.optimizer = p.get_string("learner.optimizer");
+  s.learner.learning_rate = p.get_double("learner.lr");
+  s.learner.gamma = p.get_double("learner.gamma");
+  s.learner.entropy = p.get_double("learner.entropy");
+  s.learner.clip_norm = p.get_double("learner.clip_norm");
+  s.learner.normalize_returns = p.get_bool("learner.normalize_returns");
+
+  s.step_time =
+      per_entity(p, "timing.step_time", p.get_double_list("timing.step_time"), n, "agent");
+  s.update_time =
+      per_entity(p, "timing.update_time", p.get_double_list("timing.update_time"), n, "agent");
+
+  s.network = build_network_spec(p, s.n_agents);
+
+  const auto& advs = p.get_int_list("adversary.agents");
+  const std::size_t na = advs.size();
+  if (na > 0) {
+    const auto attacks =
+        per_entity(p, "adversary.attack", p.get_string_list("adversary.attack"), na, "adversary");
+    const auto lambdas =
+        per_entity(p, "adversary.lambda", p.get_double_list("adversary.lambda"), na, "adversary");
+    const auto starts = per_entity(p, "adversary.start_episode",
+                                   p.get_int_list("adversary.start_episode"), na, "adversary");
+    std::set<std::int64_t> seen;
+    for (std::size_t j = 0; j < na; ++j) {
+      if (advs[j] >= s.n_agents)
+        p.fail("adversary.agents", "agent indices in [0, " + std::to_string(s.n_agents - 1) + "]",
+               std::to_string(advs[j]));
+      if (!seen.insert(advs[j]).second)
+        p.fail("adversary.agents", "distinct agent indices", std::to_string(advs[j]) + " twice");
+      AdversarySpec a;
+      a.agent = static_cast<int>(advs[j]);
+      a.attack.name = attacks[j];
+      a.attack.lambda = lambdas[j];
+      a.attack.norm_match = p.get_bool("adversary.norm_match");
+      a.attack.sigma = p.get_double("adversary.sigma");
+      a.start_episode = static_cast<int>(starts[j]);
+      s.adversaries.push_back(a);
+    }
+    if (static_cast<int>(na) >= s.n_agents)
+      p.fail("adversary.agents", "at least one honest agent",
+             std::to_string(na) + " adversaries among " + std::to_string(s.n_agents) + " agents");
+  }
+  return s;
+}
+
+Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
+  ParamSet p = ParamSet::from_file(path);
+  for (const auto& o : overrides) p.apply_override(o);
+  return build_scenario(p);
+}
+
+}  // namespace fedrl

@@ -1,0 +1,61 @@
+// A typed, validated scenario built from a ParamSet (scenario file + overrides). Everything that
+// can be checked before a run starts is checked here, so a bad input fails with exit code 2
+// before anything is written.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "agents/attack.hpp"
+#include "agents/learner.hpp"
+#include "network/network_spec.hpp"
+#include "scenarios/gridworld/gridworld.hpp"
+#include "scenarios/params.hpp"
+
+namespace fedrl {
+
+struct AdversarySpec {
+  int agent = 0;
+  AttackConfig attack;
+  int start_episode = 1;
+};
+
+struct Scenario {
+  ParamSet params;  // the resolved parameters, written into every output
+  std::string name;
+  std::uint64_t seed = 1;
+  int episodes = 1000;
+  int eval_episodes = 100;
+  bool eval_greedy = false;
+  bool baseline = false;
+  int n_agents = 12;
+  std::string strategy, rounds, alpha_schedule;
+  double alpha_t = 100;
+  double aggregation_time = 0;  // s
+  double init_value = 0;
+  std::string env_kind;
+  std::vector<Maze> mazes;  // per agent (gridworld)
+  int max_steps = 100;
+  LearnerConfig learner;
+  std::vector<double> step_time, update_time;  // per agent, s
+  NetworkSpec network;
+  std::vector<AdversarySpec> adversaries;
+
+  bool is_adversary(int agent) const;
+  // The same scenario with every agent honest (the p_sa twin).
+  Scenario honest_twin() const;
+};
+
+// Throws InputError for a value that is valid alone but not with the others (an adversary index
+// outside [0, n_agents), a list whose length is neither 1 nor the number of entries, ...).
+Scenario build_scenario(const ParamSet& params);
+Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides);
+
+// Builds the [network] part (scenarios/params_network.cpp); throws InputError.
+NetworkSpec build_network_spec(const ParamSet& params, int n_agents);
+
+// Where shipped data (mazes, floor plans) is found: $FEDRL_DATA if set, else the source tree.
+std::string data_root();
+
+}  // namespace fedrl

@@ -1,0 +1,11 @@
+# Unit tests: one doctest binary, one source file per module. End-to-end tests drive the fedrl
+# binary through tests/e2e.sh.
+add_executable(fedrl_tests
+  main.cpp engine_test.cpp gridworld_test.cpp learner_test.cpp aggregation_test.cpp
+  scenario_test.cpp attack_test.cpp golden_test.cpp)
+target_include_directories(fedrl_tests PRIVATE ${DOCTEST_INCLUDE_DIR})
+target_link_libraries(fedrl_tests PRIVATE fedrl_core)
+target_compile_definitions(fedrl_tests PRIVATE FEDRL_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+add_test(NAME unit COMMAND fedrl_tests)
+add_test(NAME e2e COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e.sh $<TARGET_FILE:fedrl>
+         ${CMAKE_SOURCE_DIR})
