@@ -1,14 +1,32 @@
 #include "agents/policy.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "engine/check.hpp"
 
 namespace fedrl {
 
 void softmax(const double* x, int n, double* out) {
-  double mx = x[0];
-  for (int i = 1; i < n; ++i) mx = std::max(mx, x[i]);
+  // Parameters can overflow under attack (lambda = n-1 grows the consensus geometrically).
+  // A NaN makes the row uniform; +inf entries share the mass; -inf entries get none.
+  bool nan = false;
+  int pos_inf = 0;
+  double mx = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < n; ++i) {
+    if (std::isnan(x[i])) nan = true;
+    if (x[i] == std::numeric_limits<double>::infinity()) ++pos_inf;
+    mx = std::max(mx, x[i]);
+  }
+  if (nan || mx == -std::numeric_limits<double>::infinity()) {
+    for (int i = 0; i < n; ++i) out[i] = 1.0 / n;
+    return;
+  }
+  if (pos_inf > 0) {
+    for (int i = 0; i < n; ++i)
+      out[i] = x[i] == std::numeric_limits<double>::infinity() ? 1.0 / pos_inf : 0.0;
+    return;
+  }
   double sum = 0.0;
   for (int i = 0; i < n; ++i) {
     out[i] = std::exp(x[i] - mx);

@@ -48,7 +48,7 @@ class TabularSoftmaxPolicy final : public Policy {
   int actions_;
 };
 
-// Numerically stable softmax of x into out (same size).
+// Numerically stable softmax of x into out (same size); defined for non-finite inputs too.
 void softmax(const double* x, int n, double* out);
 
 }  // namespace fedrl

@@ -319,6 +319,22 @@ void unknown_key(const std::string& key, const std::string& file, int line) {
                                  "an unknown key"));
 }
 
+void unknown_section(const std::string& key, const std::string& file, int line) {
+  std::string best;
+  std::size_t best_d = ~std::size_t{0};
+  for (const auto& s : param_specs()) {
+    const std::string sec = s.key.substr(0, s.key.find('.'));
+    const std::size_t d = edit_distance(key, sec);
+    if (d < best_d) {
+      best_d = d;
+      best = sec;
+    }
+  }
+  throw InputError(input_message(file, line, "[" + key + "]",
+                                 "a declared section (did you mean [" + best + "]?)",
+                                 "an unknown section"));
+}
+
 void read_table(const toml::table& t, const std::string& prefix, ParamSet& out,
                 const std::string& file) {
   for (auto&& [k, node] : t) {
@@ -330,7 +346,7 @@ void read_table(const toml::table& t, const std::string& prefix, ParamSet& out,
       const bool section =
           std::any_of(param_specs().begin(), param_specs().end(),
                       [&](const ParamSpec& s) { return s.key.rfind(key + ".", 0) == 0; });
-      if (!section) unknown_key(key, file, line);
+      if (!section) unknown_section(key, file, line);
       read_table(*sub, key, out, file);
       continue;
     }

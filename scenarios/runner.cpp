@@ -12,11 +12,13 @@
 
 namespace fedrl {
 
-RunResult run_once(const Scenario& s, const ProgressFn& progress) {
-  const auto wall0 = std::chrono::steady_clock::now();
-  Simulation sim;
-  auto net = make_network(s.network, s.n_agents, s.seed);
+PreparedRun::PreparedRun() = default;
+PreparedRun::~PreparedRun() = default;
 
+std::unique_ptr<PreparedRun> prepare_run(const Scenario& s) {
+  auto run = std::make_unique<PreparedRun>();
+  run->sim = std::make_unique<Simulation>();
+  run->net = make_network(s.network, s.n_agents, s.seed);
   FederationConfig fc;
   fc.seed = s.seed;
   fc.episodes = s.episodes;
@@ -44,8 +46,17 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
     a.update_time = from_seconds(s.update_time[i]);
     setups.push_back(std::move(a));
   }
-  Federation fed(sim, *net, fc, std::move(setups));
-  fed.start();
+  run->fed = std::make_unique<Federation>(*run->sim, *run->net, fc, std::move(setups));
+  run->fed->start();
+  return run;
+}
+
+RunResult run_once(const Scenario& s, const ProgressFn& progress) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  auto run = prepare_run(s);
+  Simulation& sim = *run->sim;
+  NetworkModel* net = run->net.get();
+  Federation& fed = *run->fed;
   if (progress) {
     // Run in slices of simulated time so progress can be reported between them; slicing does
     // not change the order of events.

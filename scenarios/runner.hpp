@@ -3,6 +3,7 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -38,6 +39,20 @@ struct RunResult {
   std::string fingerprint;         // ordered event trace and final parameters
   std::string params_fingerprint;  // final parameters only
 };
+
+class Simulation;
+class NetworkModel;
+
+// A scenario wired up and ready to run: the simulation, network and federation.
+struct PreparedRun {
+  PreparedRun();
+  ~PreparedRun();
+  std::unique_ptr<Simulation> sim;
+  std::unique_ptr<NetworkModel> net;
+  std::unique_ptr<Federation> fed;
+};
+// Builds everything for one run; the federation is started (its first events are queued).
+std::unique_ptr<PreparedRun> prepare_run(const Scenario& s);
 
 // Progress: fraction of training episodes done, in [0, 1].
 using ProgressFn = std::function<void(double)>;

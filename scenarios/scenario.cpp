@@ -25,6 +25,7 @@ bool Scenario::is_adversary(int agent) const {
 Scenario Scenario::honest_twin() const {
   Scenario s = *this;
   s.adversaries.clear();
+  s.baseline = false;
   s.params.set("adversary.agents", std::vector<std::int64_t>{}, ParamOrigin{"twin", 0});
   s.params.set("run.baseline", false, ParamOrigin{"twin", 0});
   return s;

@@ -1,1 +1,68 @@
 #include <doctest/doctest.h>
+
+#include <algorithm>
+
+#include "agents/aggregation.hpp"
+#include "engine/rng.hpp"
+
+using namespace fedrl;
+
+TEST_CASE("alpha schedules: linear decays from 1 to 1/m at round t; constant is 1/m") {
+  for (int m : {2, 3, 5, 12}) {
+    for (long k : {0L, 1L, 10L, 50L, 99L, 100L, 1000L}) {
+      for (const char* sched : {"linear", "constant"}) {
+        const SmoothingWeights w = smoothing_weights(sched, k, 100, m);
+        CHECK(w.alpha >= 1.0 / m - 1e-15);
+        CHECK(w.alpha <= 1.0);
+        CHECK(w.beta >= 0.0);
+        CHECK(w.alpha + (m - 1) * w.beta == doctest::Approx(1.0).epsilon(1e-14));
+      }
+    }
+    CHECK(smoothing_weights("linear", 0, 100, m).alpha == 1.0);
+    CHECK(smoothing_weights("linear", 50, 100, m).alpha ==
+          doctest::Approx(1.0 - (1.0 - 1.0 / m) * 0.5));
+    CHECK(smoothing_weights("linear", 100, 100, m).alpha == doctest::Approx(1.0 / m));
+    CHECK(smoothing_weights("linear", 5000, 100, m).alpha == doctest::Approx(1.0 / m));
+    CHECK(smoothing_weights("constant", 1, 100, m).alpha == doctest::Approx(1.0 / m));
+  }
+  const SmoothingWeights one = smoothing_weights("constant", 3, 100, 1);
+  CHECK(one.alpha == 1.0);
+  CHECK(one.beta == 0.0);
+}
+
+TEST_CASE("smoothing average: the formula, order independence, alpha = 1 independence") {
+  Rng rng(11);
+  const int m = 5;
+  std::vector<Params> x(m, Params(7));
+  for (auto& v : x)
+    for (Eigen::Index i = 0; i < v.size(); ++i) v[i] = rng.normal();
+  std::vector<std::pair<int, const Params*>> in;
+  for (int i = 0; i < m; ++i) in.emplace_back(10 + i, &x[i]);
+  const SmoothingWeights w = smoothing_weights("linear", 30, 100, m);
+  const auto out = smoothing_average(in, w);
+  REQUIRE(out.size() == static_cast<std::size_t>(m));
+  for (int i = 0; i < m; ++i) {
+    CHECK(out[i].first == 10 + i);
+    Params expect = w.alpha * x[i];
+    for (int j = 0; j < m; ++j)
+      if (j != i) expect += w.beta * x[j];
+    CHECK((out[i].second - expect).cwiseAbs().maxCoeff() < 1e-12);
+  }
+  // Any input order gives bit-identical outputs.
+  auto shuffled = in;
+  std::reverse(shuffled.begin(), shuffled.end());
+  std::swap(shuffled[1], shuffled[3]);
+  const auto out2 = smoothing_average(shuffled, w);
+  for (int i = 0; i < m; ++i) {
+    CHECK(out2[i].first == out[i].first);
+    CHECK(out2[i].second == out[i].second);
+  }
+  // alpha = 1: every agent keeps exactly its own parameters.
+  SmoothingWeights local{1.0, 0.0, m};
+  const auto same = smoothing_average(in, local);
+  for (int i = 0; i < m; ++i) CHECK(same[i].second == x[i]);
+  // alpha = 1/m: everyone gets the mean.
+  const auto avg = smoothing_average(in, smoothing_weights("constant", 1, 100, m));
+  for (int i = 1; i < m; ++i)
+    CHECK((avg[i].second - avg[0].second).cwiseAbs().maxCoeff() < 1e-12);
+}

@@ -1,1 +1,156 @@
 #include <doctest/doctest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "agents/learner.hpp"
+#include "agents/policy.hpp"
+#include "engine/rng.hpp"
+
+using namespace fedrl;
+
+namespace {
+double log_prob(const TabularSoftmaxPolicy& p, int s, int a) {
+  Observation o;
+  o.index = s;
+  Eigen::VectorXd pr;
+  p.probabilities(o, pr);
+  return std::log(pr[a]);
+}
+double entropy(const TabularSoftmaxPolicy& p, int s) {
+  Observation o;
+  o.index = s;
+  Eigen::VectorXd pr;
+  p.probabilities(o, pr);
+  double h = 0;
+  for (int i = 0; i < pr.size(); ++i) h -= pr[i] * std::log(pr[i]);
+  return h;
+}
+}  // namespace
+
+TEST_CASE("discounted returns") {
+  Trajectory t(3);
+  t[0].reward = 1;
+  t[1].reward = 0;
+  t[2].reward = 2;
+  const auto g = discounted_returns(t, 0.5);
+  CHECK(g[2] == 2.0);
+  CHECK(g[1] == 1.0);
+  CHECK(g[0] == 1.5);
+}
+
+TEST_CASE("tabular softmax gradient matches finite differences (log-prob and entropy)") {
+  TabularSoftmaxPolicy p(3, 4);
+  Rng rng(2);
+  for (Eigen::Index i = 0; i < p.num_params(); ++i) p.params()[i] = rng.normal();
+  Observation o;
+  o.index = 1;
+  const double w = 0.7, ew = 0.3;
+  Params grad = Params::Zero(p.num_params());
+  p.accumulate_gradient(o, 2, w, ew, grad);
+  const double h = 1e-6;
+  for (Eigen::Index i = 0; i < p.num_params(); ++i) {
+    TabularSoftmaxPolicy q = p;
+    q.params()[i] += h;
+    const double up = w * log_prob(q, 1, 2) + ew * entropy(q, 1);
+    q.params()[i] -= 2 * h;
+    const double dn = w * log_prob(q, 1, 2) + ew * entropy(q, 1);
+    CHECK(grad[i] == doctest::Approx((up - dn) / (2 * h)).epsilon(1e-6));
+  }
+  // Rows of other states are untouched.
+  for (int b = 0; b < 4; ++b) CHECK(grad[b] == 0.0);
+}
+
+TEST_CASE("REINFORCE gradient on a visited state is G_t * (onehot(a) - pi)") {
+  TabularSoftmaxPolicy p(2, 4);  // zero parameters: pi uniform
+  LearnerConfig c;
+  c.gamma = 1.0;
+  Learner l(c);
+  Trajectory t(1);
+  t[0].obs.index = 0;
+  t[0].action = 3;
+  t[0].reward = 2.0;
+  Params g;
+  l.gradient(p, t, g);
+  CHECK(g[0] == doctest::Approx(2.0 * -0.25));
+  CHECK(g[3] == doctest::Approx(2.0 * 0.75));
+  CHECK(g[4] == 0.0);
+}
+
+TEST_CASE("optimizers: sgd steps by lr * grad, adam's first step by lr * sign(grad)") {
+  LearnerConfig c;
+  c.optimizer = "sgd";
+  c.learning_rate = 0.5;
+  Learner sgd(c);
+  Params theta = Params::Zero(3);
+  Params g(3);
+  g << 1.0, -2.0, 0.0;
+  sgd.apply(theta, g);
+  CHECK(theta[0] == 0.5);
+  CHECK(theta[1] == -1.0);
+  CHECK(theta[2] == 0.0);
+
+  c.optimizer = "adam";
+  c.learning_rate = 0.1;
+  Learner adam(c);
+  theta = Params::Zero(3);
+  adam.apply(theta, g);
+  CHECK(theta[0] == doctest::Approx(0.1));
+  CHECK(theta[1] == doctest::Approx(-0.1));
+  CHECK(theta[2] == 0.0);
+  // State persists: a second identical gradient steps by lr again (bias-corrected).
+  adam.apply(theta, g);
+  CHECK(theta[0] == doctest::Approx(0.2));
+}
+
+TEST_CASE("gradient clipping by global norm") {
+  LearnerConfig c;
+  c.optimizer = "sgd";
+  c.learning_rate = 1.0;
+  c.clip_norm = 1.0;
+  Learner l(c);
+  Params theta = Params::Zero(2);
+  Params g(2);
+  g << 3.0, 4.0;
+  l.apply(theta, g);
+  CHECK(theta[0] == doctest::Approx(0.6));
+  CHECK(theta[1] == doctest::Approx(0.8));
+}
+
+TEST_CASE("normalised returns have zero mean and unit variance") {
+  TabularSoftmaxPolicy p(1, 2);
+  LearnerConfig c;
+  c.gamma = 0.0;
+  c.normalize_returns = true;
+  Learner l(c);
+  Trajectory t(2);
+  for (auto& x : t) {
+    x.obs.index = 0;
+    x.action = 0;
+  }
+  t[0].reward = 5;
+  t[1].reward = 1;
+  Params g;
+  l.gradient(p, t, g);
+  // Normalised returns are +1 and -1: the two contributions cancel.
+  CHECK(std::abs(g[0]) < 1e-6);
+}
+
+TEST_CASE("softmax is stable and defined for overflowing parameters") {
+  double out[3];
+  const double big[3] = {1000.0, 999.0, -1000.0};
+  softmax(big, 3, out);
+  CHECK(out[0] == doctest::Approx(1.0 / (1.0 + std::exp(-1.0))));
+  CHECK(out[2] == 0.0);
+  const double inf = std::numeric_limits<double>::infinity();
+  const double x1[3] = {inf, inf, 0.0};
+  softmax(x1, 3, out);
+  CHECK(out[0] == 0.5);
+  CHECK(out[2] == 0.0);
+  const double x2[3] = {std::nan(""), 1.0, 2.0};
+  softmax(x2, 3, out);
+  CHECK(out[1] == doctest::Approx(1.0 / 3));
+  const double x3[2] = {-inf, -inf};
+  softmax(x3, 2, out);
+  CHECK(out[0] == 0.5);
+}

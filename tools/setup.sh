@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Installs fedrl's build and run dependencies from Debian 12's archive (idempotent: installs only
+# what is missing). Needs root (or sudo).
+set -euo pipefail
+packages=(build-essential cmake pkg-config libeigen3-dev libsimgrid-dev libboost-dev libfmt-dev
+          doctest-dev libtomlplusplus-dev python3-matplotlib python3-numpy)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "fedrl setup: installing ${missing[*]}" >&2
+  sudo=""
+  [[ $(id -u) -eq 0 ]] || sudo=sudo
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
