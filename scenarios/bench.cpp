@@ -23,17 +23,22 @@ int run_bench(const std::vector<std::string>& args) {
   Rng rng(42);
   std::uint64_t checksum = 0;
 
-  {  // Bulk: schedule n events at random times, then pop them all.
+  {  // Bulk: schedule n events at random times, then pop them all; twice on one queue (the
+     // first pass pays for fresh memory, the second reuses the queue's blocks).
     EventQueue<std::uint32_t> q;
-    q.reserve(n);
-    const auto t0 = std::chrono::steady_clock::now();
-    for (std::uint64_t i = 0; i < n; ++i)
-      q.push(static_cast<Time>(rng.uniform_int(1'000'000'000)), static_cast<std::uint32_t>(i));
-    while (!q.empty()) checksum += q.pop().payload;
-    const double s = seconds_since(t0);
-    std::printf("event queue, bulk   (%llu schedules, then %llu pops): %.3f s, %.1f M events/s\n",
-                static_cast<unsigned long long>(n), static_cast<unsigned long long>(n), s,
-                n / s / 1e6);
+    for (int pass = 0; pass < 2; ++pass) {
+      const Time base = static_cast<Time>(pass) * 1'000'000'000;
+      const auto t0 = std::chrono::steady_clock::now();
+      for (std::uint64_t i = 0; i < n; ++i)
+        q.push(base + static_cast<Time>(rng.uniform_int(1'000'000'000)),
+               static_cast<std::uint32_t>(i));
+      while (!q.empty()) checksum += q.pop().payload;
+      const double s = seconds_since(t0);
+      std::printf(
+          "event queue, bulk %s (%llu schedules, then %llu pops): %.3f s, %.1f M events/s\n",
+          pass == 0 ? "cold" : "warm", static_cast<unsigned long long>(n),
+          static_cast<unsigned long long>(n), s, n / s / 1e6);
+    }
   }
   {  // Hold model: 1000 pending events; each pop schedules one more at a later random time.
     EventQueue<std::uint32_t> q;

@@ -1,8 +1,9 @@
+#include "agents/aggregation.hpp"
+
 #include <doctest/doctest.h>
 
 #include <algorithm>
 
-#include "agents/aggregation.hpp"
 #include "engine/rng.hpp"
 
 using namespace fedrl;
@@ -63,6 +64,5 @@ TEST_CASE("smoothing average: the formula, order independence, alpha = 1 indepen
   for (int i = 0; i < m; ++i) CHECK(same[i].second == x[i]);
   // alpha = 1/m: everyone gets the mean.
   const auto avg = smoothing_average(in, smoothing_weights("constant", 1, 100, m));
-  for (int i = 1; i < m; ++i)
-    CHECK((avg[i].second - avg[0].second).cwiseAbs().maxCoeff() < 1e-12);
+  for (int i = 1; i < m; ++i) CHECK((avg[i].second - avg[0].second).cwiseAbs().maxCoeff() < 1e-12);
 }

@@ -1,6 +1,7 @@
+#include "agents/attack.hpp"
+
 #include <doctest/doctest.h>
 
-#include "agents/attack.hpp"
 #include "agents/federation.hpp"
 #include "engine/rng.hpp"
 #include "engine/simulation.hpp"
@@ -12,10 +13,10 @@ using namespace fedrl;
 TEST_CASE("AdAMInG with lambda = n-1 cancels the others exactly after the second round") {
   for (int n : {4, 8}) {
     const Scenario s = test::scenario_from(
-        "", {"federation.n_agents=" + std::to_string(n), "run.episodes=2", "learner.lr=0",
-             "federation.init_value=0.5", "federation.alpha_schedule=constant",
-             "adversary.agents=[0]", "adversary.attack=adaming",
-             "adversary.lambda=" + std::to_string(n - 1)});
+        "",
+        {"federation.n_agents=" + std::to_string(n), "run.episodes=2", "learner.lr=0",
+         "federation.init_value=0.5", "federation.alpha_schedule=constant", "adversary.agents=[0]",
+         "adversary.attack=adaming", "adversary.lambda=" + std::to_string(n - 1)});
     auto run = prepare_run(s);
     run->sim->run();
     REQUIRE(run->fed->finished());
@@ -123,8 +124,8 @@ TEST_CASE("norm matching: Random and OppositeGoal share lambda * ||mu|| in their
   Params big(20000);
   big.setZero();
   Rng r(3);
-  const Params out =
-      make_attack(c)->share(AttackInput{big, big, true, big, big, SmoothingWeights{0.5, 0.5, 2}, r});
+  const Params out = make_attack(c)->share(
+      AttackInput{big, big, true, big, big, SmoothingWeights{0.5, 0.5, 2}, r});
   CHECK(std::sqrt(out.squaredNorm() / out.size()) == doctest::Approx(0.5).epsilon(0.02));
   CHECK(make_attack(AttackConfig{"nope"}) == nullptr);
 }

@@ -1,5 +1,6 @@
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -242,4 +243,43 @@ TEST_CASE("trace records feed the fingerprint") {
   s2.trace().record(5, k2, 1, 2, 4);
   CHECK(s1.trace().fingerprint().hex() != s2.trace().fingerprint().hex());
   CHECK(s1.trace().kind("x") == k1);
+}
+
+TEST_CASE("event queue matches a reference ordering under peeks and late-but-valid pushes") {
+  // Reference: a sorted vector of (time, seq). The queue must pop exactly in that order, also
+  // when a peek at top() is followed by pushes between the last popped time and that top.
+  for (int trial = 0; trial < 50; ++trial) {
+    Rng r(static_cast<std::uint64_t>(trial));
+    EventQueue<int> q;
+    std::vector<std::pair<Time, std::uint64_t>> ref;
+    Time now = 0;
+    auto push = [&](Time t) { ref.emplace_back(t, q.push(t, 0)); };
+    for (int i = 0; i < 8; ++i) push(static_cast<Time>(r.uniform_int(1000)));
+    for (int step = 0; step < 3000 && !q.empty(); ++step) {
+      if (r.uniform() < 0.3) {
+        const Time peek = q.top().time;
+        if (peek > now + 1) push(now + static_cast<Time>(r.uniform_int(peek - now)));
+      }
+      auto it = std::min_element(ref.begin(), ref.end());
+      const auto e = q.pop();
+      REQUIRE(e.time == it->first);
+      REQUIRE(e.seq == it->second);
+      ref.erase(it);
+      now = e.time;
+      const int k = static_cast<int>(r.uniform_int(3));
+      for (int j = 0; j < k; ++j)
+        push(now + (r.uniform() < 0.4 ? 0 : static_cast<Time>(r.uniform_int(1u << 20))));
+    }
+  }
+}
+
+TEST_CASE("run_until followed by a schedule before the next queued event") {
+  Simulation sim;
+  std::vector<int> ran;
+  sim.schedule_at(100, [&] { ran.push_back(100); });
+  sim.run_until(40);
+  sim.schedule_at(60, [&] { ran.push_back(60); });
+  sim.schedule_at(50, [&] { ran.push_back(50); });
+  sim.run();
+  CHECK(ran == std::vector<int>{50, 60, 100});
 }

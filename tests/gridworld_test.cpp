@@ -1,3 +1,5 @@
+#include "scenarios/gridworld/gridworld.hpp"
+
 #include <doctest/doctest.h>
 
 #include <filesystem>
@@ -5,7 +7,6 @@
 #include <string>
 
 #include "engine/rng.hpp"
-#include "scenarios/gridworld/gridworld.hpp"
 #include "scenarios/input_error.hpp"
 #include "scenarios/scenario.hpp"
 
@@ -48,8 +49,9 @@ TEST_CASE("maze parser rejects bad mazes with file and line") {
   CHECK(error_of(kOpen).empty());
   std::string t = kOpen;
   t[3] = '?';
-  CHECK(error_of(t) == "m.txt:1: expected a cell character '.', 'X', 'S' or 'G' (column 4), "
-                       "found '?'");
+  CHECK(error_of(t) ==
+        "m.txt:1: expected a cell character '.', 'X', 'S' or 'G' (column 4), "
+        "found '?'");
   CHECK(error_of("S...\n").find("m.txt:1: expected a row of 10 cells, found 4 characters") == 0);
   std::string nine = kOpen;
   nine = nine.substr(11);  // drop the first row (and with it the source)

@@ -1,9 +1,10 @@
+#include "agents/learner.hpp"
+
 #include <doctest/doctest.h>
 
 #include <cmath>
 #include <limits>
 
-#include "agents/learner.hpp"
 #include "agents/policy.hpp"
 #include "engine/rng.hpp"
 

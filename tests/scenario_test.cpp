@@ -1,7 +1,8 @@
+#include "scenarios/scenario.hpp"
+
 #include <doctest/doctest.h>
 
 #include "scenarios/params.hpp"
-#include "scenarios/scenario.hpp"
 #include "test_util.hpp"
 
 using namespace fedrl;
@@ -28,8 +29,9 @@ TEST_CASE("unknown keys are rejected with the closest valid name") {
   CHECK(load_error("[learnr]\nlr = 0.1\n") ==
         "test.toml:1: [learnr]: expected a declared section (did you mean [learner]?), found an "
         "unknown section");
-  CHECK(load_error("", {"run.sed=3"}).find("--set: run.sed: expected a declared key (did you "
-                                           "mean 'run.seed'?)") == 0);
+  CHECK(load_error("", {"run.sed=3"})
+            .find("--set: run.sed: expected a declared key (did you "
+                  "mean 'run.seed'?)") == 0);
 }
 
 TEST_CASE("wrong types and out-of-range values name file, line, key, expected and found") {
@@ -71,10 +73,10 @@ TEST_CASE("cross-key checks: per-agent lists and adversary indices") {
 }
 
 TEST_CASE("overrides set any key, parse TOML values and bare words") {
-  const Scenario s = scenario_from("[federation]\nn_agents = 4\n",
-                                   {"federation.n_agents=5", "learner.optimizer=sgd",
-                                    "adversary.agents=[0, 2]", "adversary.lambda=[1, 2.5]",
-                                    "adversary.attack=random"});
+  const Scenario s =
+      scenario_from("[federation]\nn_agents = 4\n",
+                    {"federation.n_agents=5", "learner.optimizer=sgd", "adversary.agents=[0, 2]",
+                     "adversary.lambda=[1, 2.5]", "adversary.attack=random"});
   CHECK(s.n_agents == 5);
   CHECK(s.learner.optimizer == "sgd");
   REQUIRE(s.adversaries.size() == 2);
