@@ -34,6 +34,22 @@ void optional_value(JsonWriter& w, const std::optional<double>& v) {
 }
 }  // namespace
 
+std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult& r) {
+  auto opt = [](const std::optional<double>& v) { return v ? json_number(*v) : std::string(); };
+  return {{"win_ratio", json_number(r.win_ratio)},
+          {"train_win_ratio", json_number(r.train_win_ratio)},
+          {"baseline_win_ratio", opt(r.baseline_win_ratio)},
+          {"p_sa", opt(r.p_sa)},
+          {"consensus_std", json_number(r.consensus_std)},
+          {"consensus_norm", json_number(r.consensus_norm)},
+          {"sim_time_seconds", json_number(r.sim_time_seconds)},
+          {"events", std::to_string(r.events)},
+          {"messages", std::to_string(r.messages)},
+          {"bytes", std::to_string(r.bytes)},
+          {"fingerprint", r.fingerprint},
+          {"params_fingerprint", r.params_fingerprint}};
+}
+
 std::string config_json(const ParamSet& p) {
   // Group keys by section, keeping each section's keys sorted.
   std::map<std::string, std::map<std::string, ParamValue>> sections;

@@ -4,11 +4,17 @@
 #pragma once
 
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "scenarios/params.hpp"
 #include "scenarios/runner.hpp"
 
 namespace fedrl {
+
+// The scalar metrics of a run as (column, text) pairs, in a fixed order: the columns of a
+// sweep's results.csv. Absent values (no baseline) are empty strings.
+std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult& r);
 
 // The resolved parameters as a JSON object nested by section.
 std::string config_json(const ParamSet& p);

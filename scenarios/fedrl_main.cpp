@@ -1,9 +1,12 @@
 // The fedrl command line: run scenarios, print the parameter reference, benchmark.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <iostream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "analysis/summary.hpp"
@@ -11,11 +14,13 @@
 #include "scenarios/input_error.hpp"
 #include "scenarios/runner.hpp"
 #include "scenarios/scenario.hpp"
+#include "scenarios/sweep.hpp"
 
 namespace {
 
 constexpr const char* kUsage =
     "usage: fedrl run SCENARIO [--set key=value]... [--seed N] [--out DIR] [--quiet]\n"
+    "       fedrl sweep SWEEP [--jobs N] [--out DIR] [--quiet]\n"
     "       fedrl explain            print every scenario key with type, default, unit, meaning\n"
     "       fedrl bench [--quick]    event-queue rate and the paper GridWorld run's wall time\n";
 
@@ -108,6 +113,42 @@ int cmd_run(const std::vector<std::string>& args) {
   return 0;
 }
 
+int cmd_sweep(const std::vector<std::string>& args) {
+  std::string path;
+  fedrl::SweepOptions opt;
+  opt.jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto need = [&](const char* what) -> const std::string& {
+      if (i + 1 >= args.size()) throw UsageError(a + " needs " + what);
+      return args[++i];
+    };
+    if (a == "--jobs") {
+      const std::string& v = need("a number");
+      char* end = nullptr;
+      const long j = std::strtol(v.c_str(), &end, 10);
+      if (end == v.c_str() || *end != '\0' || j < 1 || j > 256)
+        throw UsageError("--jobs: expected an integer in [1, 256], found '" + v + "'");
+      opt.jobs = static_cast<int>(j);
+    } else if (a == "--out") {
+      opt.out = need("a directory");
+    } else if (a == "--quiet") {
+      opt.quiet = true;
+    } else if (!a.empty() && a[0] == '-') {
+      throw UsageError("unknown option " + a);
+    } else if (path.empty()) {
+      path = a;
+    } else {
+      throw UsageError("more than one sweep file given (" + path + ", " + a + ")");
+    }
+  }
+  if (path.empty()) throw UsageError("fedrl sweep needs a sweep file");
+  const fedrl::SweepPlan plan = fedrl::load_sweep(path);
+  if (opt.out.empty()) opt.out = "runs/" + stem(path);
+  fedrl::run_sweep(plan, opt);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -120,6 +161,7 @@ int main(int argc, char** argv) {
   args.erase(args.begin());
   try {
     if (cmd == "run") return cmd_run(args);
+    if (cmd == "sweep") return cmd_sweep(args);
     if (cmd == "explain") {
       std::fputs(fedrl::explain_params().c_str(), stdout);
       return 0;

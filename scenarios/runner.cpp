@@ -142,7 +142,13 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
   return r;
 }
 
-RunResult run_scenario(const Scenario& s, const ProgressFn& progress) {
+void apply_baseline(RunResult& r, const RunResult& twin) {
+  r.baseline_win_ratio = twin.win_ratio;
+  r.p_sa = probability_successful_attack(r.win_ratio, twin.win_ratio);
+}
+
+RunResult run_scenario(const Scenario& s, const ProgressFn& progress,
+                       const TwinRunner& twin_runner) {
   const bool twin = s.baseline && !s.adversaries.empty();
   ProgressFn first, second;
   if (progress) {
@@ -151,9 +157,9 @@ RunResult run_scenario(const Scenario& s, const ProgressFn& progress) {
   }
   RunResult r = run_once(s, first);
   if (twin) {
-    const RunResult b = run_once(s.honest_twin(), second);
-    r.baseline_win_ratio = b.win_ratio;
-    r.p_sa = probability_successful_attack(r.win_ratio, b.win_ratio);
+    const RunResult b =
+        twin_runner ? twin_runner(s.honest_twin()) : run_once(s.honest_twin(), second);
+    apply_baseline(r, b);
     r.wall_seconds += b.wall_seconds;
   }
   return r;

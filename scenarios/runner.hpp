@@ -59,8 +59,13 @@ using ProgressFn = std::function<void(double)>;
 
 // Runs one simulation of the scenario (adversaries as configured).
 RunResult run_once(const Scenario& s, const ProgressFn& progress = {});
+// Runs the honest twin of a scenario (a sweep passes one that caches twins shared by runs).
+using TwinRunner = std::function<RunResult(const Scenario& twin)>;
 // Runs the scenario and, if s.baseline and there are adversaries, its honest twin; fills
 // baseline_win_ratio and p_sa = 1 - WR_adv / WR_no-adv.
-RunResult run_scenario(const Scenario& s, const ProgressFn& progress = {});
+RunResult run_scenario(const Scenario& s, const ProgressFn& progress = {},
+                       const TwinRunner& twin_runner = {});
+// Fills r's baseline fields from the twin's result.
+void apply_baseline(RunResult& r, const RunResult& twin);
 
 }  // namespace fedrl

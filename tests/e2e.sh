@@ -3,7 +3,7 @@
 # with its message and nothing written. Usage: e2e.sh FEDRL_BINARY SOURCE_DIR
 set -u
 fedrl=$1
-src=$2
+src=$(cd "$2" && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 pass=0
@@ -81,6 +81,41 @@ expect_error missing-file "nosuch.toml: cannot open the scenario file" run "$wor
 printf '[federation]\nn_agents = 2\n[env]\nmazes = ["bad_maze.txt"]\n' >"$work/maze.toml"
 expect_error bad-maze "bad_maze.txt:11: expected a cell character '.', 'X', 'S' or 'G' (column 10), found '?'" run "$work/maze.toml"
 expect_error bad-option "unknown option --frobnicate" run "$small" --frobnicate
+
+# Sweeps: the same results for any --jobs; resumable; bad sweep input gives exit 2.
+sweep=tests/golden/sweep-small.toml
+"$fedrl" sweep "$sweep" --jobs 1 --out "$work/sw1" --quiet >/dev/null 2>&1 && ok || bad "sweep --jobs 1"
+"$fedrl" sweep "$sweep" --jobs 2 --out "$work/sw2" --quiet >/dev/null 2>&1 && ok || bad "sweep --jobs 2"
+cmp -s "$work/sw1/results.csv" "$work/sw2/results.csv" && ok || bad "results.csv differs between --jobs 1 and 2"
+cmp -s "$work/sw1/aggregate.csv" "$work/sw2/aggregate.csv" && ok || bad "aggregate.csv differs between --jobs 1 and 2"
+[[ $(wc -l <"$work/sw1/results.csv") -eq 5 ]] && ok || bad "results.csv should have 4 runs"
+head -1 "$work/sw1/results.csv" | grep -q '^run,config,label,adversary.attack,seed,win_ratio,' && ok || bad "results.csv header"
+grep -q ',p_sa_mean,p_sa_std' "$work/sw1/aggregate.csv" && ok || bad "aggregate.csv lacks p_sa mean/std"
+# Rerunning reuses every finished run; removing one run reruns only that one.
+"$fedrl" sweep "$sweep" --out "$work/sw1" 2>"$work/stderr" >/dev/null
+grep -q '0 to run, 4 reused' "$work/stderr" && ok || bad "rerun did not reuse finished runs"
+rm "$work/sw1/runs/c001/seed-2/row.csv"
+"$fedrl" sweep "$sweep" --out "$work/sw1" 2>"$work/stderr" >/dev/null
+grep -q '1 to run, 3 reused' "$work/stderr" && ok || bad "a missing run was not rerun alone"
+cmp -s "$work/sw1/results.csv" "$work/sw2/results.csv" && ok || bad "results changed after resuming"
+# A sweep killed mid-way leaves complete rows only, and a rerun completes it.
+"$fedrl" sweep "$sweep" --jobs 1 --out "$work/sw3" --quiet >/dev/null 2>&1 &
+pid=$!
+sleep 0.3
+kill -9 $pid 2>/dev/null
+wait $pid 2>/dev/null
+if [[ -f $work/sw3/results.csv ]]; then
+  awk -F, 'NR==1{n=NF} NF!=n{bad=1} END{exit bad}' "$work/sw3/results.csv" && ok || bad "killed sweep left a broken row"
+else ok; fi
+"$fedrl" sweep "$sweep" --out "$work/sw3" --quiet >/dev/null 2>&1
+cmp -s "$work/sw3/results.csv" "$work/sw2/results.csv" && ok || bad "resumed sweep differs"
+printf 'scenario = "%s/tests/golden/small.toml"\n[grid]\n"adversary.lamda" = [1, 2]\n' "$src" >"$work/badsweep.toml"
+"$fedrl" sweep "$work/badsweep.toml" --out "$work/badsw" >/dev/null 2>"$work/stderr"
+rc=$?
+[[ $rc -eq 2 ]] && grep -q "badsweep.toml:3: adversary.lamda: expected a declared key (did you mean 'adversary.lambda'?)" "$work/stderr" && [[ ! -e $work/badsw ]] && ok || { bad "bad sweep key: exit $rc"; cat "$work/stderr"; }
+printf 'scenario = "%s/tests/golden/small.toml"\n[grid]\n"federation.n_agents" = [1, 2]\n' "$src" >"$work/badsweep2.toml"
+"$fedrl" sweep "$work/badsweep2.toml" --out "$work/badsw" >/dev/null 2>"$work/stderr"
+[[ $? -eq 2 ]] && grep -q "badsweep2.toml:3: federation.n_agents: expected an integer in \[2, 100000\], found 1" "$work/stderr" && ok || { bad "bad sweep value"; cat "$work/stderr"; }
 
 # explain prints the reference.
 "$fedrl" explain | grep -q "federation.n_agents (int, agents) = 12" && ok || bad "explain"
