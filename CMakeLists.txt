@@ -30,7 +30,7 @@ add_library(fedrl_core STATIC
   engine/simulation.cpp engine/rng.cpp engine/trace.cpp
   network/network_model.cpp network/factory.cpp
   agents/policy.cpp agents/learner.cpp agents/aggregation.cpp agents/episode.cpp
-  agents/federation.cpp agents/attack.cpp agents/attack_random.cpp
+  agents/federation.cpp agents/coma.cpp agents/attack.cpp agents/attack_random.cpp
   agents/attack_opposite_goal.cpp agents/attack_adaming.cpp
   scenarios/params.cpp scenarios/params_network.cpp scenarios/scenario.cpp scenarios/environments.cpp
   scenarios/runner.cpp scenarios/sweep.cpp scenarios/bench.cpp scenarios/gridworld/gridworld.cpp

@@ -4,20 +4,23 @@
 
 #include "agents/episode.hpp"
 #include "engine/check.hpp"
-#include "engine/simulation.hpp"
 #include "network/network_model.hpp"
 
 namespace fedrl {
 
 namespace {
-enum MessageKind : int { kUpdate = 1, kReply = 2 };
-
-// What travels in a message: parameters plus, in replies, the weights that produced them.
-struct ParamsPayload {
-  Params theta;
-  SmoothingWeights weights;
-};
+enum MessageKind : int { kUpdate = 1, kReply = 2, kEvalRequest = 3, kEvalResult = 4 };
 }  // namespace
+
+// What travels in a message. Its simulated size is computed from what it carries.
+struct Federation::Payload {
+  bool has_theta = false;
+  Params theta;
+  SmoothingWeights weights;  // replies: the weights that produced theta
+  int comm = 1;              // replies: the agent's communication interval from now on
+  int target = -1;           // evaluation: whose policy theta is
+  double reward = 0.0;       // evaluation result
+};
 
 struct Federation::Agent {
   int id = 0;
@@ -25,42 +28,71 @@ struct Federation::Agent {
   std::unique_ptr<Policy> policy;
   std::unique_ptr<Attack> attack;
   int attack_start = 1;
+  bool fake_eval = true;
+  double fake_eval_reward = -1.0;
   Time step_time = 0, update_time = 0;
   Learner learner;
-  Rng rng_train, rng_attack;
+  Rng rng_train, rng_attack, rng_eval;
   int episode = 0;  // episodes begun
   bool done = false;
+  int comm = 1;  // the interval the agent knows
+  bool waiting = false;
+  long wait_round = 0;
+  EventId timeout;
   // The adversary's view of its last exchange.
   bool exchanged = false;
   Params last_sent, last_received;
   SmoothingWeights last_weights;
-  Agent(LearnerConfig lc) : learner(std::move(lc)) {}
+  explicit Agent(LearnerConfig lc) : learner(std::move(lc)) {}
 };
 
 struct Federation::Round {
+  long k = 0;
   std::vector<int> expected;
-  std::map<int, std::shared_ptr<const ParamsPayload>> received;
+  std::map<int, std::shared_ptr<const Payload>> got;
   Time opened = 0;
+  bool closing = false;  // aggregation scheduled
+  bool closed = false;   // aggregated; later updates are late
+  bool cross_eval = false;
+  EventId deadline_event;
+  SmoothingWeights weights;
+  std::map<int, Params> pending;  // replies held back during cross-evaluation
+  std::map<int, double> results;  // cross-evaluation: policy owner -> reward
+  int answered = 0;               // participants and late agents answered
+  std::size_t log_index = 0;
 };
 
 Federation::Federation(Simulation& sim, NetworkModel& net, FederationConfig cfg,
                        std::vector<AgentSetup> setups)
-    : sim_(sim), net_(net), cfg_(std::move(cfg)) {
+    : sim_(sim), net_(net), cfg_(std::move(cfg)), rng_server_(Rng::stream(cfg_.seed, 0, "server")) {
   FEDRL_CHECK(setups.size() >= 2);
-  for (std::size_t i = 0; i < setups.size(); ++i) {
+  FEDRL_CHECK(cfg_.strategy == "fedrl" || cfg_.strategy == "coma");
+  FEDRL_CHECK(cfg_.rounds == "sync" || cfg_.rounds == "deadline" || cfg_.rounds == "async");
+  const int n = static_cast<int>(setups.size());
+  const int initial_comm = cfg_.strategy == "coma" ? cfg_.coma.base_comm : 1;
+  for (int i = 0; i < n; ++i) {
     auto a = std::make_unique<Agent>(cfg_.learner);
-    a->id = static_cast<int>(i);
-    a->env = std::move(setups[i].env);
-    a->policy = std::move(setups[i].policy);
-    a->attack = std::move(setups[i].attack);
-    a->attack_start = setups[i].attack_start;
-    a->step_time = setups[i].step_time;
-    a->update_time = setups[i].update_time;
+    AgentSetup& s = setups[i];
+    a->id = i;
+    a->env = std::move(s.env);
+    a->policy = std::move(s.policy);
+    a->attack = std::move(s.attack);
+    a->attack_start = s.attack_start;
+    a->fake_eval = s.fake_eval;
+    a->fake_eval_reward = s.fake_eval_reward;
+    a->step_time = s.step_time;
+    a->update_time = s.update_time;
     a->rng_train = Rng::stream(cfg_.seed, i, "episodes");
     a->rng_attack = Rng::stream(cfg_.seed, i, "attack");
-    if (a->attack != nullptr && a->attack->trains()) a->env->set_objective(a->attack->objective());
+    a->rng_eval = Rng::stream(cfg_.seed, i, "crosseval");
+    a->comm = initial_comm;
     agents_.push_back(std::move(a));
   }
+  latest_.resize(n);
+  comm_.assign(n, initial_comm);
+  rewards_.resize(n);
+  if (cfg_.strategy == "coma")
+    last_pretrain_eval_ = (cfg_.coma.wait_train / cfg_.coma.base_comm) * cfg_.coma.base_comm;
   initial_ = agents_.front()->policy->params();
   for (const auto& a : agents_) FEDRL_CHECK_EQ(a->policy->num_params(), initial_.size());
   TraceSink& t = sim_.trace();
@@ -69,11 +101,15 @@ Federation::Federation(Simulation& sim, NetworkModel& net, FederationConfig cfg,
   k_send_ = t.kind("send");
   k_recv_ = t.kind("receive");
   k_round_ = t.kind("aggregate");
+  k_eval_ = t.kind("cross_eval");
+  k_lost_ = t.kind("lost");
+  k_timeout_ = t.kind("reply_timeout");
 }
 
 Federation::~Federation() = default;
 
 bool Federation::is_adversary(int i) const { return agents_[i]->attack != nullptr; }
+int Federation::attack_start(int i) const { return agents_[i]->attack_start; }
 const Policy& Federation::policy(int i) const { return *agents_[i]->policy; }
 Environment& Federation::environment(int i) { return *agents_[i]->env; }
 
@@ -85,6 +121,30 @@ bool Federation::attacking(const Agent& a) const {
   return a.attack != nullptr && a.episode >= a.attack_start;
 }
 
+bool Federation::pretrain(long k) const {
+  return cfg_.strategy == "coma" && k <= cfg_.coma.wait_train;
+}
+
+bool Federation::communicates(const Agent& a, int k) const {
+  if (cfg_.strategy == "fedrl") return true;
+  if (pretrain(k)) return k % cfg_.coma.base_comm == 0;
+  return k % a.comm == 0;
+}
+
+std::vector<int> Federation::expected(long k) const {
+  std::vector<int> out;
+  for (int i = 0; i < num_agents(); ++i) {
+    const bool yes = cfg_.strategy == "fedrl" ||
+                     (pretrain(k) ? k % cfg_.coma.base_comm == 0 : k % comm_[i] == 0);
+    if (yes) out.push_back(i);
+  }
+  return out;
+}
+
+bool Federation::cross_eval_round(long k, bool all_expected) const {
+  return cfg_.strategy == "coma" && (pretrain(k) || all_expected);
+}
+
 void Federation::start() {
   for (int i = 0; i < num_agents(); ++i) sim_.schedule_in(0, [this, i] { begin_episode(i); });
 }
@@ -93,10 +153,12 @@ void Federation::begin_episode(int i) {
   Agent& a = *agents_[i];
   const int k = ++a.episode;
   sim_.trace().record(sim_.now(), k_begin_, i, k);
-  EpisodeRecord rec{k, i, 0.0, 0, false, 0.0, 0};
+  const bool atk = attacking(a);
+  a.env->set_objective(atk && a.attack->trains() ? a.attack->objective() : Objective::kNormal);
+  EpisodeRecord rec{k, i, 0.0, 0, false, 0.0, 0, a.comm};
   Time duration = a.update_time;
   // An attacking adversary that does not train runs no episode; everyone else trains.
-  if (!attacking(a) || a.attack->trains()) {
+  if (!atk || a.attack->trains()) {
     Trajectory traj;
     const EpisodeOutcome out =
         run_episode(*a.env, *a.policy, a.rng_train, false, cfg_.max_steps, &traj);
@@ -109,23 +171,32 @@ void Federation::begin_episode(int i) {
   }
   records_.push_back(rec);
   const std::size_t idx = records_.size() - 1;
+  if (episode_hook_) episode_hook_(records_.size());
   sim_.schedule_in(duration, [this, i, idx] {
     records_[idx].sim_time = sim_.now();
     end_episode(i);
   });
 }
 
-std::vector<int> Federation::expected(long) const {
-  std::vector<int> all(agents_.size());
-  for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
-  return all;
+void Federation::next_or_finish(int i) {
+  Agent& a = *agents_[i];
+  if (a.episode >= cfg_.episodes) {
+    a.done = true;
+    return;
+  }
+  begin_episode(i);
 }
 
 void Federation::end_episode(int i) {
   Agent& a = *agents_[i];
   const int k = a.episode;
   sim_.trace().record(sim_.now(), k_end_, i, k);
-  auto payload = std::make_shared<ParamsPayload>();
+  if (!communicates(a, k)) {
+    next_or_finish(i);
+    return;
+  }
+  auto payload = std::make_shared<Payload>();
+  payload->has_theta = true;
   if (attacking(a)) {
     AttackInput in{initial_,        a.policy->params(), a.exchanged, a.last_sent,
                    a.last_received, a.last_weights,     a.rng_attack};
@@ -134,89 +205,260 @@ void Federation::end_episode(int i) {
     payload->theta = a.policy->params();
   }
   a.last_sent = payload->theta;
-  send(i, kServerNode, kUpdate, k, payload, static_cast<std::uint64_t>(payload->theta.size()));
+  a.waiting = true;
+  a.wait_round = k;
+  if (cfg_.reply_timeout > 0) {
+    a.timeout = sim_.schedule_in(cfg_.reply_timeout, [this, i, k] {
+      Agent& ag = *agents_[i];
+      if (!ag.waiting || ag.wait_round != k) return;
+      ag.waiting = false;
+      ++counters_.reply_timeouts;
+      sim_.trace().record(sim_.now(), k_timeout_, i, k);
+      next_or_finish(i);  // goes on with its own parameters
+    });
+  }
+  send(i, kServerNode, kUpdate, k, std::move(payload));
 }
 
-void Federation::send(int src, int dst, int kind, long round, std::shared_ptr<const void> payload,
-                      std::uint64_t values) {
+void Federation::send(int src, int dst, int kind, long round,
+                      std::shared_ptr<const Payload> payload) {
   Message m;
   m.src = src;
   m.dst = dst;
   m.kind = kind;
   m.round = round;
+  const std::uint64_t values = payload->has_theta
+                                   ? static_cast<std::uint64_t>(payload->theta.size())
+                                   : (kind == kEvalResult ? 1 : 0);
   m.wire_bytes = values * cfg_.bytes_per_value + cfg_.header_bytes;
   m.payload = std::move(payload);
   sim_.trace().record(sim_.now(), k_send_, src, dst, static_cast<std::int64_t>(m.wire_bytes));
   net_.send(
-      sim_, std::move(m),
+      sim_, std::move(m), [this](const Message& msg) { on_message(msg); },
       [this](const Message& msg) {
-        sim_.trace().record(sim_.now(), k_recv_, msg.dst, msg.src, msg.kind);
-        if (msg.dst == kServerNode)
-          on_server_receive(msg);
-        else
-          on_agent_receive(msg.dst, msg);
-      },
-      [](const Message&) {
-        // The sync FedRL server waits for every update: a transport that gives up on a message
-        // cannot be used with it (the scenario validator rejects lossy models without retry).
-        FEDRL_CHECK(false && "message lost under sync rounds");
+        ++counters_.lost_messages;
+        sim_.trace().record(sim_.now(), k_lost_, msg.src, msg.dst, msg.kind);
       });
 }
 
-void Federation::on_server_receive(const Message& m) {
-  FEDRL_CHECK_EQ(m.kind, static_cast<int>(kUpdate));
-  auto it = open_rounds_.find(m.round);
-  if (it == open_rounds_.end()) {
+void Federation::on_message(const Message& m) {
+  sim_.trace().record(sim_.now(), k_recv_, m.dst, m.src, m.kind);
+  switch (m.kind) {
+    case kUpdate:
+      on_update(m);
+      break;
+    case kEvalResult:
+      on_eval_result(m);
+      break;
+    case kEvalRequest:
+      on_eval_request(m.dst, m);
+      break;
+    case kReply:
+      on_reply(m.dst, m);
+      break;
+    default:
+      FEDRL_CHECK(false && "unknown message kind");
+  }
+}
+
+void Federation::on_update(const Message& m) {
+  const int i = m.src;
+  const long k = m.round;
+  auto p = std::static_pointer_cast<const Payload>(m.payload);
+  latest_[i] = p;
+  auto it = rounds_.find(k);
+  if (it == rounds_.end()) {
     Round r;
-    r.expected = expected(m.round);
+    r.k = k;
+    r.expected = expected(k);
     r.opened = sim_.now();
-    it = open_rounds_.emplace(m.round, std::move(r)).first;
+    r.cross_eval = cross_eval_round(k, static_cast<int>(r.expected.size()) == num_agents());
+    if (cfg_.rounds == "async" && !r.cross_eval) {
+      answer_async(i, k, p);
+      return;
+    }
+    it = rounds_.emplace(k, std::move(r)).first;
+    Round& nr = it->second;
+    if (cfg_.rounds == "deadline" && !nr.cross_eval) {
+      nr.deadline_event = sim_.schedule_in(cfg_.deadline, [this, k] {
+        Round& rr = rounds_.at(k);
+        if (rr.closing) return;
+        rr.closing = true;
+        sim_.schedule_in(cfg_.aggregation_time, [this, k] { close_round(k); });
+      });
+    }
   }
   Round& r = it->second;
-  FEDRL_CHECK(std::find(r.expected.begin(), r.expected.end(), m.src) != r.expected.end());
-  r.received[m.src] = std::static_pointer_cast<const ParamsPayload>(m.payload);
-  if (r.received.size() == r.expected.size()) {
-    const long k = m.round;
+  FEDRL_CHECK(std::find(r.expected.begin(), r.expected.end(), i) != r.expected.end());
+  if (r.closing) {  // deadline: the round closed without it
+    ++counters_.late_updates;
+    answer_late(i, r, p);
+    return;
+  }
+  r.got[i] = p;
+  if (r.got.size() == r.expected.size()) {
+    sim_.cancel(r.deadline_event);
+    r.closing = true;
     sim_.schedule_in(cfg_.aggregation_time, [this, k] { close_round(k); });
   }
 }
 
 void Federation::close_round(long k) {
-  auto it = open_rounds_.find(k);
-  FEDRL_CHECK(it != open_rounds_.end());
-  Round& r = it->second;
+  Round& r = rounds_.at(k);
+  r.closed = true;
   std::vector<std::pair<int, const Params*>> inputs;
-  for (const auto& [id, p] : r.received) inputs.emplace_back(id, &p->theta);
-  const SmoothingWeights w =
-      smoothing_weights(cfg_.alpha_schedule, k, cfg_.alpha_t, static_cast<int>(inputs.size()));
-  sim_.trace().record(sim_.now(), k_round_, -1, k, w.m);
-  round_log_.push_back(RoundRecord{k, w.m, w.alpha, r.opened, sim_.now()});
-  for (auto& [id, theta] : smoothing_average(std::move(inputs), w)) {
-    auto reply = std::make_shared<ParamsPayload>();
-    reply->theta = std::move(theta);
-    reply->weights = w;
-    send(kServerNode, id, kReply, k, reply, static_cast<std::uint64_t>(reply->theta.size()));
+  for (const auto& [id, p] : r.got) inputs.emplace_back(id, &p->theta);
+  if (cfg_.coma.stale && cfg_.strategy == "coma" && !pretrain(k)) {
+    for (int j = 0; j < num_agents(); ++j)
+      if (r.got.count(j) == 0 && latest_[j] && latest_[j]->has_theta)
+        inputs.emplace_back(j, &latest_[j]->theta);
   }
-  open_rounds_.erase(it);
-}
-
-void Federation::on_agent_receive(int i, const Message& m) {
-  FEDRL_CHECK_EQ(m.kind, static_cast<int>(kReply));
-  Agent& a = *agents_[i];
-  const auto& p = *std::static_pointer_cast<const ParamsPayload>(m.payload);
-  a.exchanged = true;
-  a.last_received = p.theta;
-  a.last_weights = p.weights;
-  // Everyone continues from theta^+, except an OppositeGoal-like adversary that is (about to
-  // be) attacking: it keeps training its own parameters. AdAMInG and Random ignore their policy.
-  const bool keeps_own =
-      a.attack != nullptr && a.attack->trains() && a.episode + 1 >= a.attack_start;
-  if (!keeps_own) a.policy->params() = p.theta;
-  if (a.episode >= cfg_.episodes) {
-    a.done = true;
+  r.log_index = round_log_.size();
+  if (pretrain(k)) {
+    // Pre-train: no aggregation, only cross-evaluation of the shared policies.
+    r.weights = SmoothingWeights{1.0, 0.0, 1};
+    round_log_.push_back(RoundRecord{k, 0, 1.0, r.opened, sim_.now(), true});
+  } else {
+    r.weights =
+        smoothing_weights(cfg_.alpha_schedule, k, cfg_.alpha_t, static_cast<int>(inputs.size()));
+    for (auto& [id, theta] : smoothing_average(inputs, r.weights))
+      if (r.got.count(id) != 0) r.pending[id] = std::move(theta);
+    round_log_.push_back(
+        RoundRecord{k, r.weights.m, r.weights.alpha, r.opened, sim_.now(), r.cross_eval});
+  }
+  sim_.trace().record(sim_.now(), k_round_, -1, k, r.weights.m);
+  if (!r.cross_eval) {
+    finish_round(k);
     return;
   }
-  begin_episode(i);
+  // Cross-evaluation: agent i evaluates the policy agent perm[i] shared, in its environment.
+  ++counters_.cross_evals;
+  const std::vector<int> perm = random_derangement(num_agents(), rng_server_);
+  for (int i = 0; i < num_agents(); ++i) {
+    auto req = std::make_shared<Payload>();
+    req->has_theta = true;
+    req->theta = r.got.at(perm[i])->theta;
+    req->target = perm[i];
+    send(kServerNode, i, kEvalRequest, k, std::move(req));
+  }
+}
+
+void Federation::on_eval_request(int i, const Message& m) {
+  Agent& a = *agents_[i];
+  const auto& p = *std::static_pointer_cast<const Payload>(m.payload);
+  auto policy = a.policy->clone();
+  policy->params() = p.theta;
+  auto env = a.env->clone();
+  env->set_objective(Objective::kNormal);
+  double total = 0.0;
+  long steps = 0;
+  const int episodes = std::max(1, cfg_.coma.eval_episodes);
+  for (int e = 0; e < episodes; ++e) {
+    const EpisodeOutcome o =
+        run_episode(*env, *policy, a.rng_eval, cfg_.coma.eval_greedy, cfg_.max_steps, nullptr);
+    total += o.total_reward;
+    steps += o.steps;
+  }
+  auto res = std::make_shared<Payload>();
+  res->target = p.target;
+  // The secondary attack: an attacking adversary reports a fake reward.
+  res->reward = attacking(a) && a.fake_eval ? a.fake_eval_reward : total / episodes;
+  sim_.trace().record(sim_.now(), k_eval_, i, p.target, steps);
+  const long k = m.round;
+  sim_.schedule_in(a.step_time * steps, [this, i, k, res = std::move(res)]() mutable {
+    send(i, kServerNode, kEvalResult, k, std::move(res));
+  });
+}
+
+void Federation::on_eval_result(const Message& m) {
+  const auto& p = *std::static_pointer_cast<const Payload>(m.payload);
+  Round& r = rounds_.at(m.round);
+  r.results[p.target] = p.reward;
+  if (static_cast<int>(r.results.size()) < num_agents()) return;
+  for (const auto& [j, reward] : r.results) rewards_[j].push_back(reward);
+  if (r.k == last_pretrain_eval_ || !pretrain(r.k))
+    update_comm_intervals(rewards_, cfg_.coma, comm_);
+  finish_round(r.k);
+}
+
+void Federation::finish_round(long k) {
+  Round& r = rounds_.at(k);
+  round_log_[r.log_index].closed = sim_.now();
+  for (const auto& [id, p] : r.got) {
+    auto it = r.pending.find(id);
+    if (it != r.pending.end())
+      reply(id, k, std::move(it->second), r.weights);
+    else
+      reply(id, k, std::nullopt, r.weights);
+    ++r.answered;
+  }
+  r.pending.clear();
+  if (r.answered >= static_cast<int>(r.expected.size())) rounds_.erase(k);
+}
+
+void Federation::answer_late(int i, Round& r, std::shared_ptr<const Payload> p) {
+  std::vector<std::pair<int, const Params*>> inputs;
+  for (const auto& [id, q] : r.got) inputs.emplace_back(id, &q->theta);
+  inputs.emplace_back(i, &p->theta);
+  const SmoothingWeights w =
+      smoothing_weights(cfg_.alpha_schedule, r.k, cfg_.alpha_t, static_cast<int>(inputs.size()));
+  std::optional<Params> mine;
+  for (auto& [id, theta] : smoothing_average(inputs, w))
+    if (id == i) mine = std::move(theta);
+  reply(i, r.k, std::move(mine), w);
+  const long k = r.k;
+  if (++r.answered >= static_cast<int>(r.expected.size()) && r.closed && r.pending.empty())
+    rounds_.erase(k);
+}
+
+void Federation::answer_async(int i, long k, std::shared_ptr<const Payload> p) {
+  std::vector<std::pair<int, const Params*>> inputs;
+  for (int j = 0; j < num_agents(); ++j) {
+    if (j == i) {
+      inputs.emplace_back(i, &p->theta);
+    } else if (latest_[j] && latest_[j]->has_theta) {
+      inputs.emplace_back(j, &latest_[j]->theta);
+    }
+  }
+  const SmoothingWeights w =
+      smoothing_weights(cfg_.alpha_schedule, k, cfg_.alpha_t, static_cast<int>(inputs.size()));
+  // theta_i^+ = alpha * own + beta * sum of the others (summed in agent order).
+  Params others = Params::Zero(p->theta.size());
+  for (const auto& [j, x] : inputs)
+    if (j != i) others += *x;
+  Params theta = w.alpha * p->theta + w.beta * others;
+  sim_.trace().record(sim_.now(), k_round_, i, k, w.m);
+  round_log_.push_back(RoundRecord{k, w.m, w.alpha, sim_.now(), sim_.now(), false});
+  reply(i, k, std::move(theta), w);
+}
+
+void Federation::reply(int i, long k, std::optional<Params> theta, const SmoothingWeights& w) {
+  auto p = std::make_shared<Payload>();
+  p->has_theta = theta.has_value();
+  if (theta) p->theta = std::move(*theta);
+  p->weights = w;
+  p->comm = comm_[i];
+  send(kServerNode, i, kReply, k, std::move(p));
+}
+
+void Federation::on_reply(int i, const Message& m) {
+  Agent& a = *agents_[i];
+  if (!a.waiting || a.wait_round != m.round) return;  // after its timeout: too late
+  sim_.cancel(a.timeout);
+  a.waiting = false;
+  const auto& p = *std::static_pointer_cast<const Payload>(m.payload);
+  if (p.has_theta) {
+    a.exchanged = true;
+    a.last_received = p.theta;
+    a.last_weights = p.weights;
+    // Everyone continues from theta^+, except an OppositeGoal-like adversary that is (about
+    // to be) attacking: it keeps training its own parameters.
+    const bool keeps_own =
+        a.attack != nullptr && a.attack->trains() && a.episode + 1 >= a.attack_start;
+    if (!keeps_own) a.policy->params() = p.theta;
+  }
+  a.comm = p.comm;
+  next_or_finish(i);
 }
 
 }  // namespace fedrl

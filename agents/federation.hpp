@@ -1,39 +1,54 @@
-// MT-FedRL on the engine (paper Alg. 1): clients run episodes as timed events, exchange
-// parameters with the server through a NetworkModel, and the server replies with the smoothing
-// average. The server strategy is plain FedRL; rounds are `sync` (the server waits for every
-// update it expects).
+// MT-FedRL on the engine. Clients run episodes as timed events and exchange parameters with the
+// server through a NetworkModel. Server strategies: `fedrl` (paper Alg. 1: everyone every
+// episode) and `coma` (ComA-FedRL, Alg. 2-3: pre-train with cross-evaluation, then per-agent
+// communication intervals). Round semantics:
+//  - sync: the server waits for every update a round expects (the network changes only time);
+//  - deadline: a round closes when all expected updates arrived or `deadline` after its first
+//    one; a late update is answered at once with the smoothing average of the late agent's
+//    parameters and that round's participants (m = participants + 1) and influences no one else;
+//  - async: each update is answered at once with alpha * own + beta * sum of the latest
+//    parameters the server holds from the others (m = agents it holds parameters of).
+// Cross-evaluation rounds (ComA) are barriers in every mode: the server waits for all n.
+// A missing update is never aggregated as zeros: only received parameters enter an average.
 #pragma once
 
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "agents/aggregation.hpp"
 #include "agents/attack.hpp"
+#include "agents/coma.hpp"
 #include "agents/environment.hpp"
 #include "agents/learner.hpp"
 #include "agents/policy.hpp"
 #include "engine/rng.hpp"
+#include "engine/simulation.hpp"
 #include "engine/time.hpp"
 
 namespace fedrl {
 
-class Simulation;
 class NetworkModel;
 struct Message;
 
 struct FederationConfig {
   std::uint64_t seed = 1;
   int episodes = 1000;
-  int max_steps = 100;  // per episode
+  int max_steps = 100;             // per episode
+  std::string strategy = "fedrl";  // "fedrl" | "coma"
+  std::string rounds = "sync";     // "sync" | "deadline" | "async"
   std::string alpha_schedule = "linear";
   double alpha_t = 100;  // rounds until alpha reaches 1/m
   Time aggregation_time = 0;
+  Time deadline = 0;       // deadline rounds: time from a round's first update to its close
+  Time reply_timeout = 0;  // an agent waiting longer for a reply goes on alone (0: forever)
   std::uint64_t header_bytes = 64;
   std::uint64_t bytes_per_value = 4;
   LearnerConfig learner;
+  ComaConfig coma;
 };
 
 struct AgentSetup {
@@ -41,8 +56,10 @@ struct AgentSetup {
   std::unique_ptr<Policy> policy;  // holds the initial parameters
   std::unique_ptr<Attack> attack;  // null: honest
   int attack_start = 1;            // first episode at which the adversary attacks
-  Time step_time = 0;              // per environment step
-  Time update_time = 0;            // per local training update
+  bool fake_eval = true;           // attacking, it reports fake_eval_reward when evaluating
+  double fake_eval_reward = -1.0;
+  Time step_time = 0;    // per environment step
+  Time update_time = 0;  // per local training update
 };
 
 struct EpisodeRecord {
@@ -53,6 +70,7 @@ struct EpisodeRecord {
   bool win;
   double progress;
   Time sim_time;  // when the episode (and its update) ended
+  int interval;   // the agent's communication interval at that episode
 };
 
 struct RoundRecord {
@@ -60,7 +78,15 @@ struct RoundRecord {
   int m;
   double alpha;
   Time opened;  // first update received
-  Time closed;  // replies sent
+  Time closed;  // aggregation done, replies sent
+  bool cross_eval;
+};
+
+struct FederationCounters {
+  std::uint64_t late_updates = 0;    // deadline: updates that missed their round
+  std::uint64_t reply_timeouts = 0;  // agents that stopped waiting for a reply
+  std::uint64_t lost_messages = 0;   // messages the network gave up on
+  std::uint64_t cross_evals = 0;     // cross-evaluation rounds
 };
 
 class Federation {
@@ -73,41 +99,68 @@ class Federation {
 
   // Schedules every agent's first episode at the current time; then run the Simulation.
   void start();
-  // True when every agent has finished all its episodes and holds its final parameters.
+  // True when every agent has finished all its episodes.
   bool finished() const;
 
   int num_agents() const { return static_cast<int>(agents_.size()); }
   bool is_adversary(int i) const;
+  int attack_start(int i) const;
   const Policy& policy(int i) const;
   Environment& environment(int i);
   const std::vector<EpisodeRecord>& episodes() const { return records_; }
   const std::vector<RoundRecord>& rounds() const { return round_log_; }
   const FederationConfig& config() const { return cfg_; }
-  // Parameters agent i holds now (honest: its last theta^+).
+  const FederationCounters& counters() const { return counters_; }
+  // Parameters agent i holds now (honest: its last theta^+, or its own after local episodes).
   const Params& params(int i) const { return policy(i).params(); }
+  // The server's current communication intervals and cross-evaluated rewards.
+  const std::vector<int>& comm_intervals() const { return comm_; }
+  const std::vector<std::vector<double>>& eval_rewards() const { return rewards_; }
+  // Called after every finished episode (for progress reports); may be empty.
+  void set_episode_hook(std::function<void(std::size_t)> f) { episode_hook_ = std::move(f); }
 
  private:
   struct Agent;
   struct Round;
+  struct Payload;
+
   void begin_episode(int i);
   void end_episode(int i);
-  void on_server_receive(const Message& m);
-  void on_agent_receive(int i, const Message& m);
-  void close_round(long k);
-  void send(int src, int dst, int kind, long round, std::shared_ptr<const void> payload,
-            std::uint64_t values);
-  bool attacking(const Agent& a) const;
+  void next_or_finish(int i);
+  bool communicates(const Agent& a, int k) const;
+  bool cross_eval_round(long k, bool all_expected) const;
+  bool pretrain(long k) const;
   std::vector<int> expected(long k) const;
+  bool attacking(const Agent& a) const;
+
+  void send(int src, int dst, int kind, long round, std::shared_ptr<const Payload> payload);
+  void on_message(const Message& m);
+  void on_update(const Message& m);
+  void on_eval_request(int i, const Message& m);
+  void on_eval_result(const Message& m);
+  void on_reply(int i, const Message& m);
+  void close_round(long k);
+  void finish_round(long k);
+  void answer_async(int i, long k, std::shared_ptr<const Payload> p);
+  void answer_late(int i, Round& r, std::shared_ptr<const Payload> p);
+  void reply(int i, long k, std::optional<Params> theta, const SmoothingWeights& w);
 
   Simulation& sim_;
   NetworkModel& net_;
   FederationConfig cfg_;
   std::vector<std::unique_ptr<Agent>> agents_;
-  std::map<long, Round> open_rounds_;
+  std::map<long, Round> rounds_;
+  std::vector<std::shared_ptr<const Payload>> latest_;  // the server's latest theta^- per agent
+  std::vector<int> comm_;                               // the server's intervals
+  std::vector<std::vector<double>> rewards_;            // r[j]: cross-evaluated rewards
   std::vector<EpisodeRecord> records_;
   std::vector<RoundRecord> round_log_;
+  FederationCounters counters_;
   Params initial_;
-  std::uint32_t k_begin_, k_end_, k_send_, k_recv_, k_round_;
+  Rng rng_server_;
+  int last_pretrain_eval_ = 0;  // the last pre-train cross-evaluation episode
+  std::function<void(std::size_t)> episode_hook_;
+  std::uint32_t k_begin_, k_end_, k_send_, k_recv_, k_round_, k_eval_, k_lost_, k_timeout_;
 };
 
 }  // namespace fedrl

@@ -34,6 +34,31 @@ void optional_value(JsonWriter& w, const std::optional<double>& v) {
 }
 }  // namespace
 
+namespace {
+// The first adversary's detection latency (episodes or seconds); "" if none or never flagged.
+std::string detection_first(const RunResult& r, bool episodes) {
+  if (r.detection_adversaries.empty()) return "";
+  const auto& d = r.detection_adversaries.front();
+  if (episodes) return d.latency_episodes ? std::to_string(*d.latency_episodes) : "";
+  return d.latency_seconds ? json_number(*d.latency_seconds) : "";
+}
+// 1 if every adversary ends flagged, 0 if not; "" without ComA or adversaries.
+std::string detection_all(const RunResult& r) {
+  if (!r.coma || r.detection_adversaries.empty()) return "";
+  for (const auto& d : r.detection_adversaries)
+    if (!d.flagged_from_episode) return "0";
+  return "1";
+}
+// Honest false positives: total flagged episodes, or the number flagged at the end.
+std::string honest_flagged(const RunResult& r, bool at_end) {
+  if (!r.coma) return "";
+  long total = 0;
+  for (const auto& h : r.detection_honest)
+    total += at_end ? (h.flagged_at_end ? 1 : 0) : h.episodes_flagged;
+  return std::to_string(total);
+}
+}  // namespace
+
 std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult& r) {
   auto opt = [](const std::optional<double>& v) { return v ? json_number(*v) : std::string(); };
   return {{"win_ratio", json_number(r.win_ratio)},
@@ -43,6 +68,13 @@ std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult&
           {"consensus_std", json_number(r.consensus_std)},
           {"consensus_norm", json_number(r.consensus_norm)},
           {"sim_time_seconds", json_number(r.sim_time_seconds)},
+          {"mean_comm_adversarial", opt(r.mean_comm_adversarial)},
+          {"mean_comm_honest", opt(r.mean_comm_honest)},
+          {"detection_latency_episodes", detection_first(r, true)},
+          {"detection_latency_seconds", detection_first(r, false)},
+          {"detection_all_flagged", detection_all(r)},
+          {"detection_honest_flagged_episodes", honest_flagged(r, false)},
+          {"detection_honest_flagged_at_end", honest_flagged(r, true)},
           {"events", std::to_string(r.events)},
           {"messages", std::to_string(r.messages)},
           {"bytes", std::to_string(r.bytes)},
@@ -112,7 +144,52 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
     w.end_object();
   }
   w.end_array();
+  w.key("strategy").value(s.strategy);
+  w.key("detection");
+  if (!r.coma) {
+    w.null();
+  } else {
+    w.begin_object();
+    w.key("adversaries").begin_array();
+    for (const auto& d : r.detection_adversaries) {
+      w.begin_object();
+      w.key("agent").value(d.agent);
+      auto opt_int = [&](const std::optional<int>& v) {
+        if (v)
+          w.value(*v);
+        else
+          w.null();
+      };
+      w.key("flagged_from_episode");
+      opt_int(d.flagged_from_episode);
+      w.key("flagged_from_seconds");
+      optional_value(w, d.flagged_from_seconds);
+      w.key("latency_episodes");
+      opt_int(d.latency_episodes);
+      w.key("latency_seconds");
+      optional_value(w, d.latency_seconds);
+      w.end_object();
+    }
+    w.end_array();
+    w.key("honest").begin_array();
+    for (const auto& h : r.detection_honest) {
+      w.begin_object();
+      w.key("agent").value(h.agent);
+      w.key("episodes_flagged").value(h.episodes_flagged);
+      w.key("flagged_at_end").value(h.flagged_at_end);
+      w.end_object();
+    }
+    w.end_array();
+    w.key("mean_comm_interval_adversarial");
+    optional_value(w, r.mean_comm_adversarial);
+    w.key("mean_comm_interval_honest");
+    optional_value(w, r.mean_comm_honest);
+    w.key("cross_evaluations").value(r.cross_evals);
+    w.end_object();
+  }
   w.key("rounds").value(static_cast<std::uint64_t>(r.rounds.size()));
+  w.key("late_updates").value(r.late_updates);
+  w.key("reply_timeouts").value(r.reply_timeouts);
   w.key("sim_time_seconds").value(r.sim_time_seconds);
   w.key("wall_seconds").value(r.wall_seconds);
   w.key("events").value(r.events);
@@ -127,13 +204,30 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
 }
 
 std::string episodes_csv(const Scenario&, const RunResult& r) {
-  std::string out = "episode,agent,return,steps,win,progress,sim_time\n";
-  char buf[160];
+  std::string out = "episode,agent,return,steps,win,progress,sim_time,interval\n";
+  char buf[200];
   for (const auto& e : r.episodes) {
-    std::snprintf(buf, sizeof buf, "%d,%d,%s,%d,%d,%s,%s\n", e.episode, e.agent,
+    std::snprintf(buf, sizeof buf, "%d,%d,%s,%d,%d,%s,%s,%d\n", e.episode, e.agent,
                   json_number(e.total_reward).c_str(), e.steps, e.win ? 1 : 0,
-                  json_number(e.progress).c_str(), json_number(to_seconds(e.sim_time)).c_str());
+                  json_number(e.progress).c_str(), json_number(to_seconds(e.sim_time)).c_str(),
+                  e.interval);
     out += buf;
+  }
+  return out;
+}
+
+std::string intervals_csv(const Scenario& s, const RunResult& r) {
+  // Wide: one row per episode, one column per agent.
+  std::vector<std::vector<int>> iv(static_cast<std::size_t>(s.episodes),
+                                   std::vector<int>(s.n_agents, 0));
+  for (const auto& e : r.episodes) iv[e.episode - 1][e.agent] = e.interval;
+  std::string out = "episode";
+  for (int i = 0; i < s.n_agents; ++i) out += ",agent" + std::to_string(i);
+  out += "\n";
+  for (int k = 0; k < s.episodes; ++k) {
+    out += std::to_string(k + 1);
+    for (int i = 0; i < s.n_agents; ++i) out += "," + std::to_string(iv[k][i]);
+    out += "\n";
   }
   return out;
 }
@@ -158,6 +252,7 @@ void write_outputs(const std::string& dir, const Scenario& s, const RunResult& r
   if (ec) throw std::runtime_error(dir + ": cannot create the output directory: " + ec.message());
   // episodes.csv first: summary.json's presence marks a complete run.
   write_file_atomic(dir + "/episodes.csv", episodes_csv(s, r));
+  if (r.coma) write_file_atomic(dir + "/intervals.csv", intervals_csv(s, r));
   write_file_atomic(dir + "/summary.json", summary_json(s, r));
 }
 

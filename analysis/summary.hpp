@@ -20,6 +20,8 @@ std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult&
 std::string config_json(const ParamSet& p);
 std::string summary_json(const Scenario& s, const RunResult& r);
 std::string episodes_csv(const Scenario& s, const RunResult& r);
+// ComA-FedRL: every agent's communication interval per episode (one column per agent).
+std::string intervals_csv(const Scenario& s, const RunResult& r);
 // Writes `content` to `path` atomically (temporary file + rename). Throws std::runtime_error.
 void write_file_atomic(const std::string& path, const std::string& content);
 void write_outputs(const std::string& dir, const Scenario& s, const RunResult& r);

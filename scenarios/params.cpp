@@ -3,6 +3,7 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -75,10 +76,17 @@ std::vector<ParamSpec> build_specs() {
   v.push_back(spec("federation.n_agents", T::kInt, std::int64_t{12}, "agents",
                    "number of agents, each in its own environment", 2.0, 100000.0));
   v.push_back(spec("federation.strategy", T::kString, std::string("fedrl"), "",
-                   "server strategy: fedrl (paper Alg. 1)", std::nullopt, std::nullopt, {"fedrl"}));
+                   "server strategy: fedrl (paper Alg. 1) or coma (ComA-FedRL, Alg. 2-3)",
+                   std::nullopt, std::nullopt, {"fedrl", "coma"}));
   v.push_back(spec("federation.rounds", T::kString, std::string("sync"), "",
-                   "round semantics: sync (the server waits for every expected update)",
-                   std::nullopt, std::nullopt, {"sync"}));
+                   "sync: wait for every expected update; deadline: close a round at "
+                   "federation.deadline; async: answer each update at once",
+                   std::nullopt, std::nullopt, {"sync", "deadline", "async"}));
+  v.push_back(spec("federation.deadline", T::kDouble, 1.0, "s",
+                   "deadline rounds: time from a round's first update to its close", 0.0,
+                   std::nullopt, {}, true));
+  v.push_back(spec("federation.reply_timeout", T::kDouble, 0.0, "s",
+                   "an agent waiting longer for the server goes on alone (0: wait forever)", 0.0));
   v.push_back(spec("federation.alpha_schedule", T::kString, std::string("linear"), "",
                    "linear: alpha decays from 1 to 1/m at round alpha_t; constant: 1/m",
                    std::nullopt, std::nullopt, {"linear", "constant"}));
@@ -89,6 +97,23 @@ std::vector<ParamSpec> build_specs() {
                    "server time to aggregate one round", 0.0));
   v.push_back(spec("federation.init_value", T::kDouble, 0.0, "",
                    "every agent's initial parameter value (identical for all agents)"));
+  // ComA-FedRL
+  v.push_back(spec("coma.base_comm", T::kInt, std::int64_t{8}, "episodes",
+                   "pre-train: cross-evaluate every base_comm episodes", 1.0));
+  v.push_back(spec("coma.wait_train", T::kInt, std::int64_t{600}, "episodes",
+                   "pre-train length (no aggregation)", 0.0));
+  v.push_back(spec("coma.low_comm", T::kInt, std::int64_t{1}, "episodes",
+                   "interval of an agent whose policy evaluates at or above r_th", 1.0));
+  v.push_back(spec("coma.high_comm", T::kInt, std::int64_t{8}, "episodes",
+                   "interval given to a newly flagged agent (then doubled while flagged)", 1.0));
+  v.push_back(spec("coma.r_th", T::kDouble, -0.5, "reward",
+                   "threshold on an agent's mean cross-evaluated cumulative reward"));
+  v.push_back(spec("coma.eval_episodes", T::kInt, std::int64_t{1}, "episodes",
+                   "episodes per cross-evaluation", 1.0));
+  v.push_back(spec("coma.eval_greedy", T::kBool, false, "",
+                   "cross-evaluate with the most probable action (default: sampled)"));
+  v.push_back(spec("coma.stale", T::kBool, false, "",
+                   "also mix in the last parameters of agents that did not communicate"));
   // environment
   v.push_back(spec("env.kind", T::kString, std::string("gridworld"), "", "environment family",
                    std::nullopt, std::nullopt, {"gridworld"}));
@@ -125,17 +150,21 @@ std::vector<ParamSpec> build_specs() {
                    "episode from which each adversary attacks (before it: honest training)", 1.0));
   v.push_back(spec("adversary.norm_match", T::kBool, true, "",
                    "rescale the attack direction to the recovered norm of the honest mean"));
+  v.push_back(spec("adversary.fake_eval", T::kBool, true, "",
+                   "an attacking adversary reports fake_eval_reward when it cross-evaluates"));
+  v.push_back(spec("adversary.fake_eval_reward", T::kDouble, -1.0, "reward",
+                   "the reward it reports (the paper's secondary attack)"));
   v.push_back(spec("adversary.sigma", T::kDouble, 1.0, "",
                    "Random attack: standard deviation of the draw", 0.0, std::nullopt, {}, true));
   declare_network_params(v);
   return v;
 }
 
+// Shortest text that reads back to the same double, always with a '.', 'e', "inf" or "nan".
 std::string num(double d) {
-  std::ostringstream os;
-  os.precision(17);
-  os << d;
-  std::string s = os.str();
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof buf, d);
+  std::string s(buf, res.ptr);
   if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
   return s;
 }

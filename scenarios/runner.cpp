@@ -12,6 +12,55 @@
 
 namespace fedrl {
 
+namespace {
+// Detection latency and false positives from the per-episode intervals (ComA-FedRL).
+void compute_detection(const Scenario& s, const Federation& fed, RunResult& r) {
+  r.coma = true;
+  const int n = s.n_agents;
+  std::vector<std::vector<const EpisodeRecord*>> by_agent(n);
+  for (const auto& e : r.episodes) by_agent[e.agent].push_back(&e);
+  double adv_sum = 0, hon_sum = 0;
+  long adv_n = 0, hon_n = 0;
+  for (int i = 0; i < n; ++i) {
+    const auto& eps = by_agent[i];  // in episode order
+    auto flagged = [&](const EpisodeRecord* e) {
+      return e->episode > s.coma.wait_train && e->interval != s.coma.low_comm;
+    };
+    for (const EpisodeRecord* e : eps) {
+      if (e->episode <= s.coma.wait_train) continue;
+      (fed.is_adversary(i) ? adv_sum : hon_sum) += e->interval;
+      ++(fed.is_adversary(i) ? adv_n : hon_n);
+    }
+    if (fed.is_adversary(i)) {
+      AdversaryDetection d;
+      d.agent = i;
+      std::size_t from = eps.size();
+      while (from > 0 && flagged(eps[from - 1])) --from;
+      if (from < eps.size()) {
+        const int start = fed.attack_start(i);
+        d.flagged_from_episode = eps[from]->episode;
+        // The interval of episode k was set by the reply that ended episode k - 1.
+        const Time flagged_at = from > 0 ? eps[from - 1]->sim_time : 0;
+        const Time attack_at =
+            start > 1 && start - 2 < static_cast<int>(eps.size()) ? eps[start - 2]->sim_time : 0;
+        d.flagged_from_seconds = to_seconds(flagged_at);
+        d.latency_episodes = std::max(0, eps[from]->episode - start);
+        d.latency_seconds = std::max(0.0, to_seconds(flagged_at - attack_at));
+      }
+      r.detection_adversaries.push_back(d);
+    } else {
+      HonestDetection h;
+      h.agent = i;
+      for (const EpisodeRecord* e : eps) h.episodes_flagged += flagged(e) ? 1 : 0;
+      h.flagged_at_end = !eps.empty() && flagged(eps.back());
+      r.detection_honest.push_back(h);
+    }
+  }
+  if (adv_n > 0) r.mean_comm_adversarial = adv_sum / adv_n;
+  if (hon_n > 0) r.mean_comm_honest = hon_sum / hon_n;
+}
+}  // namespace
+
 PreparedRun::PreparedRun() = default;
 PreparedRun::~PreparedRun() = default;
 
@@ -26,6 +75,11 @@ std::unique_ptr<PreparedRun> prepare_run(const Scenario& s) {
   fc.alpha_schedule = s.alpha_schedule;
   fc.alpha_t = s.alpha_t;
   fc.aggregation_time = from_seconds(s.aggregation_time);
+  fc.strategy = s.strategy;
+  fc.rounds = s.rounds;
+  fc.deadline = from_seconds(s.deadline);
+  fc.reply_timeout = from_seconds(s.reply_timeout);
+  fc.coma = s.coma;
   fc.header_bytes = static_cast<std::uint64_t>(s.network.header_bytes);
   fc.bytes_per_value = static_cast<std::uint64_t>(s.network.bytes_per_value);
   fc.learner = s.learner;
@@ -41,6 +95,8 @@ std::unique_ptr<PreparedRun> prepare_run(const Scenario& s) {
       a.attack = make_attack(adv.attack);
       FEDRL_CHECK(a.attack != nullptr);
       a.attack_start = adv.start_episode;
+      a.fake_eval = adv.fake_eval;
+      a.fake_eval_reward = adv.fake_eval_reward;
     }
     a.step_time = from_seconds(s.step_time[i]);
     a.update_time = from_seconds(s.update_time[i]);
@@ -81,6 +137,11 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
   r.lost = ns.lost;
   r.episodes = fed.episodes();
   r.rounds = fed.rounds();
+  r.cross_evals = fed.counters().cross_evals;
+  r.late_updates = fed.counters().late_updates;
+  r.reply_timeouts = fed.counters().reply_timeouts;
+  r.lost += fed.counters().lost_messages - std::min(fed.counters().lost_messages, ns.lost);
+  if (s.strategy == "coma") compute_detection(s, fed, r);
 
   // Evaluation of each agent's final parameters in its own environment.
   std::vector<const Params*> honest;

@@ -23,6 +23,21 @@ struct AgentSummary {
   std::uint64_t bytes_sent = 0, messages_sent = 0, bytes_received = 0;
 };
 
+// ComA-FedRL detection (null / empty for FedRL). An agent is flagged at an episode after the
+// pre-train phase while its interval is not low_comm.
+struct AdversaryDetection {
+  int agent = 0;
+  std::optional<int> flagged_from_episode;  // from it on, flagged to the end
+  std::optional<double> flagged_from_seconds;
+  std::optional<int> latency_episodes;    // flagged_from_episode - attack start episode
+  std::optional<double> latency_seconds;  // the same in simulated time
+};
+struct HonestDetection {
+  int agent = 0;
+  int episodes_flagged = 0;
+  bool flagged_at_end = false;
+};
+
 struct RunResult {
   double win_ratio = 0;        // mean over honest agents
   double train_win_ratio = 0;  // mean over honest agents
@@ -31,6 +46,12 @@ struct RunResult {
   double consensus_std = 0;   // std of the elements of the honest agents' mean final theta
   double consensus_norm = 0;  // its Euclidean norm
   std::vector<AgentSummary> agents;
+  bool coma = false;
+  std::vector<AdversaryDetection> detection_adversaries;
+  std::vector<HonestDetection> detection_honest;
+  std::optional<double> mean_comm_adversarial;  // mean interval after pre-train
+  std::optional<double> mean_comm_honest;
+  std::uint64_t cross_evals = 0, late_updates = 0, reply_timeouts = 0;
   std::vector<EpisodeRecord> episodes;
   std::vector<RoundRecord> rounds;
   double sim_time_seconds = 0;

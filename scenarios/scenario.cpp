@@ -66,6 +66,16 @@ Scenario build_scenario(const ParamSet& p) {
   s.alpha_schedule = p.get_string("federation.alpha_schedule");
   s.alpha_t = p.get_double("federation.alpha_t");
   s.aggregation_time = p.get_double("federation.aggregation_time");
+  s.deadline = p.get_double("federation.deadline");
+  s.reply_timeout = p.get_double("federation.reply_timeout");
+  s.coma.base_comm = static_cast<int>(p.get_int("coma.base_comm"));
+  s.coma.wait_train = static_cast<int>(p.get_int("coma.wait_train"));
+  s.coma.low_comm = static_cast<int>(p.get_int("coma.low_comm"));
+  s.coma.high_comm = static_cast<int>(p.get_int("coma.high_comm"));
+  s.coma.r_th = p.get_double("coma.r_th");
+  s.coma.eval_episodes = static_cast<int>(p.get_int("coma.eval_episodes"));
+  s.coma.eval_greedy = p.get_bool("coma.eval_greedy");
+  s.coma.stale = p.get_bool("coma.stale");
   s.init_value = p.get_double("federation.init_value");
   s.env_kind = p.get_string("env.kind");
   s.max_steps = static_cast<int>(p.get_int("env.max_steps"));
@@ -121,6 +131,8 @@ Scenario build_scenario(const ParamSet& p) {
       a.attack.norm_match = p.get_bool("adversary.norm_match");
       a.attack.sigma = p.get_double("adversary.sigma");
       a.start_episode = static_cast<int>(starts[j]);
+      a.fake_eval = p.get_bool("adversary.fake_eval");
+      a.fake_eval_reward = p.get_double("adversary.fake_eval_reward");
       s.adversaries.push_back(a);
     }
     if (static_cast<int>(na) >= s.n_agents)

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "agents/attack.hpp"
+#include "agents/coma.hpp"
 #include "agents/learner.hpp"
 #include "network/network_spec.hpp"
 #include "scenarios/gridworld/gridworld.hpp"
@@ -19,6 +20,8 @@ struct AdversarySpec {
   int agent = 0;
   AttackConfig attack;
   int start_episode = 1;
+  bool fake_eval = true;
+  double fake_eval_reward = -1.0;
 };
 
 struct Scenario {
@@ -33,6 +36,9 @@ struct Scenario {
   std::string strategy, rounds, alpha_schedule;
   double alpha_t = 100;
   double aggregation_time = 0;  // s
+  double deadline = 1.0;        // s
+  double reply_timeout = 0.0;   // s
+  ComaConfig coma;
   double init_value = 0;
   std::string env_kind;
   std::vector<Maze> mazes;  // per agent (gridworld)

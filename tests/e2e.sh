@@ -37,7 +37,7 @@ if [[ $rc -eq 0 && -s $work/good/summary.json && -s $work/good/episodes.csv ]]; 
 grep -q '"fingerprint": "[0-9a-f]\{32\}"' "$work/good/summary.json" && ok || bad "summary has no fingerprint"
 grep -q '"win_ratio"' "$work/good/summary.json" && ok || bad "summary has no win_ratio"
 grep -q '"n_agents": 4' "$work/good/summary.json" && ok || bad "summary lacks the resolved config"
-[[ $(head -1 "$work/good/episodes.csv") == "episode,agent,return,steps,win,progress,sim_time" ]] && ok || bad "episodes.csv header"
+[[ $(head -1 "$work/good/episodes.csv") == "episode,agent,return,steps,win,progress,sim_time,interval" ]] && ok || bad "episodes.csv header"
 rows=$(($(wc -l <"$work/good/episodes.csv") - 1))
 [[ $rows -eq 600 ]] && ok || bad "episodes.csv has $rows rows, expected 4 agents x 150 episodes"
 grep -q "win ratio" "$work/stdout" && ok || bad "no summary table on stdout"

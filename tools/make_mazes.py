@@ -1,22 +1,25 @@
 #!/usr/bin/env python3
 """Generates the twelve shipped GridWorld mazes (scenarios/gridworld/mazes/*.txt).
 
-Design: each maze has a monotone (right/down) corridor from the source to the goal. Wherever the
-corridor turns down, the cell to its right is hell, so one reactive SONAR policy ("step onto an
-adjacent goal; else right if free; else down if free; else left; else up") solves every maze:
-the tasks are compatible and a unified policy exists. The remaining cells are hell with a
-maze-specific density, so the SONAR states that occur differ between mazes. Goals are spread
-over the grid. Deterministic (fixed seed); rerun only to redesign the set.
+Design: each maze has a monotone (right/down) corridor from the source to the goal, walled by
+hell. Wherever the corridor turns down, the cell to its right is hell, so one reactive SONAR
+policy ("step onto an adjacent goal; else right if free; else down if free; else left; else up")
+solves every maze: the tasks are compatible and a unified policy exists, and the corridor states
+(straight runs, turns) recur in every maze, so a policy learned in one maze transfers in part to
+the others (what ComA-FedRL's cross-evaluation relies on). Off the corridor, cells are free with
+a maze-specific probability (pockets and open patches), so the SONAR states that occur also
+differ between mazes. Goals are spread over the grid. Deterministic (fixed seed); rerun only to
+redesign the set.
 """
 import random
 import sys
 
 N = 10
-SPECS = [  # (source, goal, hell density); twelve different goals
-    ((0, 0), (9, 9), 0.30), ((0, 2), (7, 9), 0.35), ((1, 0), (9, 6), 0.30),
-    ((0, 0), (5, 8), 0.40), ((2, 1), (8, 8), 0.25), ((0, 4), (9, 8), 0.35),
-    ((0, 0), (8, 3), 0.30), ((3, 0), (9, 4), 0.35), ((0, 1), (4, 9), 0.30),
-    ((1, 1), (9, 5), 0.40), ((0, 5), (6, 9), 0.30), ((4, 2), (7, 7), 0.35),
+SPECS = [  # (source, goal, probability that an off-corridor cell is free); twelve goals
+    ((0, 0), (9, 9), 0.25), ((0, 2), (7, 9), 0.20), ((1, 0), (9, 6), 0.30),
+    ((0, 0), (5, 8), 0.15), ((2, 1), (8, 8), 0.35), ((0, 4), (9, 8), 0.20),
+    ((0, 0), (8, 3), 0.25), ((3, 0), (9, 4), 0.20), ((0, 1), (4, 9), 0.30),
+    ((1, 1), (9, 5), 0.15), ((0, 5), (6, 9), 0.25), ((4, 2), (7, 7), 0.20),
 ]
 
 
@@ -48,7 +51,7 @@ def follows(grid, src, goal):
     return False
 
 
-def make(rng, src, goal, density):
+def make(rng, src, goal, free):
     for _ in range(10000):
         moves = ['R'] * (goal[1] - src[1]) + ['D'] * (goal[0] - src[0])
         rng.shuffle(moves)
@@ -56,7 +59,7 @@ def make(rng, src, goal, density):
         for m in moves:
             r, c = path[-1]
             path.append((r, c + 1) if m == 'R' else (r + 1, c))
-        grid = [['X' if rng.random() < density else '.' for _ in range(N)] for _ in range(N)]
+        grid = [['.' if rng.random() < free else 'X' for _ in range(N)] for _ in range(N)]
         for (r, c) in path:
             grid[r][c] = '.'
         for i, m in enumerate(moves):
@@ -72,8 +75,8 @@ def make(rng, src, goal, density):
 
 def main():
     rng = random.Random(20261212)
-    for i, (src, goal, density) in enumerate(SPECS):
-        grid = make(rng, src, goal, density)
+    for i, (src, goal, free) in enumerate(SPECS):
+        grid = make(rng, src, goal, free)
         with open('scenarios/gridworld/mazes/maze%02d.txt' % i, 'w') as f:
             f.write('# fedrl GridWorld maze %02d: S source, G goal, X hell, . free\n' % i)
             for row in grid:

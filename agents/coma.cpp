@@ -1,0 +1,38 @@
+#include "agents/coma.hpp"
+
+#include <numeric>
+
+#include "engine/check.hpp"
+#include "engine/rng.hpp"
+
+namespace fedrl {
+
+void update_comm_intervals(const std::vector<std::vector<double>>& rewards, const ComaConfig& cfg,
+                           std::vector<int>& comm) {
+  FEDRL_CHECK_EQ(rewards.size(), comm.size());
+  for (std::size_t j = 0; j < comm.size(); ++j) {
+    if (rewards[j].empty()) continue;
+    const double avg =
+        std::accumulate(rewards[j].begin(), rewards[j].end(), 0.0) / rewards[j].size();
+    if (avg >= cfg.r_th)
+      comm[j] = cfg.low_comm;
+    else if (comm[j] != cfg.low_comm)
+      comm[j] = 2 * comm[j];
+    else
+      comm[j] = cfg.high_comm;
+  }
+}
+
+std::vector<int> random_derangement(int n, Rng& rng) {
+  FEDRL_CHECK(n >= 2);
+  std::vector<int> p(n);
+  for (;;) {  // rejection: a uniform permutation is a derangement with probability ~1/e
+    std::iota(p.begin(), p.end(), 0);
+    for (int i = n - 1; i > 0; --i) std::swap(p[i], p[rng.uniform_int(i + 1)]);
+    bool ok = true;
+    for (int i = 0; i < n && ok; ++i) ok = p[i] != i;
+    if (ok) return p;
+  }
+}
+
+}  // namespace fedrl
