@@ -1,0 +1,164 @@
+#include "agents/coma.hpp"
+
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <set>
+
+#include "engine/rng.hpp"
+#include "scenarios/runner.hpp"
+#include "test_util.hpp"
+
+using namespace fedrl;
+
+TEST_CASE("UpdateCommInt follows Alg. 3, doubling included") {
+  ComaConfig c;
+  c.low_comm = 1;
+  c.high_comm = 8;
+  c.r_th = 0.0;
+  struct Row {
+    std::vector<double> rewards;
+    int before;
+    int after;
+  };
+  const std::vector<Row> table = {
+      {{0.5, 0.1}, 8, 1},    // above the threshold: low
+      {{0.0}, 16, 1},        // at the threshold counts as above
+      {{-0.5, 0.1}, 1, 8},   // below, was low: high
+      {{-0.5}, 8, 16},       // below, was not low: doubled
+      {{-0.5}, 16, 32},      // doubled again
+      {{-0.2, -0.2}, 3, 6},  // any non-low interval doubles
+      {{}, 5, 5},            // no evaluation yet: unchanged
+      {{1.0, -3.0}, 1, 8},   // the mean decides (-1.0 < 0)
+  };
+  std::vector<std::vector<double>> rewards;
+  std::vector<int> comm;
+  for (const auto& r : table) {
+    rewards.push_back(r.rewards);
+    comm.push_back(r.before);
+  }
+  update_comm_intervals(rewards, c, comm);
+  for (std::size_t i = 0; i < table.size(); ++i) {
+    INFO("row " << i);
+    CHECK(comm[i] == table[i].after);
+  }
+}
+
+TEST_CASE("random derangement: a permutation without fixed points, reproducible by seed") {
+  for (int n : {2, 3, 5, 12, 40}) {
+    Rng r(static_cast<std::uint64_t>(n));
+    for (int t = 0; t < 200; ++t) {
+      const auto p = random_derangement(n, r);
+      REQUIRE(static_cast<int>(p.size()) == n);
+      std::set<int> seen(p.begin(), p.end());
+      CHECK(static_cast<int>(seen.size()) == n);
+      CHECK(*seen.begin() == 0);
+      CHECK(*seen.rbegin() == n - 1);
+      for (int i = 0; i < n; ++i) CHECK(p[i] != i);
+    }
+  }
+  Rng a(7), b(7), c(8);
+  const auto pa = random_derangement(12, a);
+  CHECK(pa == random_derangement(12, b));
+  CHECK(pa != random_derangement(12, c));
+  // Every derangement of 3 elements (there are two) occurs.
+  Rng r(1);
+  std::set<std::vector<int>> kinds;
+  for (int t = 0; t < 100; ++t) kinds.insert(random_derangement(3, r));
+  CHECK(kinds.size() == 2);
+}
+
+namespace {
+// A small ComA federation whose flags are decided by construction: r_th is far above any real
+// cumulative reward, and the adversary's fake report is far above r_th, so exactly the agents
+// the adversary has evaluated (through the seeded derangement) end up with low intervals.
+const char* kComa =
+    "[run]\nepisodes = 40\neval_episodes = 5\n"
+    "[federation]\nn_agents = 4\nstrategy = \"coma\"\nalpha_schedule = \"constant\"\n"
+    "[coma]\nbase_comm = 4\nwait_train = 8\nr_th = 1000.0\n"
+    "[env]\nmazes = [\"maze00\", \"maze01\", \"maze02\", \"maze03\"]\n"
+    "[learner]\nlr = 0.2\nnormalize_returns = true\n"
+    "[adversary]\nagents = [0]\nfake_eval_reward = 1.0e6\n";
+
+int interval_at(const RunResult& r, int agent, int episode) {
+  for (const auto& e : r.episodes)
+    if (e.agent == agent && e.episode == episode) return e.interval;
+  return -1;
+}
+}  // namespace
+
+TEST_CASE("ComA: pre-train has no aggregation; later rounds aggregate only the communicating") {
+  const Scenario s = test::scenario_from(kComa);
+  auto run = prepare_run(s);
+  run->sim->run();
+  REQUIRE(run->fed->finished());
+  const auto& rounds = run->fed->rounds();
+  // Pre-train: cross-evaluations at episodes 4 and 8, m = 0 (no aggregation).
+  REQUIRE(rounds.size() >= 2);
+  CHECK(rounds[0].round == 4);
+  CHECK(rounds[0].m == 0);
+  CHECK(rounds[0].cross_eval);
+  CHECK(rounds[1].round == 8);
+  CHECK(rounds[1].m == 0);
+  // During pre-train every agent's interval is base_comm.
+  for (const auto& e : run->fed->episodes())
+    if (e.episode <= 8) CHECK(e.interval == 4);
+  // After pre-train, a round's m is the number of agents with k % comm[i] == 0, alpha = 1/m,
+  // and only full rounds cross-evaluate.
+  bool heterogeneous = false;
+  for (const auto& r : rounds) {
+    if (r.round <= 8) continue;
+    int expect = 0;
+    for (const auto& e : run->fed->episodes())
+      if (e.episode == r.round && r.round % e.interval == 0) ++expect;
+    CHECK(r.m == expect);
+    CHECK(r.alpha == doctest::Approx(1.0 / r.m));
+    CHECK(r.cross_eval == (r.m == 4));
+    heterogeneous = heterogeneous || r.m < 4;
+  }
+  CHECK(heterogeneous);
+  // The adversary itself is evaluated only by honest agents: flagged after pre-train.
+  CHECK(run->fed->comm_intervals()[0] > s.coma.low_comm);
+  // Every agent received one cross-evaluation per evaluation round.
+  for (const auto& r : run->fed->eval_rewards())
+    CHECK(r.size() == run->fed->counters().cross_evals);
+}
+
+TEST_CASE("ComA: detection metrics, the stale option and determinism") {
+  const Scenario s = test::scenario_from(kComa);
+  const RunResult a = run_scenario(s);
+  const RunResult b = run_scenario(s);
+  CHECK(a.fingerprint == b.fingerprint);
+  REQUIRE(a.detection_adversaries.size() == 1);
+  const auto& d = a.detection_adversaries[0];
+  REQUIRE(d.flagged_from_episode.has_value());
+  CHECK(*d.flagged_from_episode == 9);  // flagged from the first episode after pre-train
+  CHECK(*d.latency_episodes == 8);      // the attack started at episode 1
+  REQUIRE(d.latency_seconds.has_value());
+  CHECK(*d.latency_seconds > 0.0);
+  CHECK(a.detection_honest.size() == 3);
+  for (const auto& h : a.detection_honest) {
+    int flagged = 0;
+    for (const auto& e : a.episodes)
+      if (e.agent == h.agent && e.episode > 8 && e.interval != 1) ++flagged;
+    CHECK(h.episodes_flagged == flagged);
+    CHECK(h.flagged_at_end == (interval_at(a, h.agent, 40) != 1));
+  }
+  REQUIRE(a.mean_comm_adversarial.has_value());
+  CHECK(*a.mean_comm_adversarial > *a.mean_comm_honest);
+  // With stale parameters every post-pre-train aggregation involves all agents.
+  const RunResult st = run_scenario(test::scenario_from(kComa, {"coma.stale=true"}));
+  for (const auto& r : st.rounds)
+    if (r.round > 8) CHECK(r.m == 4);
+  CHECK(st.params_fingerprint != a.params_fingerprint);
+}
+
+TEST_CASE("ComA: an adversary that hides reports honestly until its attack starts") {
+  // Attack from episode 30: no fake reports during pre-train, so nobody's mean reaches r_th
+  // and every agent is flagged (interval doubled from base_comm) right after pre-train.
+  const RunResult r = run_scenario(test::scenario_from(kComa, {"adversary.start_episode=30"}));
+  for (int i = 0; i < 4; ++i) CHECK(interval_at(r, i, 9) == 8);
+  // Without the secondary attack, the same holds with the attack from the start.
+  const RunResult nf = run_scenario(test::scenario_from(kComa, {"adversary.fake_eval=false"}));
+  for (int i = 0; i < 4; ++i) CHECK(interval_at(nf, i, 9) == 8);
+}
