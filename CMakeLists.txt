@@ -34,6 +34,8 @@ add_library(fedrl_core STATIC
   agents/attack_opposite_goal.cpp agents/attack_adaming.cpp
   scenarios/params.cpp scenarios/params_network.cpp scenarios/scenario.cpp scenarios/environments.cpp
   scenarios/runner.cpp scenarios/bench.cpp scenarios/gridworld/gridworld.cpp
+  agents/cnn_policy.cpp scenarios/params_autonav.cpp scenarios/autonav/autonav.cpp
+  scenarios/autonav/trajectory_svg.cpp
   analysis/metrics.cpp analysis/json.cpp analysis/summary.cpp)
 target_include_directories(fedrl_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(fedrl_core PUBLIC FEDRL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -79,6 +79,12 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
   optional_value(w, r.baseline_win_ratio);
   w.key("p_sa");
   optional_value(w, r.p_sa);
+  if (s.env_kind == "autonav") {
+    w.key("mean_safe_flight");
+    optional_value(w, r.mean_safe_flight);
+    w.key("baseline_mean_safe_flight");
+    optional_value(w, r.baseline_mean_safe_flight);
+  }
   w.key("consensus_std").value(r.consensus_std);
   w.key("consensus_norm").value(r.consensus_norm);
   w.key("agents").begin_array();
@@ -90,6 +96,7 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
     w.key("win_ratio").value(a.win_ratio);
     w.key("train_win_ratio").value(a.train_win_ratio);
     w.key("eval_return").value(a.eval_return);
+    if (a.mean_safe_flight) w.key("mean_safe_flight").value(*a.mean_safe_flight);
     w.key("messages_sent").value(a.messages_sent);
     w.key("bytes_sent").value(a.bytes_sent);
     w.key("bytes_received").value(a.bytes_received);
@@ -142,6 +149,7 @@ void write_outputs(const std::string& dir, const Scenario& s, const RunResult& r
   if (ec) throw std::runtime_error(dir + ": cannot create the output directory: " + ec.message());
   // episodes.csv first: summary.json's presence marks a complete run.
   write_file_atomic(dir + "/episodes.csv", episodes_csv(s, r));
+  if (!r.trajectories_svg.empty()) write_file_atomic(dir + "/trajectories.svg", r.trajectories_svg);
   write_file_atomic(dir + "/summary.json", summary_json(s, r));
 }
 

@@ -1,6 +1,7 @@
 // Run outputs: DIR/summary.json (resolved config, metrics, counts, fingerprints) and
-// DIR/episodes.csv (one row per agent and episode). Files are written to temporary names and
-// renamed into place, so a reader never sees a half-written file.
+// DIR/episodes.csv (one row per agent and episode); autonav runs also DIR/trajectories.svg. Files
+// are written to temporary names and renamed into place, so a reader never sees a half-written
+// file.
 #pragma once
 
 #include <string>

@@ -95,6 +95,9 @@ int cmd_run(const std::vector<std::string>& args) {
   std::printf("  %-20s %.4f\n", "train win ratio", r.train_win_ratio);
   if (r.baseline_win_ratio)
     std::printf("  %-20s %.4f\n", "baseline win ratio", *r.baseline_win_ratio);
+  if (r.mean_safe_flight) std::printf("  %-20s %.2f m\n", "mean safe flight", *r.mean_safe_flight);
+  if (r.baseline_mean_safe_flight)
+    std::printf("  %-20s %.2f m\n", "baseline MSF", *r.baseline_mean_safe_flight);
   if (r.p_sa) std::printf("  %-20s %.2f%%\n", "p_sa", 100 * *r.p_sa);
   std::printf("  %-20s %.4f\n", "consensus std", r.consensus_std);
   std::printf("  %-20s %.3f s\n", "simulated time", r.sim_time_seconds);

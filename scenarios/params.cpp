@@ -87,11 +87,13 @@ std::vector<ParamSpec> build_specs() {
                    true));
   v.push_back(spec("federation.aggregation_time", T::kDouble, 0.0005, "s",
                    "server time to aggregate one round", 0.0));
-  v.push_back(spec("federation.init_value", T::kDouble, 0.0, "",
-                   "every agent's initial parameter value (identical for all agents)"));
+  v.push_back(
+      spec("federation.init_value", T::kDouble, 0.0, "",
+           "every agent's initial parameter value, tabular policies (the CNN: autonav.init_seed)"));
   // environment
-  v.push_back(spec("env.kind", T::kString, std::string("gridworld"), "", "environment family",
-                   std::nullopt, std::nullopt, {"gridworld"}));
+  v.push_back(spec("env.kind", T::kString, std::string("gridworld"), "",
+                   "environment family: gridworld (SPEC 5) or autonav (SPEC 6, keys autonav.*)",
+                   std::nullopt, std::nullopt, {"gridworld", "autonav"}));
   v.push_back(spec("env.mazes", T::kStringList, mazes, "",
                    "maze per agent (cycled): a shipped maze name or a path relative to the "
                    "scenario file"));
@@ -128,6 +130,7 @@ std::vector<ParamSpec> build_specs() {
   v.push_back(spec("adversary.sigma", T::kDouble, 1.0, "",
                    "Random attack: standard deviation of the draw", 0.0, std::nullopt, {}, true));
   declare_network_params(v);
+  declare_autonav_params(v);
   return v;
 }
 

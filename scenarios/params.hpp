@@ -42,6 +42,7 @@ ParamSpec make_spec(std::string key, ParamType t, ParamValue def, std::string un
                     bool min_exclusive = false);
 // Each area declares its own keys (one function and file per area).
 void declare_network_params(std::vector<ParamSpec>& v);  // params_network.cpp
+void declare_autonav_params(std::vector<ParamSpec>& v);  // params_autonav.cpp
 
 // The declared keys, in reference order.
 const std::vector<ParamSpec>& param_specs();

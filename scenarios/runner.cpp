@@ -1,6 +1,7 @@
 #include "scenarios/runner.hpp"
 
 #include <chrono>
+#include <cstdio>
 
 #include "agents/episode.hpp"
 #include "analysis/metrics.hpp"
@@ -8,9 +9,14 @@
 #include "engine/simulation.hpp"
 #include "network/network_model.hpp"
 #include "network/network_spec.hpp"
+#include "scenarios/autonav/autonav.hpp"
+#include "scenarios/autonav/trajectory_svg.hpp"
 #include "scenarios/environments.hpp"
 
 namespace fedrl {
+namespace {
+constexpr int kSvgPathsPerAgent = 4;  // evaluation paths drawn per agent in trajectories.svg
+}  // namespace
 
 RunResult run_once(const Scenario& s, const ProgressFn& progress) {
   const auto wall0 = std::chrono::steady_clock::now();
@@ -33,7 +39,6 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
     AgentSetup a;
     a.env = make_environment(s, i);
     a.policy = make_policy(s, *a.env);
-    a.policy->params().setConstant(s.init_value);
     for (const auto& adv : s.adversaries) {
       if (adv.agent != i) continue;
       a.attack = make_attack(adv.attack);
@@ -73,7 +78,8 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
 
   // Evaluation of each agent's final parameters in its own environment.
   std::vector<const Params*> honest;
-  std::vector<double> wr, twr;
+  std::vector<double> wr, twr, msf;
+  std::vector<TrajectoryPanel> panels;
   for (int i = 0; i < s.n_agents; ++i) {
     AgentSummary a;
     a.id = i;
@@ -85,12 +91,25 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
     env->set_objective(Objective::kNormal);
     Rng rng = Rng::stream(s.seed, static_cast<std::uint64_t>(i), "eval");
     int wins = 0;
-    double ret = 0.0;
+    double ret = 0.0, flown = 0.0;
+    const auto* nav = dynamic_cast<const AutoNav*>(env.get());
+    TrajectoryPanel panel;
     for (int e = 0; e < s.eval_episodes; ++e) {
       const EpisodeOutcome o =
           run_episode(*env, fed.policy(i), rng, s.eval_greedy, s.max_steps, nullptr);
       wins += o.win ? 1 : 0;
       ret += o.total_reward;
+      flown += o.progress;
+      if (nav != nullptr && e < kSvgPathsPerAgent) panel.paths.push_back(nav->path());
+    }
+    if (nav != nullptr) {
+      a.mean_safe_flight = s.eval_episodes > 0 ? flown / s.eval_episodes : 0.0;
+      char title[160];
+      std::snprintf(title, sizeof title, "agent %d %s, %s, MSF %.1f m", i, nav->plan().name.c_str(),
+                    a.role.c_str(), *a.mean_safe_flight);
+      panel.title = title;
+      panel.plan = &s.floorplans.at(static_cast<std::size_t>(i));
+      panels.push_back(std::move(panel));
     }
     a.win_ratio = s.eval_episodes > 0 ? static_cast<double>(wins) / s.eval_episodes : 0.0;
     a.eval_return = s.eval_episodes > 0 ? ret / s.eval_episodes : 0.0;
@@ -108,11 +127,16 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
       honest.push_back(&fed.params(i));
       wr.push_back(a.win_ratio);
       twr.push_back(a.train_win_ratio);
+      if (a.mean_safe_flight) msf.push_back(*a.mean_safe_flight);
     }
     r.agents.push_back(a);
   }
   r.win_ratio = mean(wr);
   r.train_win_ratio = mean(twr);
+  if (s.env_kind == "autonav") {
+    r.mean_safe_flight = mean(msf);
+    r.trajectories_svg = trajectories_svg(panels);
+  }
   const Params consensus = mean_params(honest);
   r.consensus_std = element_std(consensus);
   r.consensus_norm = consensus.norm();
@@ -143,6 +167,10 @@ RunResult run_scenario(const Scenario& s, const ProgressFn& progress) {
     const RunResult b = run_once(s.honest_twin(), second);
     r.baseline_win_ratio = b.win_ratio;
     r.p_sa = probability_successful_attack(r.win_ratio, b.win_ratio);
+    if (r.mean_safe_flight && b.mean_safe_flight) {
+      r.baseline_mean_safe_flight = b.mean_safe_flight;
+      r.p_sa = probability_successful_attack(*r.mean_safe_flight, *b.mean_safe_flight);
+    }
     r.wall_seconds += b.wall_seconds;
   }
   return r;

@@ -72,7 +72,8 @@ Scenario build_scenario(const ParamSet& p) {
 
   const auto& mazes = p.get_string_list("env.mazes");
   if (mazes.empty()) p.fail("env.mazes", "at least one maze", "an empty array");
-  for (std::size_t i = 0; i < n; ++i) {
+  if (s.env_kind == "autonav") build_autonav(p, s);
+  for (std::size_t i = 0; i < n && s.env_kind == "gridworld"; ++i) {
     const std::string path = resolve_maze(p, mazes[i % mazes.size()]);
     try {
       s.mazes.push_back(load_maze(path));

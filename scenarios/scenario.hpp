@@ -8,8 +8,10 @@
 #include <vector>
 
 #include "agents/attack.hpp"
+#include "agents/cnn_policy.hpp"
 #include "agents/learner.hpp"
 #include "network/network_spec.hpp"
+#include "scenarios/autonav/autonav.hpp"
 #include "scenarios/gridworld/gridworld.hpp"
 #include "scenarios/params.hpp"
 
@@ -35,7 +37,10 @@ struct Scenario {
   double aggregation_time = 0;  // s
   double init_value = 0;
   std::string env_kind;
-  std::vector<Maze> mazes;  // per agent (gridworld)
+  std::vector<Maze> mazes;            // per agent (gridworld)
+  std::vector<FloorPlan> floorplans;  // per agent (autonav)
+  AutoNavConfig autonav;              // autonav
+  CnnConfig cnn;                      // autonav: the policy network
   int max_steps = 100;
   LearnerConfig learner;
   std::vector<double> step_time, update_time;  // per agent, s
@@ -54,6 +59,9 @@ Scenario load_scenario(const std::string& path, const std::vector<std::string>& 
 
 // Builds the [network] part (scenarios/params_network.cpp); throws InputError.
 NetworkSpec build_network_spec(const ParamSet& params, int n_agents);
+
+// Builds the [autonav] part (scenarios/params_autonav.cpp) into s; throws InputError.
+void build_autonav(const ParamSet& params, Scenario& s);
 
 // Where shipped data (mazes, floor plans) is found: $FEDRL_DATA if set, else the source tree.
 std::string data_root();
