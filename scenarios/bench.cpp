@@ -4,9 +4,12 @@
 #include <chrono>
 #include <cstdio>
 
+#include "agents/episode.hpp"
+#include "agents/learner.hpp"
 #include "engine/event_queue.hpp"
 #include "engine/rng.hpp"
 #include "engine/simulation.hpp"
+#include "scenarios/environments.hpp"
 #include "scenarios/runner.hpp"
 #include "scenarios/scenario.hpp"
 
@@ -81,6 +84,38 @@ int run_bench(const std::vector<std::string>& args) {
         "(best of %d), win ratio %.3f\n",
         sc.n_agents, sc.episodes, static_cast<unsigned long long>(r.events), best, quick ? 1 : 3,
         r.win_ratio);
+  }
+  {  // AutoNav-lite: environment steps (random actions) and training steps (sampled episodes
+     // with the CNN policy plus their REINFORCE/Adam update), agent 0 of the shipped scenario.
+    const std::string path = data_root() + "/scenarios/paper/autonav-fedrl-none.toml";
+    const Scenario sc = load_scenario(path, {});
+    const long steps = quick ? 20'000 : 200'000;
+    auto env = make_environment(sc, 0);
+    Rng r3(3);
+    env->reset(r3);
+    auto t0 = std::chrono::steady_clock::now();
+    for (long i = 0; i < steps; ++i) {
+      if (env->step(static_cast<int>(r3.uniform_int(25)), r3).done) env->reset(r3);
+      checksum += static_cast<std::uint64_t>(env->observation().features[0] * 1000);
+    }
+    double s = seconds_since(t0);
+    std::printf("autonav environment (%dx%d depth image, random actions): %.0f steps/s\n",
+                sc.autonav.image_width, sc.autonav.image_height, steps / s);
+    auto policy = make_policy(sc, *env);
+    Learner learner(sc.learner);
+    long done = 0;
+    const int episodes = quick ? 200 : 2000;
+    t0 = std::chrono::steady_clock::now();
+    for (int e = 0; e < episodes; ++e) {
+      Trajectory traj;
+      done += run_episode(*env, *policy, r3, false, sc.max_steps, &traj).steps;
+      learner.update(*policy, traj);
+    }
+    s = seconds_since(t0);
+    std::printf(
+        "autonav training (%lld parameters, %d episodes, %ld steps): %.0f steps/s, "
+        "%.2f ms/episode\n",
+        static_cast<long long>(policy->num_params()), episodes, done, done / s, 1e3 * s / episodes);
   }
   std::printf("(checksum %llu)\n", static_cast<unsigned long long>(checksum));
   return 0;

@@ -17,7 +17,8 @@ namespace {
 constexpr const char* kUsage =
     "usage: fedrl run SCENARIO [--set key=value]... [--seed N] [--out DIR] [--quiet]\n"
     "       fedrl explain            print every scenario key with type, default, unit, meaning\n"
-    "       fedrl bench [--quick]    event-queue rate and the paper GridWorld run's wall time\n";
+    "       fedrl bench [--quick]    event-queue rate, the paper GridWorld run's wall time,\n"
+    "                                AutoNav environment and training steps/s\n";
 
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
