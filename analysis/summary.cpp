@@ -67,6 +67,8 @@ std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult&
           {"p_sa", opt(r.p_sa)},
           {"consensus_std", json_number(r.consensus_std)},
           {"consensus_norm", json_number(r.consensus_norm)},
+          {"mean_safe_flight", opt(r.mean_safe_flight)},
+          {"baseline_mean_safe_flight", opt(r.baseline_mean_safe_flight)},
           {"sim_time_seconds", json_number(r.sim_time_seconds)},
           {"mean_comm_adversarial", opt(r.mean_comm_adversarial)},
           {"mean_comm_honest", opt(r.mean_comm_honest)},
@@ -127,6 +129,12 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
   optional_value(w, r.baseline_win_ratio);
   w.key("p_sa");
   optional_value(w, r.p_sa);
+  if (s.env_kind == "autonav") {
+    w.key("mean_safe_flight");
+    optional_value(w, r.mean_safe_flight);
+    w.key("baseline_mean_safe_flight");
+    optional_value(w, r.baseline_mean_safe_flight);
+  }
   w.key("consensus_std").value(r.consensus_std);
   w.key("consensus_norm").value(r.consensus_norm);
   w.key("agents").begin_array();
@@ -138,6 +146,7 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
     w.key("win_ratio").value(a.win_ratio);
     w.key("train_win_ratio").value(a.train_win_ratio);
     w.key("eval_return").value(a.eval_return);
+    if (a.mean_safe_flight) w.key("mean_safe_flight").value(*a.mean_safe_flight);
     w.key("messages_sent").value(a.messages_sent);
     w.key("bytes_sent").value(a.bytes_sent);
     w.key("bytes_received").value(a.bytes_received);
@@ -253,6 +262,7 @@ void write_outputs(const std::string& dir, const Scenario& s, const RunResult& r
   // episodes.csv first: summary.json's presence marks a complete run.
   write_file_atomic(dir + "/episodes.csv", episodes_csv(s, r));
   if (r.coma) write_file_atomic(dir + "/intervals.csv", intervals_csv(s, r));
+  if (!r.trajectories_svg.empty()) write_file_atomic(dir + "/trajectories.svg", r.trajectories_svg);
   write_file_atomic(dir + "/summary.json", summary_json(s, r));
 }
 

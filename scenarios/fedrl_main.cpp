@@ -22,7 +22,8 @@ constexpr const char* kUsage =
     "usage: fedrl run SCENARIO [--set key=value]... [--seed N] [--out DIR] [--quiet]\n"
     "       fedrl sweep SWEEP [--jobs N] [--out DIR] [--quiet]\n"
     "       fedrl explain            print every scenario key with type, default, unit, meaning\n"
-    "       fedrl bench [--quick]    event-queue rate and the paper GridWorld run's wall time\n";
+    "       fedrl bench [--quick]    event-queue rate, the paper GridWorld run's wall time,\n"
+    "                                AutoNav environment and training steps/s\n";
 
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -100,6 +101,9 @@ int cmd_run(const std::vector<std::string>& args) {
   std::printf("  %-20s %.4f\n", "train win ratio", r.train_win_ratio);
   if (r.baseline_win_ratio)
     std::printf("  %-20s %.4f\n", "baseline win ratio", *r.baseline_win_ratio);
+  if (r.mean_safe_flight) std::printf("  %-20s %.2f m\n", "mean safe flight", *r.mean_safe_flight);
+  if (r.baseline_mean_safe_flight)
+    std::printf("  %-20s %.2f m\n", "baseline MSF", *r.baseline_mean_safe_flight);
   if (r.p_sa) std::printf("  %-20s %.2f%%\n", "p_sa", 100 * *r.p_sa);
   std::printf("  %-20s %.4f\n", "consensus std", r.consensus_std);
   std::printf("  %-20s %.3f s\n", "simulated time", r.sim_time_seconds);
