@@ -28,7 +28,8 @@ find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h REQUIRED)
 
 add_library(fedrl_core STATIC
   engine/simulation.cpp engine/rng.cpp engine/trace.cpp
-  network/network_model.cpp network/factory.cpp
+  network/network_model.cpp network/factory.cpp network/link_params.cpp
+  network/analytic_network.cpp network/simgrid_network.cpp
   agents/policy.cpp agents/learner.cpp agents/aggregation.cpp agents/episode.cpp
   agents/federation.cpp agents/attack.cpp agents/attack_random.cpp
   agents/attack_opposite_goal.cpp agents/attack_adaming.cpp
@@ -38,6 +39,8 @@ add_library(fedrl_core STATIC
 target_include_directories(fedrl_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(fedrl_core PUBLIC FEDRL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(fedrl_core PUBLIC Eigen3::Eigen PkgConfig::TOMLPP fmt::fmt Threads::Threads)
+# SimGrid is linked privately: only network/simgrid*.cpp include its headers.
+target_link_libraries(fedrl_core PRIVATE PkgConfig::SIMGRID)
 
 add_executable(fedrl scenarios/fedrl_main.cpp)
 target_link_libraries(fedrl PRIVATE fedrl_core)

@@ -63,6 +63,8 @@ class Simulation {
   // Time of the last event run (0 before any); unlike now(), not moved by run_until's limit.
   Time last_event_time() const { return last_event_; }
   std::size_t pending() const { return live_; }
+  // True while events are pending or the co-simulator holds work that may produce some.
+  bool has_work() const { return live_ > 0 || (cosim_ != nullptr && cosim_->busy()); }
 
   TraceSink& trace() { return trace_; }
   const TraceSink& trace() const { return trace_; }

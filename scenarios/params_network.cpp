@@ -1,4 +1,7 @@
-// The [network] section of the scenario reference.
+// The [network] section of the scenario reference. Syntax of link values and outage windows:
+// network/link_params.hpp and network/README.md.
+#include <filesystem>
+
 #include "network/network_spec.hpp"
 #include "scenarios/params.hpp"
 
@@ -6,20 +9,140 @@ namespace fedrl {
 
 void declare_network_params(std::vector<ParamSpec>& v) {
   using T = ParamType;
-  v.push_back(make_spec("network.model", T::kString, std::string("ideal"), "",
-                        "network model: ideal (zero delay)", std::nullopt, std::nullopt,
-                        {"ideal"}));
+  using SL = std::vector<std::string>;
+  using DL = std::vector<double>;
+  v.push_back(make_spec(
+      "network.model", T::kString, std::string("ideal"), "",
+      "network model: ideal (zero delay), analytic (per-link delays, no sharing), simgrid "
+      "(SimGrid flow model with bandwidth sharing)",
+      std::nullopt, std::nullopt, {"ideal", "analytic", "simgrid"}));
   v.push_back(make_spec("network.header_bytes", T::kInt, std::int64_t{64}, "bytes",
                         "simulated header size of every message", 0.0));
   v.push_back(make_spec("network.bytes_per_value", T::kInt, std::int64_t{4}, "bytes",
                         "simulated size of one parameter on the wire", 1.0, 8.0));
+  v.push_back(make_spec("network.latency", T::kStringList, SL{"0.01"}, "s",
+                        "access-link latency per agent (1 or n_agents entries): a number or "
+                        "uniform(a,b) | normal(m,sd) | lognormal(mu,sigma) | exp(mean), drawn "
+                        "once per link"));
+  v.push_back(make_spec("network.bandwidth", T::kStringList, SL{"1.25e7"}, "bytes/s",
+                        "access-link bandwidth per agent (1 or n_agents entries): a positive "
+                        "number or uniform(a,b) with a > 0 | lognormal(mu,sigma) | exp(mean)"));
+  v.push_back(make_spec("network.jitter", T::kDoubleList, DL{0.0}, "s",
+                        "analytic: per-message extra delay uniform in [0, jitter) per agent "
+                        "(1 or n_agents entries)",
+                        0.0));
+  v.push_back(make_spec("network.loss", T::kDoubleList, DL{0.0}, "",
+                        "probability that one transmission attempt is lost, per agent (1 or "
+                        "n_agents entries); < 1 with the reliable transport",
+                        0.0, 1.0));
+  v.push_back(make_spec("network.transport", T::kString, std::string("reliable"), "",
+                        "reliable: lost or failed attempts are resent after the timeout; lossy: "
+                        "they are given up (the receiver never gets them)",
+                        std::nullopt, std::nullopt, {"reliable", "lossy"}));
+  v.push_back(make_spec("network.retransmit_timeout", T::kDouble, 0.2, "s",
+                        "reliable transport: time from an attempt's start to its resend", 0.0,
+                        std::nullopt, {}, true));
+  v.push_back(make_spec("network.outages", T::kStringList, SL{}, "",
+                        "outage windows, each \"agent:I@A-B\", \"uplink:I@A-B\", "
+                        "\"downlink:I@A-B\" or \"server@A-B\" (A < B in s of simulated time)"));
+  v.push_back(make_spec("network.server_bandwidth", T::kDouble, 1.25e9, "bytes/s",
+                        "simgrid star: bandwidth of the server link every transfer crosses", 0.0,
+                        std::nullopt, {}, true));
+  v.push_back(make_spec("network.server_latency", T::kDouble, 0.0, "s",
+                        "simgrid star: latency of the server link", 0.0));
+  v.push_back(make_spec("network.platform", T::kString, std::string(""), "",
+                        "simgrid: SimGrid platform XML file (relative to the scenario); empty = "
+                        "generate the star"));
+  v.push_back(make_spec("network.hosts", T::kStringList, SL{}, "",
+                        "simgrid with a platform file: agent i's host name (n_agents entries)"));
+  v.push_back(make_spec("network.server_host", T::kString, std::string("server"), "",
+                        "simgrid with a platform file: the server's host name"));
+  v.push_back(make_spec("network.simgrid_log", T::kBool, false, "",
+                        "simgrid: let SimGrid print its warnings (off: critical messages only)"));
 }
 
-NetworkSpec build_network_spec(const ParamSet& p, int) {
+namespace {
+template <typename T>
+std::vector<T> per_agent(const ParamSet& p, const std::string& key, const std::vector<T>& v,
+                         int n) {
+  if (v.size() == 1) return std::vector<T>(static_cast<std::size_t>(n), v.front());
+  if (v.size() == static_cast<std::size_t>(n)) return v;
+  p.fail(key, "1 value or " + std::to_string(n) + " values (one per agent)",
+         std::to_string(v.size()) + " values");
+}
+
+std::vector<Dist> dists(const ParamSet& p, const std::string& key, int n, bool positive) {
+  std::vector<Dist> out;
+  for (const std::string& text : per_agent(p, key, p.get_string_list(key), n)) {
+    auto d = parse_dist(text);
+    const char* expected =
+        positive ? "a positive number, uniform(a,b) with 0 < a <= b, lognormal(mu,sigma>=0) or "
+                   "exp(mean>0)"
+                 : "a number >= 0, uniform(a,b) with 0 <= a <= b, normal(m,sd>=0), "
+                   "lognormal(mu,sigma>=0) or exp(mean>0)";
+    if (!d || (positive && (d->kind == Dist::Kind::kNormal ||
+                            ((d->kind == Dist::Kind::kConst || d->kind == Dist::Kind::kUniform) &&
+                             !(d->min_value() > 0)))))
+      p.fail(key, expected, "\"" + text + "\"");
+    out.push_back(*d);
+  }
+  return out;
+}
+}  // namespace
+
+NetworkSpec build_network_spec(const ParamSet& p, int n_agents) {
   NetworkSpec n;
   n.model = p.get_string("network.model");
   n.header_bytes = static_cast<int>(p.get_int("network.header_bytes"));
   n.bytes_per_value = static_cast<int>(p.get_int("network.bytes_per_value"));
+  n.latency = dists(p, "network.latency", n_agents, false);
+  n.bandwidth = dists(p, "network.bandwidth", n_agents, true);
+  n.jitter = per_agent(p, "network.jitter", p.get_double_list("network.jitter"), n_agents);
+  n.loss = per_agent(p, "network.loss", p.get_double_list("network.loss"), n_agents);
+  n.reliable = p.get_string("network.transport") == "reliable";
+  n.retransmit_timeout = p.get_double("network.retransmit_timeout");
+  if (n.reliable)
+    for (double l : n.loss)
+      if (l >= 1.0)
+        p.fail("network.loss", "values < 1 with network.transport = \"reliable\"",
+               std::to_string(l));
+  for (const std::string& text : p.get_string_list("network.outages")) {
+    auto o = parse_outage(text);
+    if (!o)
+      p.fail("network.outages",
+             "windows \"agent:I@A-B\", \"uplink:I@A-B\", \"downlink:I@A-B\" or \"server@A-B\" "
+             "with 0 <= A < B seconds",
+             "\"" + text + "\"");
+    if (o->agent >= n_agents)
+      p.fail("network.outages", "agent indices in [0, " + std::to_string(n_agents - 1) + "]",
+             "\"" + text + "\"");
+    n.outages.push_back(*o);
+  }
+  n.server_bandwidth = p.get_double("network.server_bandwidth");
+  n.server_latency = p.get_double("network.server_latency");
+  n.server_host = p.get_string("network.server_host");
+  n.simgrid_log = p.get_bool("network.simgrid_log");
+  const std::string& platform = p.get_string("network.platform");
+  if (!platform.empty()) {
+    if (n.model != "simgrid")
+      p.fail("network.platform", "an empty value unless network.model = \"simgrid\"",
+             "\"" + platform + "\" with network.model = \"" + n.model + "\"");
+    n.platform = platform[0] == '/' ? platform : p.dir() + "/" + platform;
+    if (!std::filesystem::is_regular_file(n.platform))
+      p.fail("network.platform", "an existing SimGrid platform file", "\"" + n.platform + "\"");
+    n.hosts = p.get_string_list("network.hosts");
+    if (n.hosts.size() != static_cast<std::size_t>(n_agents))
+      p.fail("network.hosts", std::to_string(n_agents) + " host names (one per agent)",
+             std::to_string(n.hosts.size()) + " names");
+    if (!n.outages.empty())
+      p.fail("network.outages",
+             "no windows with a platform file (put state profiles in the file instead)",
+             std::to_string(n.outages.size()) + " windows");
+  }
+  // The sync server waits for every update: a transport that gives up on messages cannot be
+  // used with it.
+  if (!n.reliable && n.model != "ideal" && p.get_string("federation.rounds") == "sync")
+    p.fail("network.transport", "\"reliable\" with federation.rounds = \"sync\"", "\"lossy\"");
   return n;
 }
 

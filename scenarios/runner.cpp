@@ -51,7 +51,7 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
     // not change the order of events.
     const double total = static_cast<double>(s.episodes) * s.n_agents;
     Time slice = milliseconds(100);
-    while (sim.pending() > 0) {
+    while (sim.has_work()) {
       sim.run_until(sim.now() + slice);
       progress(static_cast<double>(fed.episodes().size()) / total);
     }
