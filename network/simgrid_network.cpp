@@ -266,10 +266,12 @@ SimgridNetwork::SimgridNetwork(const NetworkSpec& spec, int n_agents, std::uint6
 
   xbt_log_control_set(spec.simgrid_log ? "root.thresh:warning" : "root.thresh:critical");
   m.engine = new sg4::Engine("fedrl");  // never deleted: SimGrid cannot re-create it
-  // Exact fair sharing: CM02 without TCP window bound, reverse (ACK) traffic or model factors.
+  // Exact fair sharing: CM02 without reverse (ACK) traffic or model factors, and a TCP window
+  // so large that its bound gamma / (2 * latency) never binds. (TCP-gamma 0 is not "no bound"
+  // in 3.32: it mis-rates all but one of simultaneous flows.)
   sg4::Engine::set_config("network/model:CM02");
   sg4::Engine::set_config("network/crosstraffic:0");
-  sg4::Engine::set_config("network/TCP-gamma:0");
+  sg4::Engine::set_config("network/TCP-gamma:1e20");
   sg4::Engine::set_config("network/latency-factor:1.0");
   sg4::Engine::set_config("network/bandwidth-factor:1.0");
   sg4::Activity::set_vetoed_activities(&g_stop_marks);

@@ -325,6 +325,22 @@ TEST_CASE("simgrid star: unequal sizes finish in fair-sharing order; same seed s
   CHECK(exact == times({from_seconds(3), from_seconds(5), from_seconds(6)}));
 }
 
+TEST_CASE("simgrid star: simultaneous downloads are each bound by their own downlink") {
+  const std::string out = in_child([] {
+    NetworkSpec s = spec_for(3, "simgrid", "0.01", "1e6");
+    s.server_bandwidth = 1e9;
+    auto net = make_network(s, 3, 1);
+    const Outcome o = run_messages(
+        *net,
+        {msg(kServerNode, 0, 1000000), msg(kServerNode, 1, 1000000), msg(kServerNode, 2, 500000)},
+        {0, 0, 0});
+    return times(o.delivered);
+  });
+  // 1 MB through a 1 MB/s downlink: 1 s after the 10 ms latency; the server link (1 GB/s,
+  // shared by 3) never binds.
+  CHECK(out == times({from_seconds(1.01), from_seconds(1.01), from_seconds(0.51)}));
+}
+
 TEST_CASE("simgrid star: outages fail comms in flight; reliable resends, lossy gives up") {
   auto run = [](bool reliable) {
     return in_child([reliable] {
