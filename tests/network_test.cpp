@@ -341,6 +341,32 @@ TEST_CASE("simgrid star: simultaneous downloads are each bound by their own down
   CHECK(out == times({from_seconds(1.01), from_seconds(1.01), from_seconds(0.51)}));
 }
 
+TEST_CASE("simgrid platform file: agents mapped to hosts share the file's links") {
+  const std::string platform =
+      std::string(FEDRL_SOURCE_DIR) + "/scenarios/examples/platform-campus.xml";
+  const std::string out = in_child([&] {
+    NetworkSpec s = spec_for(3, "simgrid", "0", "1");
+    s.platform = platform;
+    s.hosts = {"edge-0", "edge-1", "edge-2"};
+    auto net = make_network(s, 3, 1);
+    std::vector<Message> ms;
+    for (int i = 0; i < 3; ++i) ms.push_back(msg(i, kServerNode, 1000000));
+    return times(run_messages(*net, ms, {0, 0, 0}).delivered);
+  });
+  // 10 ms + 5 ms of latency, then 3 MB through the 1 MB/s WAN link.
+  const Time t = from_seconds(3.015);
+  CHECK(out == times({t, t, t}));
+  const std::string bad = in_child([&] {
+    NetworkSpec s = spec_for(3, "simgrid", "0", "1");
+    s.platform = platform;
+    s.hosts = {"edge-0", "edge-9", "edge-2"};
+    make_network(s, 3, 1);
+    return std::string("accepted");
+  });
+  CHECK(bad.find("exception: network.hosts: expected a host of") == 0);
+  CHECK(bad.find("found \"edge-9\"") != std::string::npos);
+}
+
 TEST_CASE("simgrid star: outages fail comms in flight; reliable resends, lossy gives up") {
   auto run = [](bool reliable) {
     return in_child([reliable] {
@@ -397,6 +423,17 @@ TEST_CASE("[network] keys: defaults, per-agent lists and clear errors") {
   CHECK(error("loss = [1.0]", 3).find("values < 1") != std::string::npos);
   CHECK(error("model = \"analytic\"\ntransport = \"lossy\"", 3).find("network.transport") !=
         std::string::npos);
+  {
+    const std::string text =
+        "[run]\nbaseline = true\n[adversary]\nagents = [1]\n[network]\nmodel = \"simgrid\"\n";
+    std::string e;
+    try {
+      build_network_spec(ParamSet::from_string(text, "t.toml"), 3);
+    } catch (const InputError& x) {
+      e = x.what();
+    }
+    CHECK(e.find("t.toml:6: network.model: expected ideal or analytic with run.baseline") == 0);
+  }
   CHECK(error("model = \"simgrid\"\nplatform = \"missing.xml\"", 3)
             .find("an existing SimGrid platform file") != std::string::npos);
 }
