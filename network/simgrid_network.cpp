@@ -286,8 +286,9 @@ SimgridNetwork::SimgridNetwork(const NetworkSpec& spec, int n_agents, std::uint6
 }
 
 SimgridNetwork::~SimgridNetwork() {
+  // Like any model, it must not be destroyed while its Simulation is still run (its events hold
+  // it); the Simulation may already be gone, so it is not touched here.
   g_on_completion = nullptr;
-  if (impl_->sim != nullptr) impl_->sim->set_co_simulator(nullptr);
 }
 
 void SimgridNetwork::send(Simulation& sim, Message msg, Deliver on_delivery, Lost on_lost) {

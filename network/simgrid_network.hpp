@@ -34,7 +34,8 @@ struct NetworkSpec;
 class SimgridNetwork final : public NetworkModel, public CoSimulator {
  public:
   // Throws InputError if the process already used SimGrid, or the platform file or a host name
-  // is invalid. Registers with the Simulation at the first send().
+  // is invalid. Registers with the Simulation at the first send(); that Simulation must not be
+  // run after this network is destroyed.
   SimgridNetwork(const NetworkSpec& spec, int n_agents, std::uint64_t seed);
   ~SimgridNetwork() override;
   std::string name() const override { return "simgrid"; }
