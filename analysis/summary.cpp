@@ -70,6 +70,8 @@ std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult&
           {"mean_safe_flight", opt(r.mean_safe_flight)},
           {"baseline_mean_safe_flight", opt(r.baseline_mean_safe_flight)},
           {"sim_time_seconds", json_number(r.sim_time_seconds)},
+          {"mean_round_period_seconds", opt(r.mean_round_period_seconds)},
+          {"time_to_target_seconds", opt(r.time_to_target_seconds)},
           {"mean_comm_adversarial", opt(r.mean_comm_adversarial)},
           {"mean_comm_honest", opt(r.mean_comm_honest)},
           {"detection_latency_episodes", detection_first(r, true)},
@@ -197,6 +199,19 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
     w.end_object();
   }
   w.key("rounds").value(static_cast<std::uint64_t>(r.rounds.size()));
+  w.key("rounds_mode").value(s.rounds);
+  w.key("mean_round_duration_seconds");
+  optional_value(w, r.mean_round_duration_seconds);
+  w.key("mean_round_period_seconds");
+  optional_value(w, r.mean_round_period_seconds);
+  w.key("target_win_ratio").value(s.target_win_ratio);
+  w.key("time_to_target_seconds");
+  optional_value(w, r.time_to_target_seconds);
+  w.key("episode_at_target");
+  if (r.episode_at_target)
+    w.value(*r.episode_at_target);
+  else
+    w.null();
   w.key("late_updates").value(r.late_updates);
   w.key("reply_timeouts").value(r.reply_timeouts);
   w.key("sim_time_seconds").value(r.sim_time_seconds);

@@ -70,6 +70,12 @@ std::vector<ParamSpec> build_specs() {
                    0.0));
   v.push_back(spec("run.eval_greedy", T::kBool, false, "",
                    "evaluate with the most probable action instead of sampling"));
+  v.push_back(spec("run.target_win_ratio", T::kDouble, 0.8, "",
+                   "report the simulated time at which the honest agents' training win ratio "
+                   "(last target_window episodes each) first reaches this level",
+                   0.0, 1.0));
+  v.push_back(spec("run.target_window", T::kInt, std::int64_t{20}, "episodes",
+                   "window of run.target_win_ratio", 1.0));
   v.push_back(spec("run.baseline", T::kBool, false, "",
                    "also run the no-adversary twin (same seed, every agent honest) for p_sa"));
   // federation

@@ -1,7 +1,9 @@
 #include "scenarios/runner.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <stdexcept>
 
 #include "agents/episode.hpp"
 #include "analysis/metrics.hpp"
@@ -64,6 +66,55 @@ void compute_detection(const Scenario& s, const Federation& fed, RunResult& r) {
   }
   if (adv_n > 0) r.mean_comm_adversarial = adv_sum / adv_n;
   if (hon_n > 0) r.mean_comm_honest = hon_sum / hon_n;
+}
+}  // namespace
+
+namespace {
+// Round times, and the simulated time at which the honest agents' training win ratio (each
+// over its last `window` episodes, averaged over honest agents) first reaches the target.
+void compute_timing(const Scenario& s, const Federation& fed, RunResult& r) {
+  double dur = 0, period = 0;
+  long nd = 0, np = 0;
+  Time last_close = -1;
+  for (const auto& rr : r.rounds) {
+    dur += to_seconds(rr.closed - rr.opened);
+    ++nd;
+    if (last_close >= 0 && rr.closed > last_close) {
+      period += to_seconds(rr.closed - last_close);
+      ++np;
+    }
+    last_close = std::max(last_close, rr.closed);
+  }
+  if (nd > 0) r.mean_round_duration_seconds = dur / nd;
+  if (np > 0) r.mean_round_period_seconds = period / np;
+  const int window = s.target_window;
+  std::vector<const EpisodeRecord*> order;
+  for (const auto& e : r.episodes) order.push_back(&e);
+  std::stable_sort(order.begin(), order.end(), [](const EpisodeRecord* a, const EpisodeRecord* b) {
+    return a->sim_time < b->sim_time;
+  });
+  std::vector<std::vector<int>> wins(s.n_agents);
+  std::vector<int> sum(s.n_agents, 0);
+  int honest = 0;
+  for (int i = 0; i < s.n_agents; ++i) honest += fed.is_adversary(i) ? 0 : 1;
+  int ready = 0;
+  for (const EpisodeRecord* e : order) {
+    if (fed.is_adversary(e->agent)) continue;
+    auto& w = wins[e->agent];
+    w.push_back(e->win ? 1 : 0);
+    sum[e->agent] += e->win ? 1 : 0;
+    if (static_cast<int>(w.size()) > window) sum[e->agent] -= w[w.size() - 1 - window];
+    if (static_cast<int>(w.size()) == window) ++ready;
+    if (ready < honest) continue;
+    double m = 0;
+    for (int i = 0; i < s.n_agents; ++i)
+      if (!fed.is_adversary(i)) m += static_cast<double>(sum[i]) / window;
+    if (m / honest >= s.target_win_ratio) {
+      r.time_to_target_seconds = to_seconds(e->sim_time);
+      r.episode_at_target = e->episode;
+      break;
+    }
+  }
 }
 }  // namespace
 
@@ -130,7 +181,11 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
   } else {
     sim.run();
   }
-  FEDRL_CHECK(fed.finished());
+  if (!fed.finished()) {
+    throw std::runtime_error(
+        "the run stopped before every agent finished its episodes (an agent waits for a "
+        "message that was lost: set federation.reply_timeout, or use a reliable transport)");
+  }
 
   RunResult r;
   r.sim_time_seconds = to_seconds(sim.last_event_time());
@@ -147,6 +202,7 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
   r.reply_timeouts = fed.counters().reply_timeouts;
   r.lost += fed.counters().lost_messages - std::min(fed.counters().lost_messages, ns.lost);
   if (s.strategy == "coma") compute_detection(s, fed, r);
+  compute_timing(s, fed, r);
 
   // Evaluation of each agent's final parameters in its own environment.
   std::vector<const Params*> honest;

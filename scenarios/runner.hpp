@@ -57,6 +57,10 @@ struct RunResult {
   std::optional<double> mean_comm_adversarial;  // mean interval after pre-train
   std::optional<double> mean_comm_honest;
   std::uint64_t cross_evals = 0, late_updates = 0, reply_timeouts = 0;
+  std::optional<double> mean_round_duration_seconds;  // first update -> replies, per round
+  std::optional<double> mean_round_period_seconds;    // between consecutive round closes
+  std::optional<double> time_to_target_seconds;  // training win ratio first >= run.target
+  std::optional<int> episode_at_target;
   std::vector<EpisodeRecord> episodes;
   std::vector<RoundRecord> rounds;
   double sim_time_seconds = 0;

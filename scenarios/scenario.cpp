@@ -60,6 +60,8 @@ Scenario build_scenario(const ParamSet& p) {
   s.eval_episodes = static_cast<int>(p.get_int("run.eval_episodes"));
   s.eval_greedy = p.get_bool("run.eval_greedy");
   s.baseline = p.get_bool("run.baseline");
+  s.target_win_ratio = p.get_double("run.target_win_ratio");
+  s.target_window = static_cast<int>(p.get_int("run.target_window"));
   s.n_agents = static_cast<int>(p.get_int("federation.n_agents"));
   s.strategy = p.get_string("federation.strategy");
   s.rounds = p.get_string("federation.rounds");
@@ -140,6 +142,12 @@ Scenario build_scenario(const ParamSet& p) {
       p.fail("adversary.agents", "at least one honest agent",
              std::to_string(na) + " adversaries among " + std::to_string(s.n_agents) + " agents");
   }
+  // An agent whose update or reply is lost waits forever unless it has a reply timeout.
+  if (!s.network.reliable && s.reply_timeout <= 0.0)
+    p.fail("federation.reply_timeout",
+           "a timeout > 0 with network.transport = \"lossy\" (an agent whose message is lost "
+           "would wait forever)",
+           "0");
   return s;
 }
 

@@ -34,6 +34,8 @@ struct Scenario {
   int eval_episodes = 100;
   bool eval_greedy = false;
   bool baseline = false;
+  double target_win_ratio = 0.8;
+  int target_window = 20;
   int n_agents = 12;
   std::string strategy, rounds, alpha_schedule;
   double alpha_t = 100;
