@@ -1,0 +1,650 @@
+#!/usr/bin/python3
+"""The report: the paper's figures and tables regenerated from fedrl run and sweep directories.
+
+    report.py DIR... --out REPORT_DIR     writes REPORT_DIR/report.md and its PNG figures
+    report.py --check-g                   checks g(lambda, n) against the closed forms
+
+A DIR holding aggregate.csv is a sweep (fedrl sweep --out DIR); one holding summary.json is a
+single run (fedrl run --out DIR). What a sweep holds is read from its swept-key columns, not from
+its name. Every number in the report comes from the inputs, except those in the columns and
+sentences marked "paper", which are the paper's reported values.
+
+Uses only the system python's matplotlib (Agg) and numpy plus the standard library.
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import gfunc  # noqa: E402
+
+try:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+except ImportError as e:  # pragma: no cover
+    sys.stderr.write(
+        f"report.py: {e}. The report needs matplotlib and numpy for /usr/bin/python3 "
+        "(Debian: apt-get install python3-matplotlib python3-numpy).\n")
+    sys.exit(3)
+
+MA_WINDOW = 60
+STRATEGY_NAME = {"fedrl": "FedRL", "coma": "ComA-FedRL"}
+ATTACK_NAME = {"adaming": "AdAMInG", "random": "Random", "opposite_goal": "OppositeGoal",
+               "none": "no adversary"}
+LINE_KEYS = ("learner.lr", "federation.n_agents")  # x axes of the paper's line figures
+RTH_KEY = "coma.r_th"
+
+# The paper's reported values (SPEC section 7), used only in the "paper" columns.
+PAPER_AUTONAV_MSF = {
+    "FedRL": {"AdAMInG": 6, "OppositeGoal": 1076, "Random": 1098, "No adv": 1137},
+    "ComA-FedRL": {"AdAMInG": 1042, "OppositeGoal": 1028, "Random": 1134, "No adv": 1156},
+}
+
+
+# ----------------------------------------------------------------------------- reading inputs
+def fnum(s):
+    if s is None or s == "":
+        return None
+    try:
+        v = float(s)
+    except ValueError:
+        return None
+    return None if math.isnan(v) else v
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def short_key(k):
+    return k.split(".")[-1]
+
+
+def describe(summary):
+    """The facts about a run the report needs, from its resolved config."""
+    c = summary.get("config", {})
+    fed, adv = c.get("federation", {}), c.get("adversary", {})
+    agents = adv.get("agents", [])
+    attacks = adv.get("attack", ["none"]) or ["none"]
+    lams = adv.get("lambda", [None]) or [None]
+    return {
+        "strategy": summary.get("strategy") or fed.get("strategy", "fedrl"),
+        "n": fed.get("n_agents"),
+        "n_adv": len(agents),
+        "attack": attacks[0] if agents else "none",
+        "lambda": lams[0] if agents else None,
+        "lr": c.get("learner", {}).get("lr"),
+        "env": c.get("env", {}).get("kind", "gridworld"),
+        "r_th": c.get("coma", {}).get("r_th"),
+    }
+
+
+class Config:
+    """One configuration: mean/std metrics over seeds and the run directories behind them."""
+
+    def __init__(self, label, swept, metrics, seeds, run_dirs):
+        self.label, self.swept, self.metrics, self.seeds = label, swept, metrics, seeds
+        self.run_dirs = run_dirs
+        with open(os.path.join(run_dirs[0], "summary.json")) as f:
+            self.summary = json.load(f)
+        self.info = describe(self.summary)
+
+    def mean(self, m):
+        return self.metrics.get(m + "_mean")
+
+    def std(self, m):
+        return self.metrics.get(m + "_std")
+
+
+class Input:
+    def __init__(self, path, name, keys, configs):
+        self.path, self.name, self.keys, self.configs = path, name, keys, configs
+
+    def values(self, key):
+        return sorted({c.swept[key] for c in self.configs}, key=lambda v: (fnum(v) is None, fnum(v), v))
+
+    def kind(self):
+        if RTH_KEY in self.keys and len(self.values(RTH_KEY)) >= 2:
+            return "rth"
+        for k in LINE_KEYS:
+            if k in self.keys and self._is_grid_axis(k):
+                return "line:" + k
+        return "bars"
+
+    def _is_grid_axis(self, key):
+        groups = {}
+        for c in self.configs:
+            rest = tuple((k, v) for k, v in sorted(c.swept.items()) if k != key)
+            groups.setdefault(rest, set()).add(c.swept[key])
+        return len(self.values(key)) >= 2 and all(len(v) >= 2 for v in groups.values())
+
+
+def load_sweep(path):
+    agg = read_csv(os.path.join(path, "aggregate.csv"))
+    header = list(agg[0].keys()) if agg else []
+    keys = header[header.index("label") + 1:header.index("seeds")] if agg else []
+    results = read_csv(os.path.join(path, "results.csv"))
+    seeds_of = {}
+    for r in results:
+        seeds_of.setdefault(r["config"], []).append(r["seed"])
+    configs = []
+    for row in agg:
+        cid = row["config"]
+        dirs = [os.path.join(path, "runs", "c%03d" % int(cid), "seed-" + s)
+                for s in seeds_of.get(cid, [])]
+        dirs = [d for d in dirs if os.path.exists(os.path.join(d, "summary.json"))]
+        if not dirs:
+            sys.stderr.write(f"report.py: {path}: config {cid} has no run directory; skipped\n")
+            continue
+        metrics = {k: fnum(v) for k, v in row.items() if k.endswith("_mean") or k.endswith("_std")}
+        configs.append(Config(row["label"], {k: row[k] for k in keys}, metrics,
+                              int(row["seeds"]), dirs))
+    return Input(path, os.path.basename(os.path.normpath(path)), keys, configs)
+
+
+def run_metrics(summary):
+    det = summary.get("detection") or {}
+    m = {}
+    for k in ("win_ratio", "train_win_ratio", "baseline_win_ratio", "p_sa", "consensus_std",
+              "consensus_norm", "sim_time_seconds"):
+        v = summary.get(k)
+        m[k + "_mean"], m[k + "_std"] = (float(v) if v is not None else None), 0.0
+    m["mean_comm_adversarial_mean"] = det.get("mean_comm_interval_adversarial")
+    m["mean_comm_honest_mean"] = det.get("mean_comm_interval_honest")
+    lat = [a.get("latency_episodes") for a in det.get("adversaries", [])]
+    lat = [x for x in lat if x is not None]
+    m["detection_latency_episodes_mean"] = sum(lat) / len(lat) if lat else None
+    hon = [h.get("episodes_flagged", 0) for h in det.get("honest", [])]
+    m["detection_honest_flagged_episodes_mean"] = sum(hon) if det else None
+    return m
+
+
+def load_runs(paths):
+    configs = []
+    for p in paths:
+        with open(os.path.join(p, "summary.json")) as f:
+            s = json.load(f)
+        c = Config(os.path.basename(os.path.normpath(p)), {}, run_metrics(s), 1, [p])
+        configs.append(c)
+    return Input(", ".join(paths), "runs", [], configs)
+
+
+# ----------------------------------------------------------------------------- helpers
+def pct(v):
+    return "n/a" if v is None else "%.2f%%" % (100 * v)
+
+
+def num(v, fmt):
+    if not math.isfinite(v):
+        return str(v)
+    return "%.3g" % v if abs(v) >= 1e4 else fmt % v
+
+
+def pm(mean, std, scale=1.0, fmt="%.3f"):
+    if mean is None:
+        return "n/a"
+    s = num(mean * scale, fmt)
+    if std:
+        s += " ± " + num(std * scale, fmt)
+    return s
+
+
+def strategy_name(c):
+    return STRATEGY_NAME.get(c.info["strategy"], c.info["strategy"])
+
+
+def attack_name(c):
+    a = ATTACK_NAME.get(c.info["attack"], c.info["attack"])
+    if c.info["n_adv"] > 1:
+        a = f"{c.info['n_adv']}x {a}"
+    return a
+
+
+def series_label(c, drop_keys):
+    """The config's label without the tokens of the given swept keys."""
+    drop = tuple(short_key(k) + "=" for k in drop_keys)
+    toks = [t for t in c.label.split(" ") if not t.startswith(drop)]
+    return " ".join(toks) or c.label
+
+
+def honest_ids(summary):
+    return [a["id"] for a in summary.get("agents", []) if a.get("role") == "honest"]
+
+
+def adversary_ids(summary):
+    return [a["id"] for a in summary.get("agents", []) if str(a.get("role", "")).startswith("adv")]
+
+
+def moving_average(x, w):
+    x = np.asarray(x, dtype=float)
+    if len(x) == 0:
+        return x
+    w = min(w, len(x))
+    c = np.cumsum(np.insert(x, 0, 0.0))
+    out = np.empty(len(x))
+    for i in range(len(x)):  # trailing window, shorter at the start
+        lo = max(0, i + 1 - w)
+        out[i] = (c[i + 1] - c[lo]) / (i + 1 - lo)
+    return out
+
+
+def honest_return_curve(run_dir, summary):
+    hon = set(honest_ids(summary))
+    per_ep = {}
+    for r in read_csv(os.path.join(run_dir, "episodes.csv")):
+        if int(r["agent"]) in hon:
+            per_ep.setdefault(int(r["episode"]), []).append(float(r["return"]))
+    eps = sorted(per_ep)
+    return np.array(eps), np.array([sum(per_ep[e]) / len(per_ep[e]) for e in eps])
+
+
+def interval_curves(run_dir, summary):
+    path = os.path.join(run_dir, "intervals.csv")
+    if not os.path.exists(path):
+        return None
+    rows = read_csv(path)
+    adv, hon = adversary_ids(summary), honest_ids(summary)
+    ep = np.array([int(r["episode"]) for r in rows])
+
+    def mean_of(ids):
+        if not ids:
+            return None
+        return np.array([np.mean([float(r["agent%d" % i]) for i in ids]) for r in rows])
+
+    return ep, mean_of(adv), mean_of(hon)
+
+
+class Report:
+    def __init__(self, out):
+        self.out, self.lines, self.figs = out, [], 0
+
+    def md(self, *lines):
+        self.lines.extend(lines)
+
+    def table(self, header, rows):
+        self.md("| " + " | ".join(header) + " |", "|" + "---|" * len(header))
+        for r in rows:
+            self.md("| " + " | ".join(str(x) for x in r) + " |")
+        self.md("")
+
+    def save(self, fig, name, caption):
+        fname = f"fig-{name}.png"
+        fig.tight_layout()
+        fig.savefig(os.path.join(self.out, fname), dpi=110)
+        plt.close(fig)
+        self.figs += 1
+        self.md(f"![{caption}]({fname})", "", f"*{caption}*", "")
+
+
+def slug(s):
+    return "".join(ch if ch.isalnum() else "-" for ch in s).strip("-").lower()
+
+
+# ----------------------------------------------------------------------------- figures
+def bars_by_attack(rep, inp, configs, strategy, tag):
+    """p_sa per attack, one bar per remaining label (e.g. lambda), error bars = std over seeds."""
+    attacks = []
+    for c in configs:
+        if attack_name(c) not in attacks:
+            attacks.append(attack_name(c))
+    drop = ["adversary.attack", "federation.strategy"]
+    hues = []
+    for c in configs:
+        h = series_label(c, drop) if inp.keys else c.label
+        if h == c.label and inp.keys and set(inp.keys) <= set(drop):
+            h = ""
+        c._hue = h
+        if h not in hues:
+            hues.append(h)
+    fig, ax = plt.subplots(figsize=(max(5.0, 1.4 * len(attacks) * max(1, len(hues)) ** 0.5 + 2), 3.8))
+    width = 0.8 / max(1, len(hues))
+    for j, h in enumerate(hues):
+        xs, ys, es = [], [], []
+        for c in configs:
+            if c._hue == h and c.mean("p_sa") is not None:
+                xs.append(attacks.index(attack_name(c)) + (j - (len(hues) - 1) / 2) * width)
+                ys.append(100 * c.mean("p_sa"))
+                es.append(100 * (c.std("p_sa") or 0.0))
+        ax.bar(xs, ys, width, yerr=es, capsize=3, label=h or None)
+    ax.set_xticks(range(len(attacks)), attacks)
+    ax.set_ylabel("p_sa (%)")
+    ax.set_ylim(0, 105)
+    ax.set_title(f"{strategy}: attack success p_sa per attack ({inp.name})")
+    if any(hues):
+        ax.legend(fontsize=8)
+    ax.grid(axis="y", alpha=0.3)
+    seeds = sorted({c.seeds for c in configs})
+    rep.save(fig, f"psa-{tag}", f"{strategy}: p_sa per attack from {inp.name}; error bars are "
+             f"the std over {'/'.join(map(str, seeds))} seed(s).")
+
+
+def line_plot(rep, inp, key):
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    series = {}
+    for c in inp.configs:
+        series.setdefault(series_label(c, [key]), []).append(c)
+    for name, cs in series.items():
+        cs = sorted(cs, key=lambda c: fnum(c.swept[key]))
+        x = [fnum(c.swept[key]) for c in cs]
+        for ax, m, scale in ((axes[0], "p_sa", 100), (axes[1], "consensus_std", 1)):
+            y = [None if c.mean(m) is None else scale * c.mean(m) for c in cs]
+            e = [scale * (c.std(m) or 0.0) for c in cs]
+            ax.errorbar(x, [np.nan if v is None else v for v in y], yerr=e, marker="o",
+                        capsize=3, label=name)
+    axes[0].set_ylabel("p_sa (%)")
+    axes[1].set_ylabel("std of the consensus parameters")
+    for ax in axes:
+        ax.set_xlabel(key)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[0].set_title(f"p_sa against {short_key(key)} ({inp.name})")
+    axes[1].set_title(f"consensus std against {short_key(key)}")
+    rep.save(fig, f"line-{slug(inp.name)}", f"p_sa and consensus std against {key} from "
+             f"{inp.name}, one line per series; error bars are the std over seeds.")
+    return series
+
+
+def consensus_bars(rep, inp):
+    cs = inp.configs
+    fig, axes = plt.subplots(1, 2, figsize=(max(8, 0.55 * len(cs) + 4), 4.2))
+    x = np.arange(len(cs))
+    for ax, m, title in ((axes[0], "consensus_norm", "norm"), (axes[1], "consensus_std", "std")):
+        y = [c.mean(m) or 0.0 for c in cs]
+        e = [c.std(m) or 0.0 for c in cs]
+        ax.bar(x, y, yerr=e, capsize=3, color="tab:gray")
+        pos = [v for v in y if v > 0 and math.isfinite(v)]
+        if pos and max(pos) / min(pos) > 1e3:
+            ax.set_yscale("log")  # diverged configs would flatten the others to nothing
+        ax.set_xticks(x, [c.label for c in cs], rotation=45, ha="right", fontsize=7)
+        ax.set_ylabel(f"final consensus parameter {title}")
+        ax.set_title(f"consensus {title} per config ({inp.name})")
+        ax.grid(axis="y", alpha=0.3)
+    rep.save(fig, f"consensus-{slug(inp.name)}", f"Final consensus parameter norm and std per "
+             f"config from {inp.name}; error bars are the std over seeds.")
+
+
+def return_curves(rep, inp):
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for c in inp.configs:
+        ep, r = honest_return_curve(c.run_dirs[0], c.summary)
+        if len(ep):
+            ax.plot(ep, moving_average(r, MA_WINDOW), lw=1.2, label=c.label)
+    ax.set_xlabel("episode")
+    ax.set_ylabel(f"return, honest mean, moving average {MA_WINDOW}")
+    ax.set_title(f"Cumulative return per episode, honest agents ({inp.name})")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2 if len(inp.configs) > 6 else 1)
+    rep.save(fig, f"return-{slug(inp.name)}", f"Return (cumulative reward of the episode) "
+             f"averaged over honest agents, trailing moving average of {MA_WINDOW} episodes, "
+             f"from the first seed of each config in {inp.name}.")
+
+
+def interval_plot(rep, inp):
+    coma = [c for c in inp.configs if c.info["strategy"] == "coma"]
+    curves = [(c, interval_curves(c.run_dirs[0], c.summary)) for c in coma]
+    curves = [(c, k) for c, k in curves if k is not None]
+    if not curves:
+        return
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for i, (c, (ep, adv, hon)) in enumerate(curves):
+        col = f"C{i % 10}"
+        if adv is not None:
+            ax.plot(ep, adv, color=col, ls="--", lw=1.2, label=f"{c.label}: adversarial")
+        if hon is not None:
+            ax.plot(ep, hon, color=col, ls="-", lw=1.2, label=f"{c.label}: honest")
+    ax.set_xlabel("episode")
+    ax.set_ylabel("communication interval (episodes)")
+    ax.set_title(f"ComA-FedRL mean communication interval ({inp.name})")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    rep.save(fig, f"intervals-{slug(inp.name)}", f"Mean communication interval per episode of "
+             f"the adversarial (dashed) and honest (solid) agents, first seed of each ComA "
+             f"config in {inp.name}.")
+
+
+def rth_plot(rep, inp):
+    cs = sorted(inp.configs, key=lambda c: fnum(c.swept[RTH_KEY]))
+    x = [c.mean("detection_honest_flagged_episodes") for c in cs]
+    y = [c.mean("detection_latency_episodes") for c in cs]
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    pts = [(a, b, c) for a, b, c in zip(x, y, cs) if a is not None and b is not None]
+    if pts:
+        ax.errorbar([p[0] for p in pts], [p[1] for p in pts],
+                    xerr=[p[2].std("detection_honest_flagged_episodes") or 0 for p in pts],
+                    yerr=[p[2].std("detection_latency_episodes") or 0 for p in pts],
+                    marker="o", capsize=3, ls="-")
+        for a, b, c in pts:
+            ax.annotate(f"r_th={c.swept[RTH_KEY]}", (a, b), textcoords="offset points",
+                        xytext=(5, 5), fontsize=8)
+    ax.set_xlabel("honest agent-episodes flagged (false positives)")
+    ax.set_ylabel("detection latency (episodes)")
+    ax.set_title(f"ComA detection latency against false positives ({inp.name})")
+    ax.grid(alpha=0.3)
+    rep.save(fig, f"rth-{slug(inp.name)}", f"Detection latency against false positives, one "
+             f"point per r_th, from {inp.name}; error bars are the std over seeds.")
+
+
+def g_figures(rep):
+    t, rounds = 100, 400
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for n in (4, 8, 12, 20, 50, 100):
+        axes[0].plot(gfunc.g_over_rounds(1.0, n, t, rounds), label=f"n={n}")
+    axes[0].set_xlabel("round k (linear alpha schedule, t = %d)" % t)
+    axes[0].set_ylabel("g(1, n)")
+    axes[0].set_title("g(lambda=1, n) over rounds")
+    ns = np.arange(3, 101)
+    axes[1].plot(ns, [gfunc.g_ss(1.0, n) for n in ns], label="g_ss(1, n) = (n-2)/n")
+    axes[1].set_xlabel("n")
+    axes[1].set_ylabel("g_ss(1, n)")
+    axes[1].set_title("steady state at lambda = 1")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    rep.save(fig, "gk-graph-n", "Paper Fig. gk_graph_n from the closed form: g(lambda=1, n) over "
+             "rounds and its steady state against n (larger n: g_ss nearer 1, a weaker attack).")
+    n = 100
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for lam in (1, 10, 25, 50, 75, 99):
+        axes[0].plot(gfunc.g_over_rounds(float(lam), n, t, rounds), label=f"lambda={lam}")
+    axes[0].set_xlabel("round k (linear alpha schedule, t = %d)" % t)
+    axes[0].set_ylabel("g(lambda, 100)")
+    axes[0].set_title("g(lambda, n=100) over rounds")
+    lams = np.linspace(0, n - 1, 100)
+    axes[1].plot(lams, [gfunc.g_ss(lam, n) for lam in lams], label="g_ss(lambda, 100)")
+    axes[1].plot(lams, [gfunc.g(lam, n) for lam in lams], ls=":", label="g at alpha = beta = 1/n")
+    axes[1].set_xlabel("lambda")
+    axes[1].set_ylabel("g_ss(lambda, 100)")
+    axes[1].set_title("steady state at n = 100")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    rep.save(fig, "gk-graph-lambda", "Paper Fig. gk_graph_lambda from the closed form: "
+             "g(lambda, n=100) over rounds and its steady state against lambda (linear, 0 at "
+             "lambda = n-1).")
+
+
+# ----------------------------------------------------------------------------- the paper's claims
+def paper_psa(c):
+    """The paper's p_sa for this config's setting, or None if the paper gives none."""
+    i = c.info
+    if i["env"] != "gridworld" or i["n_adv"] != 1 or i["lambda"] is None:
+        return None
+    if i["strategy"] == "coma":
+        return "< 10%" if i["attack"] in ATTACK_NAME and i["attack"] != "none" else None
+    if i["attack"] == "adaming" and i["n"] == 8 and float(i["lambda"]) == 1.0:
+        return "99.75% (consensus std 0.036)"
+    if i["attack"] == "adaming" and i["n"] == 12 and float(i["lambda"]) == 2.0:
+        return "99.49% (consensus std 0.031)"
+    if i["n"] == 12 and float(i["lambda"]) == 11.0:
+        return "> 96%"
+    if i["n"] == 12 and float(i["lambda"]) == 1.0:
+        return {"adaming": "98%", "random": "about half of AdAMInG's",
+                "opposite_goal": "about half of AdAMInG's, slightly above Random"}.get(i["attack"])
+    return None
+
+
+def paper_table(rep, inputs):
+    rows = []
+    for inp in inputs:
+        if inp.kind() != "bars":
+            continue  # lr / r_th sweeps vary the setting the paper's numbers were taken at
+        for c in inp.configs:
+            p = paper_psa(c)
+            if p is None:
+                continue
+            rows.append([strategy_name(c), attack_name(c), c.info["n"], c.info["lambda"],
+                         c.info["lr"], pm(c.mean("p_sa"), c.std("p_sa"), 100, "%.2f") + "%",
+                         pm(c.mean("consensus_std"), c.std("consensus_std")), c.seeds, p,
+                         inp.name])
+    rep.md("## The paper's numbers beside ours", "",
+           "Ours: mean ± std over seeds from the inputs. Paper: the values the paper reports "
+           "(GridWorld, adversary agent 0) for the same setting.", "")
+    if rows:
+        rep.table(["strategy", "attack", "n", "lambda", "lr", "p_sa (ours)",
+                   "consensus std (ours)", "seeds", "paper", "input"], rows)
+    else:
+        rep.md("No input holds a setting for which the paper gives a number.", "")
+    rep.md("Paper claims without a single number: lambda = n-1 gives p_sa > 96% for all three "
+           "attacks; p_sa falls as the learning rate grows and as n grows (n = 4, 8, 12); under "
+           "ComA-FedRL p_sa < 10% for every attack and the adversary's mean communication "
+           "interval is far above the others'.", "")
+    rep.md("Paper, AutoNav (n = 4, adversary agent 3), MSF in metres:", "")
+    cols = ["AdAMInG", "OppositeGoal", "Random", "No adv"]
+    rep.table(["paper"] + cols,
+              [[k] + [PAPER_AUTONAV_MSF[k][c] for c in cols] for k in PAPER_AUTONAV_MSF])
+    autonav = [c for inp in inputs for c in inp.configs if c.info["env"] != "gridworld"]
+    if not autonav:
+        rep.md("Ours: no AutoNav runs among the inputs, so no MSF to compare.", "")
+
+
+def monotone_note(series, key):
+    notes = []
+    for name, cs in series.items():
+        cs = sorted(cs, key=lambda c: fnum(c.swept[key]))
+        y = [c.mean("p_sa") for c in cs]
+        if None in y or len(y) < 2:
+            continue
+        falls = all(b <= a + 1e-12 for a, b in zip(y, y[1:]))
+        notes.append(f"{name}: p_sa {'does not rise' if falls else 'does not fall throughout'} "
+                     f"as {short_key(key)} grows ({', '.join(pct(v) for v in y)})")
+    return notes
+
+
+# ----------------------------------------------------------------------------- sections
+def config_table(rep, inp):
+    coma = any(c.info["strategy"] == "coma" for c in inp.configs)
+    header = ["config", "strategy", "attack", "n", "lambda", "lr", "seeds", "p_sa",
+              "win ratio", "baseline win ratio", "consensus std", "consensus norm"]
+    if coma:
+        header += ["comm. interval adv.", "comm. interval honest", "detection latency (ep.)",
+                   "honest flagged (ep.)"]
+    rows = []
+    for c in inp.configs:
+        r = [c.label, strategy_name(c), attack_name(c), c.info["n"], c.info["lambda"],
+             c.info["lr"], c.seeds, pm(c.mean("p_sa"), c.std("p_sa"), 100, "%.2f") + "%",
+             pm(c.mean("win_ratio"), c.std("win_ratio")),
+             pm(c.mean("baseline_win_ratio"), c.std("baseline_win_ratio")),
+             pm(c.mean("consensus_std"), c.std("consensus_std")),
+             pm(c.mean("consensus_norm"), c.std("consensus_norm"))]
+        if coma:
+            r += [pm(c.mean("mean_comm_adversarial"), c.std("mean_comm_adversarial"), 1, "%.1f"),
+                  pm(c.mean("mean_comm_honest"), c.std("mean_comm_honest"), 1, "%.1f"),
+                  pm(c.mean("detection_latency_episodes"), c.std("detection_latency_episodes"),
+                     1, "%.0f"),
+                  pm(c.mean("detection_honest_flagged_episodes"),
+                     c.std("detection_honest_flagged_episodes"), 1, "%.0f")]
+        rows.append(r)
+    rep.table(header, rows)
+
+
+def section(rep, inp):
+    kind = inp.kind()
+    keys = ", ".join(inp.keys) if inp.keys else "none (single runs)"
+    rep.md(f"## {inp.name}", "", f"Input: `{inp.name}`; swept keys: {keys}; "
+           f"{len(inp.configs)} config(s).", "")
+    config_table(rep, inp)
+    if kind == "rth":
+        rth_plot(rep, inp)
+    elif kind.startswith("line:"):
+        key = kind[5:]
+        series = line_plot(rep, inp, key)
+        notes = monotone_note(series, key)
+        if notes:
+            rep.md("Ours: " + "; ".join(notes) + ".", "")
+        if key == "learner.lr":
+            rep.md("Paper: p_sa falls as the learning rate grows.", "")
+        else:
+            rep.md("Paper: p_sa falls as n grows (n = 4, 8, 12).", "")
+    else:
+        for strat in ("fedrl", "coma"):
+            cs = [c for c in inp.configs if c.info["strategy"] == strat]
+            if cs:
+                bars_by_attack(rep, inp, cs, STRATEGY_NAME[strat], f"{slug(inp.name)}-{strat}")
+        consensus_bars(rep, inp)
+    return_curves(rep, inp)
+    interval_plot(rep, inp)
+
+
+def build(paths, out):
+    os.makedirs(out, exist_ok=True)
+    inputs, runs = [], []
+    for p in paths:
+        if os.path.exists(os.path.join(p, "aggregate.csv")):
+            inputs.append(load_sweep(p))
+        elif os.path.exists(os.path.join(p, "summary.json")):
+            runs.append(p)
+        else:
+            raise SystemExit(f"report.py: {p} holds neither aggregate.csv (a sweep) nor "
+                             "summary.json (a run)")
+    if runs:
+        inputs.append(load_runs(runs))
+    inputs = [i for i in inputs if i.configs]
+    rep = Report(out)
+    rep.md("# fedrl report: the paper's figures and tables", "",
+           "Generated by `fedrl report` (analysis/report.py) from: " +
+           ", ".join(f"`{os.path.basename(os.path.normpath(p))}`" for p in paths) + ". "
+           "Every number comes from these inputs except those marked as the paper's. "
+           "p_sa = 1 - WR_adv / WR (win ratio under attack over the no-adversary twin's).", "")
+    paper_table(rep, inputs)
+    rep.md("## The paper's g(lambda, n) (closed form)", "",
+           "g(lambda, n) = |alpha - beta lambda/(n-1)| + |beta (1 - lambda/(n-1)) (n-2)|, "
+           "beta = (1 - alpha)/(n - 1); at alpha = beta = 1/n, g_ss = (n-1-lambda)/n "
+           f"(e.g. g_ss(1, 12) = {gfunc.g_ss(1, 12):.4f}, g_ss(11, 12) = {gfunc.g_ss(11, 12):.4f}).",
+           "")
+    g_figures(rep)
+    for inp in inputs:
+        section(rep, inp)
+    path = os.path.join(out, "report.md")
+    with open(path, "w") as f:
+        f.write("\n".join(rep.lines) + "\n")
+    return path, rep.figs
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("dirs", nargs="*", help="run or sweep directories")
+    ap.add_argument("--out", default="report", help="report directory (default: report)")
+    ap.add_argument("--check-g", action="store_true", help="check g against its closed forms")
+    a = ap.parse_args(argv)
+    if a.check_g:
+        bad = gfunc.check()
+        for b in bad:
+            print("FAIL", b)
+        print("g(lambda, n): %s" % ("ok" if not bad else f"{len(bad)} failure(s)"))
+        return 1 if bad else 0
+    if not a.dirs:
+        ap.error("give at least one run or sweep directory")
+    path, nfig = build(a.dirs, a.out)
+    print(f"report: {path} ({nfig} figures)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
