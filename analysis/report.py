@@ -420,9 +420,9 @@ def rth_plot(rep, inp):
                     xerr=[p[2].std("detection_honest_flagged_episodes") or 0 for p in pts],
                     yerr=[p[2].std("detection_latency_episodes") or 0 for p in pts],
                     marker="o", capsize=3, ls="-")
-        for a, b, c in pts:
+        for i, (a, b, c) in enumerate(pts):  # staggered so that close points stay legible
             ax.annotate(f"r_th={c.swept[RTH_KEY]}", (a, b), textcoords="offset points",
-                        xytext=(5, 5), fontsize=8)
+                        xytext=(5, 5 + 11 * (i % 3)), fontsize=8)
     ax.set_xlabel("honest agent-episodes flagged (false positives)")
     ax.set_ylabel("detection latency (episodes)")
     ax.set_title(f"ComA detection latency against false positives ({inp.name})")

@@ -1,5 +1,9 @@
 // The fedrl command line: run scenarios, print the parameter reference, benchmark.
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -21,6 +25,7 @@ namespace {
 constexpr const char* kUsage =
     "usage: fedrl run SCENARIO [--set key=value]... [--seed N] [--out DIR] [--quiet]\n"
     "       fedrl sweep SWEEP [--jobs N] [--out DIR] [--quiet]\n"
+    "       fedrl report DIR... [--out REPORT_DIR]   the paper's figures and tables (report.md)\n"
     "       fedrl explain            print every scenario key with type, default, unit, meaning\n"
     "       fedrl bench [--quick]    event-queue rate and the paper GridWorld run's wall time\n";
 
@@ -149,6 +154,50 @@ int cmd_sweep(const std::vector<std::string>& args) {
   return 0;
 }
 
+// Runs analysis/report.py with the system python (which has matplotlib and numpy) over run and
+// sweep directories; its exit code is ours.
+int cmd_report(const std::vector<std::string>& args) {
+  std::string out = "report";
+  std::vector<std::string> dirs;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--out") {
+      if (i + 1 >= args.size()) throw UsageError("--out needs a directory");
+      out = args[++i];
+    } else if (!args[i].empty() && args[i][0] == '-') {
+      throw UsageError("unknown option " + args[i]);
+    } else {
+      dirs.push_back(args[i]);
+    }
+  }
+  if (dirs.empty()) throw UsageError("fedrl report needs run or sweep directories");
+  const std::string python = "/usr/bin/python3";
+  const std::string script = fedrl::data_root() + "/analysis/report.py";
+  if (access(script.c_str(), R_OK) != 0)
+    throw fedrl::InputError("report script not found: " + script + " (set FEDRL_DATA)");
+  std::vector<std::string> argv_s = {python, script};
+  argv_s.insert(argv_s.end(), dirs.begin(), dirs.end());
+  argv_s.insert(argv_s.end(), {"--out", out});
+  std::vector<char*> argv_c;
+  for (auto& a : argv_s) argv_c.push_back(a.data());
+  argv_c.push_back(nullptr);
+  std::fflush(stdout);
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork failed");
+  if (pid == 0) {
+    execv(python.c_str(), argv_c.data());
+    std::fprintf(stderr, "fedrl: cannot run %s: %s\n", python.c_str(), std::strerror(errno));
+    _exit(127);
+  }
+  int status = 0;
+  if (waitpid(pid, &status, 0) < 0) throw std::runtime_error("waitpid failed");
+  const int rc = WIFEXITED(status) ? WEXITSTATUS(status) : 1;
+  if (rc == 0)
+    std::printf("fedrl report: %s/report.md\n", out.c_str());
+  else
+    std::fprintf(stderr, "fedrl report: report.py failed (exit %d)\n", rc);
+  return rc;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -162,6 +211,7 @@ int main(int argc, char** argv) {
   try {
     if (cmd == "run") return cmd_run(args);
     if (cmd == "sweep") return cmd_sweep(args);
+    if (cmd == "report") return cmd_report(args);
     if (cmd == "explain") {
       std::fputs(fedrl::explain_params().c_str(), stdout);
       return 0;
