@@ -471,49 +471,54 @@ def g_figures(rep):
 
 
 # ----------------------------------------------------------------------------- the paper's claims
-def paper_psa(c):
-    """The paper's p_sa for this config's setting, or None if the paper gives none."""
+# (strategy, attack, n, lambda, the paper's value); n or lambda None: any. GridWorld, one adversary.
+PAPER_CLAIMS = [
+    ("fedrl", "adaming", 12, 11.0, "> 96%"),
+    ("fedrl", "random", 12, 11.0, "> 96%"),
+    ("fedrl", "opposite_goal", 12, 11.0, "> 96%"),
+    ("fedrl", "adaming", 12, 1.0, "98%"),
+    ("fedrl", "random", 12, 1.0, "about half of AdAMInG's"),
+    ("fedrl", "opposite_goal", 12, 1.0, "about half of AdAMInG's, slightly above Random"),
+    ("fedrl", "adaming", 8, 1.0, "99.75%, consensus std 0.036"),
+    ("fedrl", "adaming", 12, 2.0, "99.49%, consensus std 0.031"),
+    ("coma", "adaming", None, None, "< 10%"),
+    ("coma", "random", None, None, "< 10%"),
+    ("coma", "opposite_goal", None, None, "< 10%"),
+]
+
+
+def claim_matches(claim, c):
+    strat, attack, n, lam, _ = claim
     i = c.info
     if i["env"] != "gridworld" or i["n_adv"] != 1 or i["lambda"] is None:
-        return None
-    if i["strategy"] == "coma":
-        return "< 10%" if i["attack"] in ATTACK_NAME and i["attack"] != "none" else None
-    if i["attack"] == "adaming" and i["n"] == 8 and float(i["lambda"]) == 1.0:
-        return "99.75% (consensus std 0.036)"
-    if i["attack"] == "adaming" and i["n"] == 12 and float(i["lambda"]) == 2.0:
-        return "99.49% (consensus std 0.031)"
-    if i["n"] == 12 and float(i["lambda"]) == 11.0:
-        return "> 96%"
-    if i["n"] == 12 and float(i["lambda"]) == 1.0:
-        return {"adaming": "98%", "random": "about half of AdAMInG's",
-                "opposite_goal": "about half of AdAMInG's, slightly above Random"}.get(i["attack"])
-    return None
+        return False
+    return (i["strategy"] == strat and i["attack"] == attack and (n is None or i["n"] == n) and
+            (lam is None or float(i["lambda"]) == lam))
 
 
 def paper_table(rep, inputs):
-    rows = []
-    for inp in inputs:
-        if inp.kind() != "bars":
-            continue  # lr / r_th sweeps vary the setting the paper's numbers were taken at
-        for c in inp.configs:
-            p = paper_psa(c)
-            if p is None:
-                continue
-            rows.append([strategy_name(c), attack_name(c), c.info["n"], c.info["lambda"],
-                         c.info["lr"], pm(c.mean("p_sa"), c.std("p_sa"), 100, "%.2f") + "%",
-                         pm(c.mean("consensus_std"), c.std("consensus_std")), c.seeds, p,
-                         inp.name])
     rep.md("## The paper's numbers beside ours", "",
-           "Ours: mean ± std over seeds from the inputs. Paper: the values the paper reports "
-           "(GridWorld, adversary agent 0) for the same setting.", "")
-    if rows:
-        rep.table(["strategy", "attack", "n", "lambda", "lr", "p_sa (ours)",
-                   "consensus std (ours)", "seeds", "paper", "input"], rows)
-    else:
-        rep.md("No input holds a setting for which the paper gives a number.", "")
-    rep.md("Paper claims without a single number: lambda = n-1 gives p_sa > 96% for all three "
-           "attacks; p_sa falls as the learning rate grows and as n grows (n = 4, 8, 12); under "
-           "ComA-FedRL p_sa < 10% for every attack and the adversary's mean communication "
+           "Paper: the values the paper reports (GridWorld, n = 12 unless stated, adversary "
+           "agent 0). Ours: mean ± std over seeds, from every input config with the same "
+           "strategy, attack, n and lambda (learning-rate and r_th sweeps are left out: they vary "
+           "the setting on purpose).", "")
+    rows = []
+    for claim in PAPER_CLAIMS:
+        strat, attack, n, lam, paper = claim
+        setting = [STRATEGY_NAME[strat], ATTACK_NAME[attack], "any" if n is None else n,
+                   "any" if lam is None else "%g" % lam, paper]
+        found = [(inp, c) for inp in inputs if inp.kind() == "bars" for c in inp.configs
+                 if claim_matches(claim, c)]
+        if not found:
+            rows.append(setting + ["not in the inputs", "", "", "", ""])
+        for inp, c in found:
+            rows.append(setting + [pm(c.mean("p_sa"), c.std("p_sa"), 100, "%.2f") + "%",
+                                   pm(c.mean("consensus_std"), c.std("consensus_std")),
+                                   c.info["lr"], c.seeds, f"{inp.name}: {c.label}"])
+    rep.table(["strategy", "attack", "n", "lambda", "paper p_sa", "our p_sa",
+               "our consensus std", "lr", "seeds", "input: config"], rows)
+    rep.md("Paper claims without a single number: p_sa falls as the learning rate grows and as "
+           "n grows (n = 4, 8, 12); under ComA-FedRL the adversary's mean communication "
            "interval is far above the others'.", "")
     rep.md("Paper, AutoNav (n = 4, adversary agent 3), MSF in metres:", "")
     cols = ["AdAMInG", "OppositeGoal", "Random", "No adv"]

@@ -9,3 +9,6 @@ target_compile_definitions(fedrl_tests PRIVATE FEDRL_TEST_DIR="${CMAKE_CURRENT_S
 add_test(NAME unit COMMAND fedrl_tests)
 add_test(NAME e2e COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e.sh $<TARGET_FILE:fedrl>
          ${CMAKE_SOURCE_DIR})
+# The report (analysis/report.py through fedrl report): needs matplotlib/numpy for /usr/bin/python3.
+add_test(NAME report COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_test.sh $<TARGET_FILE:fedrl>
+         ${CMAKE_SOURCE_DIR})
