@@ -353,21 +353,28 @@ def line_plot(rep, inp, key):
 
 def consensus_bars(rep, inp):
     cs = inp.configs
-    fig, axes = plt.subplots(1, 2, figsize=(max(8, 0.55 * len(cs) + 4), 4.2))
+    fig, axes = plt.subplots(1, 2, figsize=(max(8, 0.55 * len(cs) + 4), 4.4))
     x = np.arange(len(cs))
     for ax, m, title in ((axes[0], "consensus_norm", "norm"), (axes[1], "consensus_std", "std")):
-        y = [c.mean(m) or 0.0 for c in cs]
-        e = [c.std(m) or 0.0 for c in cs]
+        raw = [c.mean(m) for c in cs]
+        ok = [v is not None and math.isfinite(v) for v in raw]
+        y = [v if k else 0.0 for v, k in zip(raw, ok)]
+        e = [(c.std(m) or 0.0) if k else 0.0 for c, k in zip(cs, ok)]
         ax.bar(x, y, yerr=e, capsize=3, color="tab:gray")
-        pos = [v for v in y if v > 0 and math.isfinite(v)]
+        pos = [v for v in y if v > 0]
         if pos and max(pos) / min(pos) > 1e3:
             ax.set_yscale("log")  # diverged configs would flatten the others to nothing
+        for xi, k in zip(x, ok):
+            if not k:  # no finite value: the parameters overflowed in some seed
+                ax.annotate("n/a", (xi, 0), xycoords=("data", "axes fraction"), ha="center",
+                            xytext=(0, 4), textcoords="offset points", fontsize=8, color="red")
         ax.set_xticks(x, [c.label for c in cs], rotation=45, ha="right", fontsize=7)
         ax.set_ylabel(f"final consensus parameter {title}")
-        ax.set_title(f"consensus {title} per config ({inp.name})")
+        ax.set_title(f"consensus {title} per config")
         ax.grid(axis="y", alpha=0.3)
+    fig.suptitle(f"Final consensus parameters ({inp.name})")
     rep.save(fig, f"consensus-{slug(inp.name)}", f"Final consensus parameter norm and std per "
-             f"config from {inp.name}; error bars are the std over seeds.")
+             f"config from {inp.name}; error bars are the std over seeds; n/a: no finite value.")
 
 
 def return_curves(rep, inp):
