@@ -149,6 +149,7 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
     w.key("train_win_ratio").value(a.train_win_ratio);
     w.key("eval_return").value(a.eval_return);
     if (a.mean_safe_flight) w.key("mean_safe_flight").value(*a.mean_safe_flight);
+    w.key("mean_cycle_seconds").value(a.mean_cycle_seconds);
     w.key("messages_sent").value(a.messages_sent);
     w.key("bytes_sent").value(a.bytes_sent);
     w.key("bytes_received").value(a.bytes_received);

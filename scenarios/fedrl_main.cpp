@@ -112,6 +112,30 @@ int cmd_run(const std::vector<std::string>& args) {
   if (r.p_sa) std::printf("  %-20s %.2f%%\n", "p_sa", 100 * *r.p_sa);
   std::printf("  %-20s %.4f\n", "consensus std", r.consensus_std);
   std::printf("  %-20s %.3f s\n", "simulated time", r.sim_time_seconds);
+  if (r.mean_round_period_seconds)
+    std::printf("  %-20s %.4f s\n", "mean round period", *r.mean_round_period_seconds);
+  if (r.time_to_target_seconds)
+    std::printf("  %-20s %.3f s (episode %d)\n", "time to target WR", *r.time_to_target_seconds,
+                *r.episode_at_target);
+  if (r.retransmissions > 0 || r.lost > 0)
+    std::printf("  %-20s %llu retransmissions, %llu lost\n", "network",
+                static_cast<unsigned long long>(r.retransmissions),
+                static_cast<unsigned long long>(r.lost));
+  if (r.coma && !r.detection_adversaries.empty()) {
+    for (const auto& d : r.detection_adversaries) {
+      if (d.flagged_from_episode)
+        std::printf("  %-20s agent %d flagged from episode %d (latency %d episodes, %.3f s)\n",
+                    "detection", d.agent, *d.flagged_from_episode, *d.latency_episodes,
+                    *d.latency_seconds);
+      else
+        std::printf("  %-20s agent %d not flagged at the end\n", "detection", d.agent);
+    }
+  }
+  if (r.coma) {
+    int at_end = 0;
+    for (const auto& h : r.detection_honest) at_end += h.flagged_at_end ? 1 : 0;
+    std::printf("  %-20s %d honest agents flagged at the end\n", "false positives", at_end);
+  }
   std::printf("  %-20s %.3f s\n", "wall time", r.wall_seconds);
   std::printf("  %-20s %llu events, %llu messages, %llu bytes\n", "counts",
               static_cast<unsigned long long>(r.events),

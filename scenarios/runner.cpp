@@ -242,11 +242,15 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
     a.win_ratio = s.eval_episodes > 0 ? static_cast<double>(wins) / s.eval_episodes : 0.0;
     a.eval_return = s.eval_episodes > 0 ? ret / s.eval_episodes : 0.0;
     int tw = 0, tn = 0;
+    Time first = -1, last = -1;
     for (const auto& rec : r.episodes)
       if (rec.agent == i) {
         ++tn;
         tw += rec.win ? 1 : 0;
+        if (first < 0) first = rec.sim_time;
+        last = rec.sim_time;
       }
+    if (tn > 1) a.mean_cycle_seconds = to_seconds(last - first) / (tn - 1);
     a.train_win_ratio = tn > 0 ? static_cast<double>(tw) / tn : 0.0;
     a.bytes_sent = ns.bytes_sent_by[i];
     a.messages_sent = ns.messages_sent_by[i];

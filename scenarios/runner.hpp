@@ -22,6 +22,7 @@ struct AgentSummary {
   double eval_return = 0;                  // mean cumulative reward of the evaluation episodes
   std::optional<double> mean_safe_flight;  // autonav: mean metres flown per evaluation episode
   std::uint64_t bytes_sent = 0, messages_sent = 0, bytes_received = 0;
+  double mean_cycle_seconds = 0;  // simulated time between the agent's consecutive episode ends
 };
 
 // ComA-FedRL detection (null / empty for FedRL). An agent is flagged at an episode after the

@@ -117,6 +117,19 @@ printf 'scenario = "%s/tests/golden/small.toml"\n[grid]\n"federation.n_agents" =
 "$fedrl" sweep "$work/badsweep2.toml" --out "$work/badsw" >/dev/null 2>"$work/stderr"
 [[ $? -eq 2 ]] && grep -q "badsweep2.toml:3: federation.n_agents: expected an integer in \[2, 100000\], found 1" "$work/stderr" && ok || { bad "bad sweep value"; cat "$work/stderr"; }
 
+# Under sync rounds the three network models give the same learning (params_fingerprint) and
+# different clocks. (The simgrid model runs in its own process: one SimGrid engine each.)
+for m in ideal analytic simgrid; do
+  "$fedrl" run "$small" --set network.model=$m --set run.episodes=30 --out "$work/net-$m" --quiet >/dev/null 2>&1 || bad "network $m run failed"
+done
+p1=$(grep '"params_fingerprint"' "$work/net-ideal/summary.json")
+p2=$(grep '"params_fingerprint"' "$work/net-analytic/summary.json")
+p3=$(grep '"params_fingerprint"' "$work/net-simgrid/summary.json")
+[[ -n "$p1" && "$p1" == "$p2" && "$p2" == "$p3" ]] && ok || bad "params_fingerprint differs between network models under sync"
+t1=$(grep '"sim_time_seconds"' "$work/net-ideal/summary.json")
+t2=$(grep '"sim_time_seconds"' "$work/net-analytic/summary.json")
+[[ "$t1" != "$t2" ]] && ok || bad "the analytic network did not change the clock"
+
 # explain prints the reference.
 "$fedrl" explain | grep -q "federation.n_agents (int, agents) = 12" && ok || bad "explain"
 
