@@ -26,7 +26,7 @@ constexpr const char* kUsage =
     "usage: fedrl run SCENARIO [--set key=value]... [--seed N] [--out DIR] [--quiet]\n"
     "       fedrl sweep SWEEP [--jobs N] [--out DIR] [--quiet]\n"
     "       fedrl report DIR... [--out REPORT_DIR]   the paper's figures and tables (report.md)\n"
-    "       fedrl explain            print every scenario key with type, default, unit, meaning\n"
+    "       fedrl explain [--markdown] print every scenario key with type, default, unit, meaning\n"
     "       fedrl bench [--quick]    event-queue rate, the paper GridWorld run's wall time,\n"
     "                                AutoNav environment and training steps/s\n";
 
@@ -241,7 +241,9 @@ int main(int argc, char** argv) {
     if (cmd == "sweep") return cmd_sweep(args);
     if (cmd == "report") return cmd_report(args);
     if (cmd == "explain") {
-      std::fputs(fedrl::explain_params().c_str(), stdout);
+      const bool md = !args.empty() && args[0] == "--markdown";
+      std::fputs(md ? fedrl::explain_params_markdown().c_str() : fedrl::explain_params().c_str(),
+                 stdout);
       return 0;
     }
     if (cmd == "bench") return fedrl::run_bench(args);

@@ -565,3 +565,20 @@ std::string explain_params() {
 }
 
 }  // namespace fedrl
+
+namespace fedrl {
+
+std::string explain_params_markdown() {
+  std::ostringstream os;
+  os << "| key | type | default | unit | meaning (accepts) |\n|---|---|---|---|---|\n";
+  for (const auto& s : param_specs()) {
+    std::string def = to_toml(s.def);
+    for (auto& c : def)
+      if (c == '|') c = '/';
+    os << "| `" << s.key << "` | " << type_name(s.type) << " | `" << def << "` | " << s.unit
+       << " | " << s.doc << " (" << expected_text(s) << ") |\n";
+  }
+  return os.str();
+}
+
+}  // namespace fedrl

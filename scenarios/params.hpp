@@ -97,5 +97,7 @@ std::string type_name(ParamType t);
 std::string to_toml(const ParamValue& v);
 // The reference printed by `fedrl explain`.
 std::string explain_params();
+// The same as a Markdown table (the README's scenario reference).
+std::string explain_params_markdown();
 
 }  // namespace fedrl

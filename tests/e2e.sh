@@ -130,6 +130,13 @@ t1=$(grep '"sim_time_seconds"' "$work/net-ideal/summary.json")
 t2=$(grep '"sim_time_seconds"' "$work/net-analytic/summary.json")
 [[ "$t1" != "$t2" ]] && ok || bad "the analytic network did not change the clock"
 
+# The README's scenario reference lists every declared key.
+missing=0
+while read -r key; do
+  grep -qF -- "| \`$key\` |" README.md || { missing=1; echo "README lacks $key"; }
+done < <("$fedrl" explain --markdown | tail -n +3 | sed 's/^| `\([^`]*\)`.*/\1/')
+[[ $missing -eq 0 ]] && ok || bad "README scenario reference is out of date (fedrl explain --markdown)"
+
 # explain prints the reference.
 "$fedrl" explain | grep -q "federation.n_agents (int, agents) = 12" && ok || bad "explain"
 
