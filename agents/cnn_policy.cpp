@@ -8,6 +8,31 @@
 #include "engine/rng.hpp"
 
 namespace fedrl {
+
+namespace {
+// Visits every (kernel tap, output position) of a convolution whose input pixel lies inside
+// the image (zero padding elsewhere): f(row, col, ic, pix) with row = (ic, ky, kx) in im2col
+// order, col = output position oy * ow + ox, pix = iy * w + ix the input pixel. im2col gathers
+// through it, col2im scatters.
+template <class Geom, class F>
+void for_each_tap(const Geom& g, F&& f) {
+  const int oh = g.conv_out.h, ow = g.conv_out.w;
+  for (int ic = 0; ic < g.in.c; ++ic)
+    for (int ky = 0; ky < g.k; ++ky)
+      for (int kx = 0; kx < g.k; ++kx) {
+        const int row = (ic * g.k + ky) * g.k + kx;
+        for (int oy = 0; oy < oh; ++oy) {
+          const int iy = oy * g.stride + ky - g.pad;
+          if (iy < 0 || iy >= g.in.h) continue;
+          for (int ox = 0; ox < ow; ++ox) {
+            const int ix = ox * g.stride + kx - g.pad;
+            if (ix < 0 || ix >= g.in.w) continue;
+            f(row, oy * ow + ox, ic, iy * g.in.w + ix);
+          }
+        }
+      }
+}
+}  // namespace
 namespace {
 using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using ConstMap = Eigen::Map<const RowMat>;
@@ -99,20 +124,7 @@ void CnnPolicy::forward(const Observation& obs) const {
     Eigen::MatrixXd& cols = ws_.cols[l];
     const int oh = g.conv_out.h, ow = g.conv_out.w;
     cols.setZero(g.in.c * g.k * g.k, oh * ow);
-    for (int ic = 0; ic < g.in.c; ++ic)
-      for (int ky = 0; ky < g.k; ++ky)
-        for (int kx = 0; kx < g.k; ++kx) {
-          const int row = (ic * g.k + ky) * g.k + kx;
-          for (int oy = 0; oy < oh; ++oy) {
-            const int iy = oy * g.stride + ky - g.pad;
-            if (iy < 0 || iy >= g.in.h) continue;
-            for (int ox = 0; ox < ow; ++ox) {
-              const int ix = ox * g.stride + kx - g.pad;
-              if (ix < 0 || ix >= g.in.w) continue;
-              cols(row, oy * ow + ox) = in(ic, iy * g.in.w + ix);
-            }
-          }
-        }
+    for_each_tap(g, [&](int row, int col, int ic, int pix) { cols(row, col) = in(ic, pix); });
     const ConstMap wmat(theta_.data() + g.w_off, g.conv_out.c, g.in.c * g.k * g.k);
     const Eigen::Map<const Eigen::VectorXd> b(theta_.data() + g.b_off, g.conv_out.c);
     Eigen::MatrixXd& act = ws_.act[l];
@@ -221,21 +233,7 @@ void CnnPolicy::accumulate_gradient(const Observation& obs, int action, double w
     const Eigen::MatrixXd dcols = wmat.transpose() * dact;
     // col2im.
     dx.setZero(g.in.c, g.in.h * g.in.w);
-    const int oh = g.conv_out.h, ow = g.conv_out.w;
-    for (int ic = 0; ic < g.in.c; ++ic)
-      for (int ky = 0; ky < g.k; ++ky)
-        for (int kx = 0; kx < g.k; ++kx) {
-          const int row = (ic * g.k + ky) * g.k + kx;
-          for (int oy = 0; oy < oh; ++oy) {
-            const int iy = oy * g.stride + ky - g.pad;
-            if (iy < 0 || iy >= g.in.h) continue;
-            for (int ox = 0; ox < ow; ++ox) {
-              const int ix = ox * g.stride + kx - g.pad;
-              if (ix < 0 || ix >= g.in.w) continue;
-              dx(ic, iy * g.in.w + ix) += dcols(row, oy * ow + ox);
-            }
-          }
-        }
+    for_each_tap(g, [&](int row, int col, int ic, int pix) { dx(ic, pix) += dcols(row, col); });
   }
 }
 

@@ -15,6 +15,7 @@
 
 #include "analysis/summary.hpp"
 #include "scenarios/bench.hpp"
+#include "scenarios/files.hpp"
 #include "scenarios/input_error.hpp"
 #include "scenarios/runner.hpp"
 #include "scenarios/scenario.hpp"
@@ -33,13 +34,6 @@ constexpr const char* kUsage =
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
-
-std::string stem(const std::string& path) {
-  auto slash = path.find_last_of('/');
-  std::string s = slash == std::string::npos ? path : path.substr(slash + 1);
-  auto dot = s.find_last_of('.');
-  return dot == std::string::npos ? s : s.substr(0, dot);
-}
 
 // Reports progress on stderr once a run has taken more than two seconds of wall time.
 class Progress {
@@ -93,7 +87,7 @@ int cmd_run(const std::vector<std::string>& args) {
   }
   if (path.empty()) throw UsageError("fedrl run needs a scenario file");
   const fedrl::Scenario s = fedrl::load_scenario(path, overrides);
-  if (out.empty()) out = "runs/" + stem(path);
+  if (out.empty()) out = "runs/" + fedrl::file_stem(path);
   Progress progress(quiet);
   const fedrl::RunResult r = fedrl::run_scenario(s, [&](double f) { progress(f); });
   fedrl::write_outputs(out, s, r);
@@ -177,7 +171,7 @@ int cmd_sweep(const std::vector<std::string>& args) {
   }
   if (path.empty()) throw UsageError("fedrl sweep needs a sweep file");
   const fedrl::SweepPlan plan = fedrl::load_sweep(path);
-  if (opt.out.empty()) opt.out = "runs/" + stem(path);
+  if (opt.out.empty()) opt.out = "runs/" + fedrl::file_stem(path);
   fedrl::run_sweep(plan, opt);
   return 0;
 }

@@ -62,14 +62,6 @@ void declare_autonav_params(std::vector<ParamSpec>& v) {
 }
 
 namespace {
-std::string resolve_floorplan(const ParamSet& p, const std::string& entry) {
-  const bool is_path = entry.find('/') != std::string::npos ||
-                       (entry.size() > 4 && entry.substr(entry.size() - 4) == ".txt");
-  if (!is_path) return data_root() + "/scenarios/autonav/floorplans/" + entry + ".txt";
-  if (!entry.empty() && entry[0] == '/') return entry;
-  return p.dir() + "/" + entry;
-}
-
 std::vector<std::int64_t> per_layer(const ParamSet& p, const std::string& key, std::size_t n) {
   const auto& v = p.get_int_list(key);
   if (v.size() == 1) return std::vector<std::int64_t>(n, v.front());
@@ -96,7 +88,8 @@ void build_autonav(const ParamSet& p, Scenario& s) {
   const auto& plans = p.get_string_list("autonav.floorplans");
   if (plans.empty()) p.fail("autonav.floorplans", "at least one floor plan", "an empty array");
   for (std::size_t i = 0; i < static_cast<std::size_t>(s.n_agents); ++i) {
-    const std::string path = resolve_floorplan(p, plans[i % plans.size()]);
+    const std::string path =
+        resolve_data_file(p, plans[i % plans.size()], "scenarios/autonav/floorplans");
     try {
       s.floorplans.push_back(load_floorplan(path));
     } catch (const InputError& e) {

@@ -60,7 +60,7 @@ struct RunResult {
   std::uint64_t cross_evals = 0, late_updates = 0, reply_timeouts = 0;
   std::optional<double> mean_round_duration_seconds;  // first update -> replies, per round
   std::optional<double> mean_round_period_seconds;    // between consecutive round closes
-  std::optional<double> time_to_target_seconds;  // training win ratio first >= run.target
+  std::optional<double> time_to_target_seconds;       // training win ratio first >= run.target
   std::optional<int> episode_at_target;
   std::vector<EpisodeRecord> episodes;
   std::vector<RoundRecord> rounds;

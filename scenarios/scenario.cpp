@@ -42,14 +42,16 @@ std::vector<T> per_entity(const ParamSet& p, const std::string& key, const std::
          std::to_string(v.size()) + " values");
 }
 
-std::string resolve_maze(const ParamSet& p, const std::string& entry) {
+}  // namespace
+
+std::string resolve_data_file(const ParamSet& p, const std::string& entry,
+                              const std::string& shipped_dir) {
   const bool is_path = entry.find('/') != std::string::npos ||
                        (entry.size() > 4 && entry.substr(entry.size() - 4) == ".txt");
-  if (!is_path) return data_root() + "/scenarios/gridworld/mazes/" + entry + ".txt";
+  if (!is_path) return data_root() + "/" + shipped_dir + "/" + entry + ".txt";
   if (!entry.empty() && entry[0] == '/') return entry;
   return p.dir() + "/" + entry;
 }
-}  // namespace
 
 Scenario build_scenario(const ParamSet& p) {
   Scenario s;
@@ -87,7 +89,8 @@ Scenario build_scenario(const ParamSet& p) {
   if (mazes.empty()) p.fail("env.mazes", "at least one maze", "an empty array");
   if (s.env_kind == "autonav") build_autonav(p, s);
   for (std::size_t i = 0; i < n && s.env_kind == "gridworld"; ++i) {
-    const std::string path = resolve_maze(p, mazes[i % mazes.size()]);
+    const std::string path =
+        resolve_data_file(p, mazes[i % mazes.size()], "scenarios/gridworld/mazes");
     try {
       s.mazes.push_back(load_maze(path));
     } catch (const InputError& e) {

@@ -71,6 +71,11 @@ NetworkSpec build_network_spec(const ParamSet& params, int n_agents);
 // Builds the [autonav] part (scenarios/params_autonav.cpp) into s; throws InputError.
 void build_autonav(const ParamSet& params, Scenario& s);
 
+// A data file named in a scenario: a shipped name ("maze03": shipped_dir/maze03.txt under
+// data_root()), or a path relative to the scenario file's directory, or absolute.
+std::string resolve_data_file(const ParamSet& p, const std::string& entry,
+                              const std::string& shipped_dir);
+
 // Where shipped data (mazes, floor plans) is found: $FEDRL_DATA if set, else the source tree.
 std::string data_root();
 

@@ -8,19 +8,13 @@
 
 #include "engine/check.hpp"
 #include "engine/rng.hpp"
+#include "scenarios/files.hpp"
 #include "scenarios/input_error.hpp"
 
 namespace fedrl {
 namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kStartClearance = 0.5;  // m; the start pose must be this far from any wall
-
-std::string stem(const std::string& path) {
-  auto slash = path.find_last_of('/');
-  std::string s = slash == std::string::npos ? path : path.substr(slash + 1);
-  auto dot = s.find_last_of('.');
-  return dot == std::string::npos ? s : s.substr(0, dot);
-}
 
 double cross(double ax, double ay, double bx, double by) { return ax * by - ay * bx; }
 
@@ -64,7 +58,7 @@ double min_wall_distance(const FloorPlan& f, double x, double y) {
 
 FloorPlan parse_floorplan(const std::string& text, const std::string& file) {
   FloorPlan f;
-  f.name = stem(file);
+  f.name = file_stem(file);
   std::istringstream in(text);
   std::string line;
   int lineno = 0, start_line = 0, floor_line = 0;

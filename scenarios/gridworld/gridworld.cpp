@@ -5,6 +5,7 @@
 #include <queue>
 #include <sstream>
 
+#include "scenarios/files.hpp"
 #include "scenarios/input_error.hpp"
 
 namespace fedrl {
@@ -12,17 +13,11 @@ namespace {
 constexpr int kDr[4] = {-1, 1, 0, 0};
 constexpr int kDc[4] = {0, 0, 1, -1};
 
-std::string stem(const std::string& path) {
-  auto slash = path.find_last_of('/');
-  std::string s = slash == std::string::npos ? path : path.substr(slash + 1);
-  auto dot = s.find_last_of('.');
-  return dot == std::string::npos ? s : s.substr(0, dot);
-}
 }  // namespace
 
 Maze parse_maze(const std::string& text, const std::string& file) {
   Maze m;
-  m.name = stem(file);
+  m.name = file_stem(file);
   std::istringstream in(text);
   std::string line;
   int lineno = 0, rows = 0, sources = 0, goals = 0, last_line = 0;
