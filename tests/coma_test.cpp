@@ -162,3 +162,21 @@ TEST_CASE("ComA: an adversary that hides reports honestly until its attack start
   const RunResult nf = run_scenario(test::scenario_from(kComa, {"adversary.fake_eval=false"}));
   for (int i = 0; i < 4; ++i) CHECK(interval_at(nf, i, 9) == 8);
 }
+
+TEST_CASE("ComA under deadline and async rounds: cross-evaluations stay barriers") {
+  for (const char* mode : {"deadline", "async"}) {
+    INFO(mode);
+    const std::vector<std::string> sets = {std::string("federation.rounds=") + mode,
+                                           "federation.deadline=0.01"};
+    const RunResult a = run_scenario(test::scenario_from(kComa, sets));
+    const RunResult b = run_scenario(test::scenario_from(kComa, sets));
+    CHECK(a.fingerprint == b.fingerprint);
+    CHECK(a.episodes.size() == 4 * 40);
+    // The two pre-train cross-evaluations happened with every agent (m = 0: no aggregation).
+    int pretrain_evals = 0;
+    for (const auto& r : a.rounds) pretrain_evals += r.cross_eval && r.round <= 8 ? 1 : 0;
+    CHECK(pretrain_evals == 2);
+    REQUIRE(a.detection_adversaries.size() == 1);
+    CHECK(a.detection_adversaries[0].flagged_from_episode.has_value());
+  }
+}
