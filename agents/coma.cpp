@@ -12,8 +12,12 @@ void update_comm_intervals(const std::vector<std::vector<double>>& rewards, cons
   FEDRL_CHECK_EQ(rewards.size(), comm.size());
   for (std::size_t j = 0; j < comm.size(); ++j) {
     if (rewards[j].empty()) continue;
-    const double avg =
-        std::accumulate(rewards[j].begin(), rewards[j].end(), 0.0) / rewards[j].size();
+    const std::size_t n = rewards[j].size();
+    const std::size_t from =
+        cfg.window > 0 && n > static_cast<std::size_t>(cfg.window) ? n - cfg.window : 0;
+    const double avg = std::accumulate(rewards[j].begin() + static_cast<std::ptrdiff_t>(from),
+                                       rewards[j].end(), 0.0) /
+                       static_cast<double>(n - from);
     if (avg >= cfg.r_th)
       comm[j] = cfg.low_comm;
     else if (comm[j] != cfg.low_comm)

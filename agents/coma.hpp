@@ -17,9 +17,11 @@ struct ComaConfig {
   int eval_episodes = 1;     // episodes per cross-evaluation
   bool eval_greedy = false;  // cross-evaluate with greedy actions (default: sampled)
   bool stale = false;        // also mix in the last parameters of agents that did not communicate
+  int window = 0;            // average only the last `window` evaluations of an agent (0: all)
 };
 
-// Alg. 3 UpdateCommInt: for each agent j with mean cross-evaluated reward avg[j]:
+// Alg. 3 UpdateCommInt: for each agent j with mean cross-evaluated reward avg[j] (over all its
+// evaluations, or the last cfg.window of them):
 // avg >= r_th -> low_comm; below and comm != low_comm -> 2 * comm; below and low -> high_comm.
 // Agents with no evaluation yet keep their interval.
 void update_comm_intervals(const std::vector<std::vector<double>>& rewards, const ComaConfig& cfg,

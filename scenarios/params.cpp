@@ -119,6 +119,9 @@ std::vector<ParamSpec> build_specs() {
                    "episodes per cross-evaluation", 1.0));
   v.push_back(spec("coma.eval_greedy", T::kBool, false, "",
                    "cross-evaluate with the most probable action (default: sampled)"));
+  v.push_back(spec("coma.window", T::kInt, std::int64_t{0}, "evaluations",
+                   "average only an agent's last `window` cross-evaluations (0: all, as Alg. 3)",
+                   0.0));
   v.push_back(spec("coma.stale", T::kBool, false, "",
                    "also mix in the last parameters of agents that did not communicate"));
   // environment

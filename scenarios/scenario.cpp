@@ -80,6 +80,7 @@ Scenario build_scenario(const ParamSet& p) {
   s.coma.eval_episodes = static_cast<int>(p.get_int("coma.eval_episodes"));
   s.coma.eval_greedy = p.get_bool("coma.eval_greedy");
   s.coma.stale = p.get_bool("coma.stale");
+  s.coma.window = static_cast<int>(p.get_int("coma.window"));
   s.init_value = p.get_double("federation.init_value");
   s.env_kind = p.get_string("env.kind");
   s.max_steps = static_cast<int>(p.get_int("env.max_steps"));

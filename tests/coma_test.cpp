@@ -44,6 +44,22 @@ TEST_CASE("UpdateCommInt follows Alg. 3, doubling included") {
   }
 }
 
+TEST_CASE("UpdateCommInt with a window averages only the most recent evaluations") {
+  ComaConfig c;
+  c.r_th = 0.0;
+  c.window = 2;
+  std::vector<std::vector<double>> rewards = {{1.0, 1.0, 1.0, -1.0, -1.0}, {-5.0, 1.0, 0.5}};
+  std::vector<int> comm = {1, 8};
+  update_comm_intervals(rewards, c, comm);
+  CHECK(comm[0] == 8);  // the last two are bad, the history good
+  CHECK(comm[1] == 1);  // the last two are good
+  c.window = 0;
+  comm = {1, 8};
+  update_comm_intervals(rewards, c, comm);
+  CHECK(comm[0] == 1);   // mean over all: 0.2
+  CHECK(comm[1] == 16);  // mean over all: -1.17
+}
+
 TEST_CASE("random derangement: a permutation without fixed points, reproducible by seed") {
   for (int n : {2, 3, 5, 12, 40}) {
     Rng r(static_cast<std::uint64_t>(n));
