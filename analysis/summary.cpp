@@ -278,6 +278,7 @@ void write_outputs(const std::string& dir, const Scenario& s, const RunResult& r
   // episodes.csv first: summary.json's presence marks a complete run.
   write_file_atomic(dir + "/episodes.csv", episodes_csv(s, r));
   if (r.coma) write_file_atomic(dir + "/intervals.csv", intervals_csv(s, r));
+  if (!r.events_csv.empty()) write_file_atomic(dir + "/events.csv", r.events_csv);
   if (!r.trajectories_svg.empty()) write_file_atomic(dir + "/trajectories.svg", r.trajectories_svg);
   write_file_atomic(dir + "/summary.json", summary_json(s, r));
 }

@@ -76,6 +76,8 @@ std::vector<ParamSpec> build_specs() {
                    0.0, 1.0));
   v.push_back(spec("run.target_window", T::kInt, std::int64_t{20}, "episodes",
                    "window of run.target_win_ratio", 1.0));
+  v.push_back(spec("run.events", T::kBool, false, "",
+                   "also write DIR/events.csv: every traced event (time, kind, entity, a, b)"));
   v.push_back(spec("run.baseline", T::kBool, false, "",
                    "also run the no-adversary twin (same seed, every agent honest) for p_sa"));
   // federation

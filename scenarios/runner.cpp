@@ -167,6 +167,7 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
   const auto wall0 = std::chrono::steady_clock::now();
   auto run = prepare_run(s);
   Simulation& sim = *run->sim;
+  sim.trace().keep_records(s.events);
   NetworkModel* net = run->net.get();
   Federation& fed = *run->fed;
   if (progress) {
@@ -280,6 +281,14 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
     for (Eigen::Index j = 0; j < p.size(); ++j) pf.add_double(p[j]);
   }
   r.params_fingerprint = pf.hex();
+  if (s.events) {
+    std::string csv = "time_ns,kind,entity,a,b\n";
+    for (const TraceRecord& e : sim.trace().records())
+      csv += std::to_string(e.time) + "," + sim.trace().kind_name(e.kind) + "," +
+             std::to_string(e.entity) + "," + std::to_string(e.a) + "," + std::to_string(e.b) +
+             "\n";
+    r.events_csv = std::move(csv);
+  }
   Fingerprint& tf = sim.trace().fingerprint();
   tf.add_string(r.params_fingerprint);
   r.fingerprint = tf.hex();

@@ -67,6 +67,7 @@ struct RunResult {
   double sim_time_seconds = 0;
   double wall_seconds = 0;
   std::uint64_t events = 0, messages = 0, bytes = 0, retransmissions = 0, lost = 0;
+  std::string events_csv;          // run.events: the trace as CSV (else empty)
   std::string fingerprint;         // ordered event trace and final parameters
   std::string params_fingerprint;  // final parameters only
 };

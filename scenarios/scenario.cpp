@@ -62,6 +62,7 @@ Scenario build_scenario(const ParamSet& p) {
   s.eval_episodes = static_cast<int>(p.get_int("run.eval_episodes"));
   s.eval_greedy = p.get_bool("run.eval_greedy");
   s.baseline = p.get_bool("run.baseline");
+  s.events = p.get_bool("run.events");
   s.target_win_ratio = p.get_double("run.target_win_ratio");
   s.target_window = static_cast<int>(p.get_int("run.target_window"));
   s.n_agents = static_cast<int>(p.get_int("federation.n_agents"));

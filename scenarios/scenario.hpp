@@ -34,6 +34,7 @@ struct Scenario {
   int eval_episodes = 100;
   bool eval_greedy = false;
   bool baseline = false;
+  bool events = false;
   double target_win_ratio = 0.8;
   int target_window = 20;
   int n_agents = 12;

@@ -52,6 +52,12 @@ f3=$(grep '"fingerprint"' "$work/seed99/summary.json")
 [[ "$f1" != "$f3" ]] && ok || bad "--seed did not change the fingerprint"
 grep -q '"seed": 99' "$work/seed99/summary.json" && ok || bad "--seed not in the resolved config"
 
+# run.events writes the ordered event trace; the first events are the agents' first episodes.
+"$fedrl" run "$small" --set run.events=true --set run.episodes=3 --out "$work/ev" --quiet >/dev/null 2>&1
+[[ $(head -1 "$work/ev/events.csv") == "time_ns,kind,entity,a,b" ]] && ok || bad "events.csv header"
+[[ $(sed -n 2p "$work/ev/events.csv") == "0,episode_begin,0,1,0" ]] && ok || bad "events.csv first event: $(sed -n 2p "$work/ev/events.csv")"
+awk -F, 'NR>2 && $1<prev {exit 1} {prev=$1}' "$work/ev/events.csv" && ok || bad "events.csv not in time order"
+
 # --set reaches the resolved config.
 "$fedrl" run "$small" --set run.episodes=5 --out "$work/set" --quiet >/dev/null 2>&1
 grep -q '"episodes": 5' "$work/set/summary.json" && ok || bad "--set not applied"
