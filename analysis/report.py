@@ -417,25 +417,37 @@ def interval_plot(rep, inp):
 
 
 def rth_plot(rep, inp):
-    cs = sorted(inp.configs, key=lambda c: fnum(c.swept[RTH_KEY]))
-    x = [c.mean("detection_honest_flagged_episodes") for c in cs]
-    y = [c.mean("detection_latency_episodes") for c in cs]
-    fig, ax = plt.subplots(figsize=(6, 4.2))
-    pts = [(a, b, c) for a, b, c in zip(x, y, cs) if a is not None and b is not None]
-    if pts:
+    # One line per combination of the other swept keys (e.g. coma.wait_train), r_th along it.
+    groups = {}
+    for c in inp.configs:
+        other = tuple(sorted((k, v) for k, v in c.swept.items() if k != RTH_KEY))
+        groups.setdefault(other, []).append(c)
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for other, cs in sorted(groups.items()):
+        cs = sorted(cs, key=lambda c: fnum(c.swept[RTH_KEY]))
+        pts = [(c.mean("detection_honest_flagged_episodes"), c.mean("detection_latency_episodes"), c)
+               for c in cs]
+        pts = [p for p in pts if p[0] is not None and p[1] is not None]
+        if not pts:
+            continue
+        name = ", ".join(f"{k.split('.')[-1]}={v}" for k, v in other) or "r_th"
         ax.errorbar([p[0] for p in pts], [p[1] for p in pts],
                     xerr=[p[2].std("detection_honest_flagged_episodes") or 0 for p in pts],
                     yerr=[p[2].std("detection_latency_episodes") or 0 for p in pts],
-                    marker="o", capsize=3, ls="-")
+                    marker="o", capsize=3, ls="-", label=name)
         for i, (a, b, c) in enumerate(pts):  # staggered so that close points stay legible
-            ax.annotate(f"r_th={c.swept[RTH_KEY]}", (a, b), textcoords="offset points",
-                        xytext=(5, 5 + 11 * (i % 3)), fontsize=8)
+            ax.annotate(f"{c.swept[RTH_KEY]}", (a, b), textcoords="offset points",
+                        xytext=(5, 5 + 9 * (i % 3)), fontsize=7)
     ax.set_xlabel("honest agent-episodes flagged (false positives)")
     ax.set_ylabel("detection latency (episodes)")
     ax.set_title(f"ComA detection latency against false positives ({inp.name})")
     ax.grid(alpha=0.3)
+    if len(groups) > 1:
+        ax.legend(fontsize=8)
     rep.save(fig, f"rth-{slug(inp.name)}", f"Detection latency against false positives, one "
-             f"point per r_th, from {inp.name}; error bars are the std over seeds.")
+             f"point per r_th (labels), one line per setting of the other swept keys, from "
+             f"{inp.name}; error bars are the std over seeds; r_th values that never flag the "
+             f"adversary have no latency and no point.")
 
 
 def g_figures(rep):
