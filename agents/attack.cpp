@@ -3,6 +3,7 @@
 namespace fedrl {
 
 std::unique_ptr<Attack> make_random_attack(const AttackConfig& cfg);
+std::unique_ptr<Attack> make_random_fixed_attack(const AttackConfig& cfg);
 std::unique_ptr<Attack> make_opposite_goal_attack(const AttackConfig& cfg);
 std::unique_ptr<Attack> make_adaming_attack(const AttackConfig& cfg);
 
@@ -24,6 +25,8 @@ Params Attack::scaled(const AttackInput& in, const Params& direction) const {
 const std::vector<AttackEntry>& attack_registry() {
   static const std::vector<AttackEntry> table = {
       {"random", make_random_attack, "a fresh N(0, sigma) draw each round, norm-matched"},
+      {"random_fixed", make_random_fixed_attack,
+       "one N(0, sigma) draw kept for the whole run (paper: 'maintains'), norm-matched"},
       {"opposite_goal", make_opposite_goal_attack,
        "trains on its own environment with the reward negated in meaning, norm-matched"},
       {"adaming", make_adaming_attack, "-lambda * (recovered mean of the others): AdAMInG"},

@@ -145,7 +145,7 @@ std::vector<ParamSpec> build_specs() {
                    "indices of the adversarial agents (empty: none)", 0.0));
   v.push_back(spec("adversary.attack", T::kStringList, SL{"adaming"}, "",
                    "attack per adversary (a single value: all)", std::nullopt, std::nullopt,
-                   {"random", "opposite_goal", "adaming"}));
+                   {"random", "random_fixed", "opposite_goal", "adaming"}));
   v.push_back(spec("adversary.lambda", T::kDoubleList, DL{1.0}, "",
                    "scaling factor lambda per adversary", 0.0));
   v.push_back(spec("adversary.start_episode", T::kIntList, IL{1}, "episode",

@@ -93,7 +93,7 @@ TEST_CASE("norm matching: Random and OppositeGoal share lambda * ||mu|| in their
   Rng r0(1);
   REQUIRE(recover_mean(AttackInput{e.initial, e.own, true, e.sent, e.received, e.w, r0}, mu));
   for (double lambda : {1.0, 3.0}) {
-    for (const char* name : {"random", "opposite_goal", "adaming"}) {
+    for (const char* name : {"random", "random_fixed", "opposite_goal", "adaming"}) {
       AttackConfig c;
       c.name = name;
       c.lambda = lambda;
@@ -144,4 +144,44 @@ TEST_CASE("Random draws come from the adversary's own stream: fresh every round"
   Rng r2(9);
   AttackInput in2{z, z, true, z, z, SmoothingWeights{0.5, 0.5, 2}, r2};
   CHECK(a->share(in2) == first);
+}
+
+TEST_CASE("random_fixed keeps one draw for the whole run; only its norm follows ||mu||") {
+  Rng rng(8);
+  std::vector<Params> xs(4, Params(12));
+  for (auto& x : xs)
+    for (Eigen::Index i = 0; i < x.size(); ++i) x[i] = rng.normal(1.0, 2.0);
+  const Exchange e1 = exchange_for(xs, 0.4);
+  for (auto& x : xs) x *= 3.0;
+  const Exchange e2 = exchange_for(xs, 0.7);
+  Params mu1, mu2;
+  Rng r0(1);
+  REQUIRE(recover_mean(AttackInput{e1.initial, e1.own, true, e1.sent, e1.received, e1.w, r0}, mu1));
+  REQUIRE(recover_mean(AttackInput{e2.initial, e2.own, true, e2.sent, e2.received, e2.w, r0}, mu2));
+  AttackConfig c;
+  c.name = "random_fixed";
+  auto a = make_attack(c);
+  REQUIRE(a);
+  Rng r(5);
+  // Before the first exchange: the initial parameters (the draw is made and kept).
+  CHECK(a->share(AttackInput{e1.initial, e1.own, false, e1.sent, e1.received, e1.w, r}) ==
+        e1.initial);
+  const Params p1 = a->share(AttackInput{e1.initial, e1.own, true, e1.sent, e1.received, e1.w, r});
+  const Params p2 = a->share(AttackInput{e2.initial, e2.own, true, e2.sent, e2.received, e2.w, r});
+  CHECK(p1.norm() == doctest::Approx(mu1.norm()).epsilon(1e-12));
+  CHECK(p2.norm() == doctest::Approx(mu2.norm()).epsilon(1e-12));
+  CHECK((p1 / p1.norm() - p2 / p2.norm()).norm() < 1e-12);
+  // The kept draw is the first one from the adversary's stream, as `random` would draw it.
+  AttackConfig cf;
+  cf.name = "random";
+  Rng rf(5);
+  const Params fresh =
+      make_attack(cf)->share(AttackInput{e1.initial, e1.own, true, e1.sent, e1.received, e1.w, rf});
+  CHECK((fresh - p1).norm() < 1e-12);
+  // `random` itself draws afresh: the next direction differs.
+  CHECK((make_attack(cf)->share(
+             AttackInput{e1.initial, e1.own, true, e1.sent, e1.received, e1.w, rf}) /
+             mu1.norm() -
+         fresh / mu1.norm())
+            .norm() > 1e-3);
 }
