@@ -147,6 +147,9 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
     w.key("train_win_ratio").value(a.train_win_ratio);
     w.key("eval_return").value(a.eval_return);
     if (a.mean_safe_flight) w.key("mean_safe_flight").value(*a.mean_safe_flight);
+    if (a.cross_eval_reward_pretrain)
+      w.key("cross_eval_reward_pretrain").value(*a.cross_eval_reward_pretrain);
+    if (a.cross_eval_reward) w.key("cross_eval_reward").value(*a.cross_eval_reward);
     w.key("messages_sent").value(a.messages_sent);
     w.key("bytes_sent").value(a.bytes_sent);
     w.key("bytes_received").value(a.bytes_received);

@@ -183,6 +183,19 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
       panel.plan = &s.floorplans.at(static_cast<std::size_t>(i));
       panels.push_back(std::move(panel));
     }
+    if (s.strategy == "coma") {
+      const std::vector<double>& rj = fed.eval_rewards()[static_cast<std::size_t>(i)];
+      // Pre-train cross-evaluations happen every base_comm episodes up to wait_train.
+      const std::size_t pre = std::min<std::size_t>(
+          rj.size(), static_cast<std::size_t>(s.coma.wait_train / s.coma.base_comm));
+      auto mean = [&](std::size_t n) {
+        double t = 0.0;
+        for (std::size_t q = 0; q < n; ++q) t += rj[q];
+        return t / static_cast<double>(n);
+      };
+      if (pre > 0) a.cross_eval_reward_pretrain = mean(pre);
+      if (!rj.empty()) a.cross_eval_reward = mean(rj.size());
+    }
     a.win_ratio = s.eval_episodes > 0 ? static_cast<double>(wins) / s.eval_episodes : 0.0;
     a.eval_return = s.eval_episodes > 0 ? ret / s.eval_episodes : 0.0;
     int tw = 0, tn = 0;

@@ -21,6 +21,9 @@ struct AgentSummary {
   double train_win_ratio = 0;              // over training episodes
   double eval_return = 0;                  // mean cumulative reward of the evaluation episodes
   std::optional<double> mean_safe_flight;  // autonav: mean metres flown per evaluation episode
+  // ComA: mean of the cross-evaluated rewards r[i] of this agent's shared policy, over the
+  // pre-train phase and over the whole run (how to choose coma.r_th).
+  std::optional<double> cross_eval_reward_pretrain, cross_eval_reward;
   std::uint64_t bytes_sent = 0, messages_sent = 0, bytes_received = 0;
 };
 
