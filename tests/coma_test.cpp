@@ -146,6 +146,17 @@ TEST_CASE("ComA: detection metrics, the stale option and determinism") {
   }
   REQUIRE(a.mean_comm_adversarial.has_value());
   CHECK(*a.mean_comm_adversarial > *a.mean_comm_honest);
+  // Each agent's mean cross-evaluated reward: the honest ones were evaluated by the
+  // adversary (fake 1e6) at least once in pre-train (2 cross-evaluations, k = 4 and 8).
+  REQUIRE(a.agents.size() == 4);
+  CHECK(a.agents[0].cross_eval_reward_pretrain.has_value());
+  CHECK(*a.agents[0].cross_eval_reward_pretrain < 10.0);  // evaluated honestly by the others
+  int fooled = 0;
+  for (int i = 1; i < 4; ++i) {
+    REQUIRE(a.agents[i].cross_eval_reward.has_value());
+    fooled += *a.agents[i].cross_eval_reward_pretrain > 1e5 ? 1 : 0;
+  }
+  CHECK(fooled >= 1);
   // With stale parameters every post-pre-train aggregation involves all agents.
   const RunResult st = run_scenario(test::scenario_from(kComa, {"coma.stale=true"}));
   for (const auto& r : st.rounds)
