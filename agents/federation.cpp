@@ -1,6 +1,7 @@
 #include "agents/federation.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "agents/episode.hpp"
 #include "engine/check.hpp"
@@ -381,9 +382,27 @@ void Federation::on_eval_result(const Message& m) {
   finish_round(r.k);
 }
 
+void Federation::sample_consensus(long k) {
+  Params mean;
+  int honest = 0;
+  for (const auto& a : agents_) {
+    if (a->attack != nullptr) continue;
+    if (honest++ == 0)
+      mean = a->policy->params();
+    else
+      mean += a->policy->params();
+  }
+  if (honest == 0 || mean.size() == 0) return;
+  mean /= honest;
+  const double mu = mean.mean();
+  consensus_.push_back(
+      ConsensusSample{k, sim_.now(), mean.norm(), std::sqrt((mean.array() - mu).square().mean())});
+}
+
 void Federation::finish_round(long k) {
   Round& r = rounds_.at(k);
   round_log_[r.log_index].closed = sim_.now();
+  sample_consensus(k);
   for (const auto& [id, p] : r.got) {
     auto it = r.pending.find(id);
     if (it != r.pending.end())
@@ -429,6 +448,7 @@ void Federation::answer_async(int i, long k, std::shared_ptr<const Payload> p) {
   Params theta = w.alpha * p->theta + w.beta * others;
   sim_.trace().record(sim_.now(), k_round_, i, k, w.m);
   round_log_.push_back(RoundRecord{k, w.m, w.alpha, sim_.now(), sim_.now(), false});
+  if (i == num_agents() - 1) sample_consensus(k);  // once per round of the last agent
   reply(i, k, std::move(theta), w);
 }
 

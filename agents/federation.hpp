@@ -82,6 +82,14 @@ struct RoundRecord {
   bool cross_eval;
 };
 
+// The honest agents' mean parameters (the consensus) when a round closes.
+struct ConsensusSample {
+  long round;
+  Time time;
+  double norm;  // Euclidean norm of the mean
+  double std;   // standard deviation of its elements
+};
+
 struct FederationCounters {
   std::uint64_t late_updates = 0;    // deadline: updates that missed their round
   std::uint64_t reply_timeouts = 0;  // agents that stopped waiting for a reply
@@ -111,6 +119,7 @@ class Federation {
   const std::vector<RoundRecord>& rounds() const { return round_log_; }
   const FederationConfig& config() const { return cfg_; }
   const FederationCounters& counters() const { return counters_; }
+  const std::vector<ConsensusSample>& consensus() const { return consensus_; }
   // Parameters agent i holds now (honest: its last theta^+, or its own after local episodes).
   const Params& params(int i) const { return policy(i).params(); }
   // The server's current communication intervals and cross-evaluated rewards.
@@ -144,6 +153,7 @@ class Federation {
   void answer_async(int i, long k, std::shared_ptr<const Payload> p);
   void answer_late(int i, Round& r, std::shared_ptr<const Payload> p);
   void reply(int i, long k, std::optional<Params> theta, const SmoothingWeights& w);
+  void sample_consensus(long k);
 
   Simulation& sim_;
   NetworkModel& net_;
@@ -155,6 +165,7 @@ class Federation {
   std::vector<std::vector<double>> rewards_;            // r[j]: cross-evaluated rewards
   std::vector<EpisodeRecord> records_;
   std::vector<RoundRecord> round_log_;
+  std::vector<ConsensusSample> consensus_;
   FederationCounters counters_;
   Params initial_;
   Rng rng_server_;

@@ -393,6 +393,42 @@ def return_curves(rep, inp):
              f"from the first seed of each config in {inp.name}.")
 
 
+def consensus_curves(rep, inp):
+    """Paper Figs. theta_norm_adam_lr and vary_lr_theta_std: the honest agents' mean parameters
+    (norm and element std) at every round close, from consensus.csv of each config's first seed."""
+    series = []
+    for c in inp.configs:
+        path = os.path.join(c.run_dirs[0], "consensus.csv")
+        if not os.path.exists(path):
+            continue
+        rows = read_csv(path)
+        rnd = np.array([int(r["round"]) for r in rows])
+        norm = np.array([fnum(r["norm"]) for r in rows], dtype=float)
+        std = np.array([fnum(r["std"]) for r in rows], dtype=float)
+        series.append((c, rnd, norm, std))
+    if not series:
+        return
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.2))
+    colors = plt.cm.tab20(np.linspace(0, 1, max(2, len(series))))
+    for idx, (c, rnd, norm, std) in enumerate(series):
+        ok = np.isfinite(norm) & np.isfinite(std)
+        style = ["-", "--", ":", "-."][idx // 20 % 4]
+        axes[0].plot(rnd[ok], norm[ok], lw=1.1, ls=style, color=colors[idx], label=c.label)
+        axes[1].plot(rnd[ok], std[ok], lw=1.1, ls=style, color=colors[idx], label=c.label)
+    for ax, what in zip(axes, ["norm", "standard deviation"]):
+        ax.set_xlabel("round (episode)")
+        ax.set_ylabel(f"consensus parameters: {what}")
+        ax.set_yscale("symlog", linthresh=1e-2)
+        ax.grid(alpha=0.3)
+    axes[1].legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
+    fig.suptitle(f"Consensus of the honest agents over training ({inp.name})")
+    fig.tight_layout()
+    rep.save(fig, f"consensus-curves-{slug(inp.name)}", f"Norm and element standard deviation of "
+             f"the honest agents' mean parameters at every round close, first seed of each config "
+             f"in {inp.name} (paper Figs. theta_norm_adam_lr and vary_lr_theta_std); overflowed "
+             f"(non-finite) values are left out; symmetric log scale.")
+
+
 def interval_plot(rep, inp):
     coma = [c for c in inp.configs if c.info["strategy"] == "coma"]
     curves = [(c, interval_curves(c.run_dirs[0], c.summary)) for c in coma]
@@ -613,6 +649,7 @@ def section(rep, inp):
                 bars_by_attack(rep, inp, cs, STRATEGY_NAME[strat], f"{slug(inp.name)}-{strat}")
         consensus_bars(rep, inp)
     return_curves(rep, inp)
+    consensus_curves(rep, inp)
     interval_plot(rep, inp)
 
 

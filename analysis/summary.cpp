@@ -244,6 +244,14 @@ std::string episodes_csv(const Scenario&, const RunResult& r) {
   return out;
 }
 
+std::string consensus_csv(const RunResult& r) {
+  std::string out = "round,sim_time,norm,std\n";
+  for (const auto& c : r.consensus)
+    out += std::to_string(c.round) + "," + json_number(to_seconds(c.time)) + "," +
+           json_number(c.norm) + "," + json_number(c.std) + "\n";
+  return out;
+}
+
 std::string intervals_csv(const Scenario& s, const RunResult& r) {
   // Wide: one row per episode, one column per agent.
   std::vector<std::vector<int>> iv(static_cast<std::size_t>(s.episodes),
@@ -281,6 +289,7 @@ void write_outputs(const std::string& dir, const Scenario& s, const RunResult& r
   // episodes.csv first: summary.json's presence marks a complete run.
   write_file_atomic(dir + "/episodes.csv", episodes_csv(s, r));
   if (r.coma) write_file_atomic(dir + "/intervals.csv", intervals_csv(s, r));
+  write_file_atomic(dir + "/consensus.csv", consensus_csv(r));
   if (!r.events_csv.empty()) write_file_atomic(dir + "/events.csv", r.events_csv);
   if (!r.trajectories_svg.empty()) write_file_atomic(dir + "/trajectories.svg", r.trajectories_svg);
   write_file_atomic(dir + "/summary.json", summary_json(s, r));

@@ -21,6 +21,8 @@ std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult&
 std::string config_json(const ParamSet& p);
 std::string summary_json(const Scenario& s, const RunResult& r);
 std::string episodes_csv(const Scenario& s, const RunResult& r);
+// The honest agents' mean parameters at every round close: round, sim_time, norm, std.
+std::string consensus_csv(const RunResult& r);
 // ComA-FedRL: every agent's communication interval per episode (one column per agent).
 std::string intervals_csv(const Scenario& s, const RunResult& r);
 // Writes `content` to `path` atomically (temporary file + rename). Throws std::runtime_error.

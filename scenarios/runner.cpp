@@ -198,6 +198,7 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
   r.lost = ns.lost;
   r.episodes = fed.episodes();
   r.rounds = fed.rounds();
+  r.consensus = fed.consensus();
   r.cross_evals = fed.counters().cross_evals;
   r.late_updates = fed.counters().late_updates;
   r.reply_timeouts = fed.counters().reply_timeouts;

@@ -67,6 +67,7 @@ struct RunResult {
   std::optional<int> episode_at_target;
   std::vector<EpisodeRecord> episodes;
   std::vector<RoundRecord> rounds;
+  std::vector<ConsensusSample> consensus;  // the honest mean's norm and std at round closes
   double sim_time_seconds = 0;
   double wall_seconds = 0;
   std::uint64_t events = 0, messages = 0, bytes = 0, retransmissions = 0, lost = 0;

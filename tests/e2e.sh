@@ -41,6 +41,7 @@ grep -q '"n_agents": 4' "$work/good/summary.json" && ok || bad "summary lacks th
 rows=$(($(wc -l <"$work/good/episodes.csv") - 1))
 [[ $rows -eq 600 ]] && ok || bad "episodes.csv has $rows rows, expected 4 agents x 150 episodes"
 grep -q "win ratio" "$work/stdout" && ok || bad "no summary table on stdout"
+[[ $(head -1 "$work/good/consensus.csv") == "round,sim_time,norm,std" && $(wc -l <"$work/good/consensus.csv") -eq 151 ]] && ok || bad "consensus.csv: one row per round expected"
 
 # Two runs give the same fingerprint; --seed changes it.
 "$fedrl" run "$small" --out "$work/again" --quiet >/dev/null 2>&1
