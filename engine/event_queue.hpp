@@ -7,17 +7,21 @@
 // minimum time, in sequence order; bucket 1 + 16 L + d holds the times whose highest digit
 // differing from the reference `last_` is digit L, with value d there. Buckets other than 0 are
 // chains of fixed-size blocks from a pool owned by the queue, so moving elements between buckets
-// never reallocates or copies a growing array, and freed blocks are reused. A push
+// never reallocates or copies a growing array, and freed blocks are reused. The pool grows by
+// chunks mapped with MAP_POPULATE: one kernel call pre-faults a chunk instead of a page fault per
+// page on first touch. Payloads are plain data (trivially copyable). A push
 // earlier than the current bucket reference (possible after a peek at top() followed by a
 // schedule between the last popped time and that minimum) goes to a small binary heap `early_`.
 // Pushing a time earlier than the last popped time is a bug (checked).
 #pragma once
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <array>
 #include <bit>
 #include <cstdint>
-#include <memory>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -28,7 +32,16 @@ namespace fedrl {
 
 template <class Payload>
 class EventQueue {
+  static_assert(std::is_trivially_copyable_v<Payload>, "events carry plain data");
+
  public:
+  EventQueue() = default;
+  EventQueue(const EventQueue&) = delete;
+  EventQueue& operator=(const EventQueue&) = delete;
+  ~EventQueue() {
+    for (void* c : chunks_) munmap(c, kChunk * sizeof(Block));
+  }
+
   struct Entry {
     Time time;
     std::uint64_t seq;
@@ -78,10 +91,7 @@ class EventQueue {
 
   // Pre-allocates blocks for n entries.
   void reserve(std::size_t n) {
-    while (free_blocks_.size() * kBlock < n) {
-      pool_.push_back(std::unique_ptr<Block>(new Block));  // uninitialised
-      free_blocks_.push_back(static_cast<std::uint32_t>(pool_.size() - 1));
-    }
+    while (free_blocks_.size() * kBlock < n) grow();
   }
 
  private:
@@ -109,14 +119,24 @@ class EventQueue {
     std::uint32_t fill = kBlock;        // entries used in the last block
   };
 
+  static constexpr std::size_t kChunk = 128;  // blocks per mapped chunk (1.5 MB)
+
   std::uint32_t take_block() {
-    if (!free_blocks_.empty()) {
-      const std::uint32_t b = free_blocks_.back();
-      free_blocks_.pop_back();
-      return b;
+    if (free_blocks_.empty()) grow();
+    const std::uint32_t b = free_blocks_.back();
+    free_blocks_.pop_back();
+    return b;
+  }
+  void grow() {
+    void* m = mmap(nullptr, kChunk * sizeof(Block), PROT_READ | PROT_WRITE,
+                   MAP_PRIVATE | MAP_ANONYMOUS | MAP_POPULATE, -1, 0);
+    FEDRL_CHECK(m != MAP_FAILED);
+    chunks_.push_back(m);
+    Block* blocks = static_cast<Block*>(m);
+    for (std::size_t i = kChunk; i-- > 0;) {  // handed out in address order
+      pool_.push_back(&blocks[i]);
+      free_blocks_.push_back(static_cast<std::uint32_t>(pool_.size() - 1));
     }
-    pool_.push_back(std::unique_ptr<Block>(new Block));  // uninitialised
-    return static_cast<std::uint32_t>(pool_.size() - 1);
   }
   void put(Entry&& e) {
     const int b = bucket_of(e.time);
@@ -174,7 +194,8 @@ class EventQueue {
 
   std::array<Bucket, kBuckets> buckets_;  // bucket 0 unused: zero_ holds it
   std::vector<Entry> zero_;
-  std::vector<std::unique_ptr<Block>> pool_;
+  std::vector<Block*> pool_;   // every block, by index
+  std::vector<void*> chunks_;  // the mappings, released by the destructor
   std::vector<std::uint32_t> free_blocks_;
   std::array<std::uint64_t, kWords> used_{};  // bit b: bucket b may be non-empty
   std::vector<Entry> early_;
