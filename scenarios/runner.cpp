@@ -202,7 +202,6 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
   r.cross_evals = fed.counters().cross_evals;
   r.late_updates = fed.counters().late_updates;
   r.reply_timeouts = fed.counters().reply_timeouts;
-  r.lost += fed.counters().lost_messages - std::min(fed.counters().lost_messages, ns.lost);
   if (s.strategy == "coma") compute_detection(s, fed, r);
   compute_timing(s, fed, r);
 
