@@ -96,10 +96,12 @@ int cmd_run(const std::vector<std::string>& args) {
   std::printf("fedrl run %s (seed %llu)\n", path.c_str(), static_cast<unsigned long long>(s.seed));
   std::printf("  %-20s %d (%d adversarial)\n", "agents", s.n_agents, n_adv);
   std::printf("  %-20s %d\n", "episodes per agent", s.episodes);
-  std::printf("  %-20s %.4f\n", "win ratio", r.win_ratio);
-  std::printf("  %-20s %.4f\n", "train win ratio", r.train_win_ratio);
-  if (r.baseline_win_ratio)
-    std::printf("  %-20s %.4f\n", "baseline win ratio", *r.baseline_win_ratio);
+  if (!r.mean_safe_flight) {  // GridWorld: win ratios; AutoNav reports the safe flight below
+    std::printf("  %-20s %.4f\n", "win ratio", r.win_ratio);
+    std::printf("  %-20s %.4f\n", "train win ratio", r.train_win_ratio);
+    if (r.baseline_win_ratio)
+      std::printf("  %-20s %.4f\n", "baseline win ratio", *r.baseline_win_ratio);
+  }
   if (r.mean_safe_flight) std::printf("  %-20s %.2f m\n", "mean safe flight", *r.mean_safe_flight);
   if (r.baseline_mean_safe_flight)
     std::printf("  %-20s %.2f m\n", "baseline MSF", *r.baseline_mean_safe_flight);

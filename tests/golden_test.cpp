@@ -54,6 +54,7 @@ void check_golden(const std::string& name) {
 }  // namespace
 
 TEST_CASE("golden: small scenario metrics and fingerprints are pinned") { check_golden("small"); }
+TEST_CASE("golden: a small honest federation's learning is pinned") { check_golden("honest"); }
 
 TEST_CASE("determinism: the same scenario and seed give the same fingerprint twice") {
   const std::string path = std::string(FEDRL_TEST_DIR) + "/golden/small.toml";
