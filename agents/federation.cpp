@@ -268,10 +268,18 @@ void Federation::on_update(const Message& m) {
   auto p = std::static_pointer_cast<const Payload>(m.payload);
   latest_[i] = p;
   auto it = rounds_.find(k);
+  const std::vector<int> exp = it == rounds_.end() ? expected(k) : it->second.expected;
+  if (std::find(exp.begin(), exp.end(), i) == exp.end()) {
+    // Possible only after a lost reply left the agent with a stale interval (lossy transport):
+    // answer with its own parameters and its current interval, so it resynchronises.
+    ++counters_.late_updates;
+    reply(i, k, p->theta, SmoothingWeights{1.0, 0.0, 1});
+    return;
+  }
   if (it == rounds_.end()) {
     Round r;
     r.k = k;
-    r.expected = expected(k);
+    r.expected = exp;
     r.opened = sim_.now();
     r.cross_eval = cross_eval_round(k, static_cast<int>(r.expected.size()) == num_agents());
     if (cfg_.rounds == "async" && !r.cross_eval) {
@@ -290,7 +298,6 @@ void Federation::on_update(const Message& m) {
     }
   }
   Round& r = it->second;
-  FEDRL_CHECK(std::find(r.expected.begin(), r.expected.end(), i) != r.expected.end());
   if (r.closing) {  // deadline: the round closed without it
     ++counters_.late_updates;
     answer_late(i, r, p);

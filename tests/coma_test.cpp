@@ -207,3 +207,20 @@ TEST_CASE("ComA under deadline and async rounds: cross-evaluations stay barriers
     CHECK(a.detection_adversaries[0].flagged_from_episode.has_value());
   }
 }
+
+TEST_CASE("ComA over a lossy network: lost replies never hang or abort a run") {
+  // A lost reply can leave an agent with a stale interval, so it sends an update the server
+  // does not expect (this aborted on seed 5 before the server answered such updates).
+  for (const char* mode : {"deadline", "async"}) {
+    for (int seed = 1; seed <= 8; ++seed) {
+      INFO(mode << " seed " << seed);
+      const RunResult r = run_scenario(test::scenario_from(
+          kComa,
+          {std::string("federation.rounds=") + mode, "federation.deadline=0.02",
+           "federation.reply_timeout=0.3", "network.model=analytic", "network.transport=lossy",
+           "network.loss=0.3", "run.episodes=120", "run.seed=" + std::to_string(seed)}));
+      CHECK(r.lost > 0);
+      CHECK(r.episodes.size() == 4 * 120);
+    }
+  }
+}
