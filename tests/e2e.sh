@@ -137,11 +137,11 @@ t1=$(grep '"sim_time_seconds"' "$work/net-ideal/summary.json")
 t2=$(grep '"sim_time_seconds"' "$work/net-analytic/summary.json")
 [[ "$t1" != "$t2" ]] && ok || bad "the analytic network did not change the clock"
 
-# The README's scenario reference lists every declared key.
+# The README's scenario reference is exactly what fedrl explain --markdown prints.
 missing=0
-while read -r key; do
-  grep -qF -- "| \`$key\` |" README.md || { missing=1; echo "README lacks $key"; }
-done < <("$fedrl" explain --markdown | tail -n +3 | sed 's/^| `\([^`]*\)`.*/\1/')
+while IFS= read -r row; do
+  grep -qxF -- "$row" README.md || { missing=1; echo "README lacks: $row"; }
+done < <("$fedrl" explain --markdown)
 [[ $missing -eq 0 ]] && ok || bad "README scenario reference is out of date (fedrl explain --markdown)"
 
 # explain prints the reference.
