@@ -237,7 +237,6 @@ void Federation::send(int src, int dst, int kind, long round,
   net_.send(
       sim_, std::move(m), [this](const Message& msg) { on_message(msg); },
       [this](const Message& msg) {
-        ++counters_.lost_messages;
         sim_.trace().record(sim_.now(), k_lost_, msg.src, msg.dst, msg.kind);
       });
 }

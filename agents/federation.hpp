@@ -93,7 +93,6 @@ struct ConsensusSample {
 struct FederationCounters {
   std::uint64_t late_updates = 0;    // deadline: updates that missed their round
   std::uint64_t reply_timeouts = 0;  // agents that stopped waiting for a reply
-  std::uint64_t lost_messages = 0;   // messages the network gave up on
   std::uint64_t cross_evals = 0;     // cross-evaluation rounds
 };
 
