@@ -6,12 +6,14 @@
 
 namespace fedrl {
 
-SmoothingWeights smoothing_weights(const std::string& schedule, long k, double t, int m) {
+SmoothingWeights smoothing_weights(const std::string& schedule, long k, double t, int m,
+                                   double alpha_min) {
   FEDRL_CHECK(m >= 1);
   SmoothingWeights w;
   w.m = m;
   if (m == 1) return w;
-  const double floor = 1.0 / m;
+  FEDRL_CHECK(alpha_min >= 0.0 && alpha_min <= 1.0);
+  const double floor = std::max(1.0 / m, alpha_min);
   if (schedule == "constant") {
     w.alpha = floor;
   } else {

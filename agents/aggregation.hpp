@@ -15,9 +15,11 @@ struct SmoothingWeights {
   int m = 1;           // number of agents in the aggregation
 };
 
-// alpha_k for round k >= 1 over m agents. "linear": max(1/m, 1 - (1 - 1/m) k / t), a decay
-// from 1 (purely local) to 1/m at round t; "constant": 1/m. m == 1 gives alpha = 1, beta = 0.
-SmoothingWeights smoothing_weights(const std::string& schedule, long k, double t, int m);
+// alpha_k for round k >= 1 over m agents, with floor f = max(1/m, alpha_min). "linear":
+// max(f, 1 - (1 - f) k / t), a decay from 1 (purely local) to f at round t; "constant": f.
+// alpha_min = 0 is the paper's schedule (f = 1/m). m == 1 gives alpha = 1, beta = 0.
+SmoothingWeights smoothing_weights(const std::string& schedule, long k, double t, int m,
+                                   double alpha_min = 0.0);
 
 // out[i] = alpha * x_i + beta * sum_{j != i} x_j for every input. Inputs are (agent id, params);
 // the sum runs in increasing agent id, so the result does not depend on the input order.

@@ -326,8 +326,8 @@ void Federation::close_round(long k) {
     r.weights = SmoothingWeights{1.0, 0.0, 1};
     round_log_.push_back(RoundRecord{k, 0, 1.0, r.opened, sim_.now(), true});
   } else {
-    r.weights =
-        smoothing_weights(cfg_.alpha_schedule, k, cfg_.alpha_t, static_cast<int>(inputs.size()));
+    r.weights = smoothing_weights(cfg_.alpha_schedule, k, cfg_.alpha_t,
+                                  static_cast<int>(inputs.size()), cfg_.alpha_min);
     for (auto& [id, theta] : smoothing_average(inputs, r.weights))
       if (r.got.count(id) != 0) r.pending[id] = std::move(theta);
     round_log_.push_back(
@@ -425,8 +425,8 @@ void Federation::answer_late(int i, Round& r, std::shared_ptr<const Payload> p) 
   std::vector<std::pair<int, const Params*>> inputs;
   for (const auto& [id, q] : r.got) inputs.emplace_back(id, &q->theta);
   inputs.emplace_back(i, &p->theta);
-  const SmoothingWeights w =
-      smoothing_weights(cfg_.alpha_schedule, r.k, cfg_.alpha_t, static_cast<int>(inputs.size()));
+  const SmoothingWeights w = smoothing_weights(cfg_.alpha_schedule, r.k, cfg_.alpha_t,
+                                               static_cast<int>(inputs.size()), cfg_.alpha_min);
   std::optional<Params> mine;
   for (auto& [id, theta] : smoothing_average(inputs, w))
     if (id == i) mine = std::move(theta);
@@ -445,8 +445,8 @@ void Federation::answer_async(int i, long k, std::shared_ptr<const Payload> p) {
       inputs.emplace_back(j, &latest_[j]->theta);
     }
   }
-  const SmoothingWeights w =
-      smoothing_weights(cfg_.alpha_schedule, k, cfg_.alpha_t, static_cast<int>(inputs.size()));
+  const SmoothingWeights w = smoothing_weights(cfg_.alpha_schedule, k, cfg_.alpha_t,
+                                               static_cast<int>(inputs.size()), cfg_.alpha_min);
   // theta_i^+ = alpha * own + beta * sum of the others (summed in agent order).
   Params others = Params::Zero(p->theta.size());
   for (const auto& [j, x] : inputs)

@@ -41,7 +41,8 @@ struct FederationConfig {
   std::string strategy = "fedrl";  // "fedrl" | "coma"
   std::string rounds = "sync";     // "sync" | "deadline" | "async"
   std::string alpha_schedule = "linear";
-  double alpha_t = 100;  // rounds until alpha reaches 1/m
+  double alpha_t = 100;    // rounds until alpha reaches its floor
+  double alpha_min = 0.0;  // floor of alpha (at least 1/m)
   Time aggregation_time = 0;
   Time deadline = 0;       // deadline rounds: time from a round's first update to its close
   Time reply_timeout = 0;  // an agent waiting longer for a reply goes on alone (0: forever)

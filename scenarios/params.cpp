@@ -96,11 +96,15 @@ std::vector<ParamSpec> build_specs() {
   v.push_back(spec("federation.reply_timeout", T::kDouble, 0.0, "s",
                    "an agent waiting longer for the server goes on alone (0: wait forever)", 0.0));
   v.push_back(spec("federation.alpha_schedule", T::kString, std::string("linear"), "",
-                   "linear: alpha decays from 1 to 1/m at round alpha_t; constant: 1/m",
+                   "linear: alpha decays from 1 to its floor at round alpha_t; constant: the floor",
                    std::nullopt, std::nullopt, {"linear", "constant"}));
   v.push_back(spec("federation.alpha_t", T::kDouble, 100.0, "rounds",
-                   "round at which the linear alpha schedule reaches 1/m", 0.0, std::nullopt, {},
-                   true));
+                   "round at which the linear alpha schedule reaches its floor", 0.0, std::nullopt,
+                   {}, true));
+  v.push_back(spec("federation.alpha_min", T::kDouble, 0.0, "",
+                   "floor of alpha: both schedules stop at max(1/m, alpha_min); 0 is the "
+                   "paper's 1/m (each peer then weighs beta = (1 - alpha)/(m - 1))",
+                   0.0, 1.0));
   v.push_back(spec("federation.aggregation_time", T::kDouble, 0.0005, "s",
                    "server time to aggregate one round", 0.0));
   v.push_back(

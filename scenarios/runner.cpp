@@ -131,6 +131,7 @@ std::unique_ptr<PreparedRun> prepare_run(const Scenario& s) {
   fc.max_steps = s.max_steps;
   fc.alpha_schedule = s.alpha_schedule;
   fc.alpha_t = s.alpha_t;
+  fc.alpha_min = s.alpha_min;
   fc.aggregation_time = from_seconds(s.aggregation_time);
   fc.strategy = s.strategy;
   fc.rounds = s.rounds;

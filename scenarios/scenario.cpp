@@ -70,6 +70,7 @@ Scenario build_scenario(const ParamSet& p) {
   s.rounds = p.get_string("federation.rounds");
   s.alpha_schedule = p.get_string("federation.alpha_schedule");
   s.alpha_t = p.get_double("federation.alpha_t");
+  s.alpha_min = p.get_double("federation.alpha_min");
   s.aggregation_time = p.get_double("federation.aggregation_time");
   s.deadline = p.get_double("federation.deadline");
   s.reply_timeout = p.get_double("federation.reply_timeout");

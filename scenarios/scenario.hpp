@@ -40,6 +40,7 @@ struct Scenario {
   int n_agents = 12;
   std::string strategy, rounds, alpha_schedule;
   double alpha_t = 100;
+  double alpha_min = 0;         // floor of the alpha schedule (0: 1/m)
   double aggregation_time = 0;  // s
   double deadline = 1.0;        // s
   double reply_timeout = 0.0;   // s

@@ -31,6 +31,24 @@ TEST_CASE("alpha schedules: linear decays from 1 to 1/m at round t; constant is 
   CHECK(one.beta == 0.0);
 }
 
+TEST_CASE("alpha_min: the schedules stop at max(1/m, alpha_min)") {
+  // m = 4, floor 0.997: beta = 0.001 per peer once the decay is over.
+  CHECK(smoothing_weights("linear", 0, 100, 4, 0.997).alpha == 1.0);
+  CHECK(smoothing_weights("linear", 50, 100, 4, 0.997).alpha == doctest::Approx(0.9985));
+  const SmoothingWeights late = smoothing_weights("linear", 100000, 100, 4, 0.997);
+  CHECK(late.alpha == doctest::Approx(0.997));
+  CHECK(late.beta == doctest::Approx(0.001));
+  CHECK(smoothing_weights("constant", 1, 100, 4, 0.997).alpha == doctest::Approx(0.997));
+  // A floor below 1/m changes nothing: 1/m still bounds alpha from below.
+  CHECK(smoothing_weights("linear", 5000, 100, 4, 0.1).alpha == doctest::Approx(0.25));
+  CHECK(smoothing_weights("linear", 30, 100, 4, 0.1).alpha ==
+        smoothing_weights("linear", 30, 100, 4).alpha);
+  // With fewer agents in a round (ComA), m = 2: the floor still holds, beta = 1 - alpha.
+  const SmoothingWeights two = smoothing_weights("linear", 100000, 100, 2, 0.997);
+  CHECK(two.alpha == doctest::Approx(0.997));
+  CHECK(two.beta == doctest::Approx(0.003));
+}
+
 TEST_CASE("smoothing average: the formula, order independence, alpha = 1 independence") {
   Rng rng(11);
   const int m = 5;

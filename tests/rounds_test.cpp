@@ -88,3 +88,19 @@ TEST_CASE("an outage never deadlocks a run, and nothing missing is averaged in")
   CHECK(test::load_error(kStraggler, {"federation.rounds=deadline", "network.transport=lossy"})
             .find("federation.reply_timeout: expected a timeout > 0") != std::string::npos);
 }
+
+TEST_CASE("federation.alpha_min: every round's alpha stops at the floor") {
+  const Scenario s = test::scenario_from(kStraggler, {"federation.alpha_min=0.9"});
+  auto run = prepare_run(s);
+  run->sim->run();
+  REQUIRE(run->fed->finished());
+  const auto& rounds = run->fed->rounds();
+  REQUIRE(rounds.size() > 20);
+  for (const auto& r : rounds) CHECK(r.alpha >= 0.9 - 1e-15);
+  // alpha_t = 10: the decay is over after round 10, alpha sits at the floor.
+  CHECK(rounds.back().alpha == doctest::Approx(0.9));
+  // The floor changes the learning: a different final state from the paper's schedule.
+  auto plain = prepare_run(test::scenario_from(kStraggler));
+  plain->sim->run();
+  CHECK(plain->fed->rounds().back().alpha == doctest::Approx(0.25));
+}
