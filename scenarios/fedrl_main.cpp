@@ -56,6 +56,14 @@ class Progress {
   double last_ = 0;
 };
 
+// The one positional argument of run and sweep: an unknown option or a second file is an error.
+void take_file(const std::string& a, std::string& path, const char* what) {
+  if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a);
+  if (!path.empty())
+    throw UsageError("more than one " + std::string(what) + " given (" + path + ", " + a + ")");
+  path = a;
+}
+
 int cmd_run(const std::vector<std::string>& args) {
   std::string path, out;
   std::vector<std::string> overrides;
@@ -77,12 +85,8 @@ int cmd_run(const std::vector<std::string>& args) {
       out = need("a directory");
     } else if (a == "--quiet") {
       quiet = true;
-    } else if (!a.empty() && a[0] == '-') {
-      throw UsageError("unknown option " + a);
-    } else if (path.empty()) {
-      path = a;
     } else {
-      throw UsageError("more than one scenario given (" + path + ", " + a + ")");
+      take_file(a, path, "scenario");
     }
   }
   if (path.empty()) throw UsageError("fedrl run needs a scenario file");
@@ -163,12 +167,8 @@ int cmd_sweep(const std::vector<std::string>& args) {
       opt.out = need("a directory");
     } else if (a == "--quiet") {
       opt.quiet = true;
-    } else if (!a.empty() && a[0] == '-') {
-      throw UsageError("unknown option " + a);
-    } else if (path.empty()) {
-      path = a;
     } else {
-      throw UsageError("more than one sweep file given (" + path + ", " + a + ")");
+      take_file(a, path, "sweep file");
     }
   }
   if (path.empty()) throw UsageError("fedrl sweep needs a sweep file");
