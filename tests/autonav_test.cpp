@@ -9,6 +9,7 @@
 #include "engine/rng.hpp"
 #include "scenarios/input_error.hpp"
 #include "scenarios/scenario.hpp"
+#include "test_util.hpp"
 
 using namespace fedrl;
 
@@ -24,12 +25,7 @@ FloorPlan room(double half, double floor, double ceiling, double z) {
 }
 
 std::string error_of(const std::string& text) {
-  try {
-    parse_floorplan(text, "plan.txt");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return test::input_error_of([&] { parse_floorplan(text, "plan.txt"); });
 }
 
 bool contains(const std::string& s, const std::string& part) {

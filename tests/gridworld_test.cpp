@@ -9,6 +9,7 @@
 #include "engine/rng.hpp"
 #include "scenarios/input_error.hpp"
 #include "scenarios/scenario.hpp"
+#include "test_util.hpp"
 
 using namespace fedrl;
 
@@ -26,12 +27,7 @@ const char* kOpen =
     ".........G\n";
 
 std::string error_of(const std::string& text) {
-  try {
-    parse_maze(text, "m.txt");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return test::input_error_of([&] { parse_maze(text, "m.txt"); });
 }
 
 std::vector<Maze> shipped_mazes() {

@@ -20,6 +20,7 @@
 #include "scenarios/input_error.hpp"
 #include "scenarios/params.hpp"
 #include "scenarios/scenario.hpp"
+#include "test_util.hpp"
 
 using namespace fedrl;
 
@@ -404,12 +405,7 @@ TEST_CASE("[network] keys: defaults, per-agent lists and clear errors") {
   CHECK(a.latency[1].kind == Dist::Kind::kUniform);
   CHECK(a.outages.size() == 2);
   auto error = [&](const std::string& body, int agents) {
-    try {
-      spec(body, agents);
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
+    return test::input_error_of([&] { spec(body, agents); });
   };
   const std::string e1 = error("outages = [\"agent:3@10-5\"]", 4);
   CHECK(e1.find("t.toml:2: network.outages: expected windows") == 0);

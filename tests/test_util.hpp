@@ -17,14 +17,20 @@ inline Scenario scenario_from(const std::string& toml, const std::vector<std::st
   return build_scenario(p);
 }
 
-// The InputError message of loading `toml` with `sets`, or "" if it loads.
-inline std::string load_error(const std::string& toml, const std::vector<std::string>& sets = {}) {
+// The message of the InputError that f() throws, or "" if it throws none.
+template <class F>
+std::string input_error_of(F&& f) {
   try {
-    scenario_from(toml, sets);
+    f();
   } catch (const InputError& e) {
     return e.what();
   }
   return "";
+}
+
+// The InputError message of loading `toml` with `sets`, or "" if it loads.
+inline std::string load_error(const std::string& toml, const std::vector<std::string>& sets = {}) {
+  return input_error_of([&] { scenario_from(toml, sets); });
 }
 
 }  // namespace fedrl::test
