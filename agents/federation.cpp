@@ -326,8 +326,7 @@ void Federation::close_round(long k) {
     r.weights = SmoothingWeights{1.0, 0.0, 1};
     round_log_.push_back(RoundRecord{k, 0, 1.0, r.opened, sim_.now(), true});
   } else {
-    r.weights = smoothing_weights(cfg_.alpha_schedule, k, cfg_.alpha_t,
-                                  static_cast<int>(inputs.size()), cfg_.alpha_min);
+    r.weights = weights(k, inputs.size());
     for (auto& [id, theta] : smoothing_average(inputs, r.weights))
       if (r.got.count(id) != 0) r.pending[id] = std::move(theta);
     round_log_.push_back(
@@ -425,8 +424,7 @@ void Federation::answer_late(int i, Round& r, std::shared_ptr<const Payload> p) 
   std::vector<std::pair<int, const Params*>> inputs;
   for (const auto& [id, q] : r.got) inputs.emplace_back(id, &q->theta);
   inputs.emplace_back(i, &p->theta);
-  const SmoothingWeights w = smoothing_weights(cfg_.alpha_schedule, r.k, cfg_.alpha_t,
-                                               static_cast<int>(inputs.size()), cfg_.alpha_min);
+  const SmoothingWeights w = weights(r.k, inputs.size());
   std::optional<Params> mine;
   for (auto& [id, theta] : smoothing_average(inputs, w))
     if (id == i) mine = std::move(theta);
@@ -445,8 +443,7 @@ void Federation::answer_async(int i, long k, std::shared_ptr<const Payload> p) {
       inputs.emplace_back(j, &latest_[j]->theta);
     }
   }
-  const SmoothingWeights w = smoothing_weights(cfg_.alpha_schedule, k, cfg_.alpha_t,
-                                               static_cast<int>(inputs.size()), cfg_.alpha_min);
+  const SmoothingWeights w = weights(k, inputs.size());
   // theta_i^+ = alpha * own + beta * sum of the others (summed in agent order).
   Params others = Params::Zero(p->theta.size());
   for (const auto& [j, x] : inputs)
@@ -456,6 +453,11 @@ void Federation::answer_async(int i, long k, std::shared_ptr<const Payload> p) {
   round_log_.push_back(RoundRecord{k, w.m, w.alpha, sim_.now(), sim_.now(), false});
   if (i == num_agents() - 1) sample_consensus(k);  // once per round of the last agent
   reply(i, k, std::move(theta), w);
+}
+
+SmoothingWeights Federation::weights(long k, std::size_t m) const {
+  return smoothing_weights(cfg_.alpha_schedule, k, cfg_.alpha_t, static_cast<int>(m),
+                           cfg_.alpha_min);
 }
 
 void Federation::reply(int i, long k, std::optional<Params> theta, const SmoothingWeights& w) {

@@ -153,6 +153,8 @@ class Federation {
   void answer_async(int i, long k, std::shared_ptr<const Payload> p);
   void answer_late(int i, Round& r, std::shared_ptr<const Payload> p);
   void reply(int i, long k, std::optional<Params> theta, const SmoothingWeights& w);
+  // The schedule's weights for round k over m agents (FederationConfig's alpha keys).
+  SmoothingWeights weights(long k, std::size_t m) const;
   void sample_consensus(long k);
 
   Simulation& sim_;
