@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Prints "FILE FINGERPRINT PARAMS_FINGERPRINT" for every shipped run scenario (not the sweeps), so
+# a change can be checked against the fingerprints before it:
+#   tools/fingerprints.sh > before.txt; (change); tools/fingerprints.sh > after.txt; diff before.txt after.txt
+# AutoNav scenarios run 100 episodes (the full runs take minutes); --full runs them whole.
+# Usage: tools/fingerprints.sh [--full] [FEDRL_BINARY]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+full=0
+if [[ ${1:-} == --full ]]; then full=1; shift; fi
+fedrl=${1:-./build/fedrl}
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+for f in scenarios/paper/*.toml scenarios/examples/*.toml tests/golden/*.toml; do
+  case $(basename "$f") in sweep-*) continue ;; esac
+  extra=()
+  if [[ $full -eq 0 && $(basename "$f") == autonav-* ]]; then extra=(--set run.episodes=100 --set run.eval_episodes=5); fi
+  "$fedrl" run "$f" "${extra[@]}" --out "$work/run" --quiet >/dev/null
+  fp=$(sed -n 's/.*"fingerprint": "\([0-9a-f]*\)".*/\1/p' "$work/run/summary.json" | head -1)
+  pf=$(sed -n 's/.*"params_fingerprint": "\([0-9a-f]*\)".*/\1/p' "$work/run/summary.json" | head -1)
+  echo "$f $fp $pf"
+done
