@@ -18,6 +18,7 @@ endif()
 # whether the compiler fuses a multiply-add.
 add_compile_options(-Wall -Wextra -ffp-contract=off)
 
+include(GNUInstallDirs)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SIMGRID REQUIRED IMPORTED_TARGET simgrid)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
@@ -27,9 +28,9 @@ find_package(Threads REQUIRED)
 find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h REQUIRED)
 
 add_library(fedrl_core STATIC
-  engine/simulation.cpp engine/rng.cpp engine/trace.cpp
+  engine/simulation.cpp engine/rng.cpp engine/trace.cpp engine/process.cpp
   network/network_model.cpp network/factory.cpp network/link_params.cpp
-  network/analytic_network.cpp network/simgrid_network.cpp
+  network/analytic_network.cpp network/simgrid_module.cpp
   agents/policy.cpp agents/learner.cpp agents/aggregation.cpp agents/episode.cpp
   agents/federation.cpp agents/coma.cpp agents/attack.cpp agents/attack_random.cpp
   agents/attack_opposite_goal.cpp agents/attack_adaming.cpp
@@ -40,12 +41,37 @@ add_library(fedrl_core STATIC
   analysis/metrics.cpp analysis/json.cpp analysis/summary.cpp)
 target_include_directories(fedrl_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(fedrl_core PUBLIC FEDRL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(fedrl_core PUBLIC Eigen3::Eigen PkgConfig::TOMLPP fmt::fmt Threads::Threads)
-# SimGrid is linked privately: only network/simgrid*.cpp include its headers.
-target_link_libraries(fedrl_core PRIVATE PkgConfig::SIMGRID)
+target_link_libraries(fedrl_core PUBLIC Eigen3::Eigen PkgConfig::TOMLPP fmt::fmt Threads::Threads
+                                        ${CMAKE_DL_LIBS})
+target_compile_definitions(fedrl_core PRIVATE
+  FEDRL_MODULE_INSTALL_DIR="${CMAKE_INSTALL_FULL_LIBDIR}/fedrl")
+
+# The simgrid network model is a module loaded at run time (network/simgrid_module.cpp) only when
+# a scenario asks for network.model = "simgrid": linking SimGrid (and through it ns-3) into every
+# process would cost each start-up tens of milliseconds of static initialisers. Only the module
+# links SimGrid; it resolves fedrl's own symbols against the executable that loads it (hence
+# ENABLE_EXPORTS on the executables). Built next to the fedrl binary, where the loader looks first.
+add_library(fedrl_simgrid MODULE network/simgrid_network.cpp)
+target_include_directories(fedrl_simgrid PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(fedrl_simgrid PRIVATE PkgConfig::SIMGRID)
+set_target_properties(fedrl_simgrid PROPERTIES PREFIX "lib" OUTPUT_NAME fedrl_simgrid
+                      LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 add_executable(fedrl scenarios/fedrl_main.cpp)
-target_link_libraries(fedrl PRIVATE fedrl_core)
+# The whole core archive, so that every symbol the module needs is in the executable.
+target_link_libraries(fedrl PRIVATE $<LINK_LIBRARY:WHOLE_ARCHIVE,fedrl_core>)
+set_target_properties(fedrl PROPERTIES ENABLE_EXPORTS ON)
+add_dependencies(fedrl fedrl_simgrid)
+
+# `cmake --install build --prefix P`: P/bin/fedrl, P/lib/fedrl/libfedrl_simgrid.so and the shipped
+# data (mazes, floor plans, scenarios, the report script) under P/share/fedrl, where an installed
+# fedrl finds them.
+install(TARGETS fedrl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS fedrl_simgrid LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/fedrl)
+install(DIRECTORY scenarios/gridworld/mazes DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/scenarios/gridworld)
+install(DIRECTORY scenarios/autonav/floorplans DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/scenarios/autonav)
+install(DIRECTORY scenarios/paper scenarios/examples DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/scenarios)
+install(FILES analysis/report.py analysis/gfunc.py DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/analysis)
 
 enable_testing()
 add_subdirectory(tests)

@@ -15,6 +15,7 @@
 #include "engine/check.hpp"
 #include "engine/rng.hpp"
 #include "network/link_params.hpp"
+#include "network/simgrid_module.hpp"
 #include "network/network_spec.hpp"
 #include "scenarios/input_error.hpp"
 
@@ -323,3 +324,11 @@ void SimgridNetwork::advance_until(Simulation& sim, Time limit) {
 bool SimgridNetwork::busy() const { return !impl_->in_flight.empty(); }
 
 }  // namespace fedrl
+
+// The module's entry point (network/simgrid_module.hpp). A module built for another layout of the
+// shared types refuses (nullptr) rather than misreading them.
+extern "C" __attribute__((visibility("default"))) fedrl::NetworkModel* fedrl_simgrid_network_create(
+    int abi, const fedrl::NetworkSpec& spec, int n_agents, std::uint64_t seed) {
+  if (abi != fedrl::kSimgridModuleAbi) return nullptr;
+  return new fedrl::SimgridNetwork(spec, n_agents, seed);
+}

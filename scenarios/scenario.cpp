@@ -1,8 +1,10 @@
 #include "scenarios/scenario.hpp"
 
 #include <cstdlib>
+#include <filesystem>
 #include <set>
 
+#include "engine/process.hpp"
 #include "scenarios/input_error.hpp"
 
 #ifndef FEDRL_SOURCE_DIR
@@ -13,7 +15,14 @@ namespace fedrl {
 
 std::string data_root() {
   const char* env = std::getenv("FEDRL_DATA");
-  return env != nullptr && *env != '\0' ? std::string(env) : std::string(FEDRL_SOURCE_DIR);
+  if (env != nullptr && *env != '\0') return env;
+  // An installed fedrl (PREFIX/bin/fedrl) has its data in PREFIX/share/fedrl.
+  static const std::string installed = [] {
+    const std::string dir = executable_dir();
+    const std::string share = dir + "/../share/fedrl";
+    return !dir.empty() && std::filesystem::is_directory(share + "/scenarios") ? share : "";
+  }();
+  return installed.empty() ? std::string(FEDRL_SOURCE_DIR) : installed;
 }
 
 bool Scenario::is_adversary(int agent) const {

@@ -78,7 +78,8 @@ void build_autonav(const ParamSet& params, Scenario& s);
 std::string resolve_data_file(const ParamSet& p, const std::string& entry,
                               const std::string& shipped_dir);
 
-// Where shipped data (mazes, floor plans) is found: $FEDRL_DATA if set, else the source tree.
+// Where shipped data (mazes, floor plans) is found: $FEDRL_DATA if set, else PREFIX/share/fedrl
+// for an installed PREFIX/bin/fedrl, else the source tree.
 std::string data_root();
 
 }  // namespace fedrl

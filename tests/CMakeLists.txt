@@ -5,11 +5,18 @@ add_executable(fedrl_tests
   scenario_test.cpp attack_test.cpp coma_test.cpp golden_test.cpp autonav_test.cpp
   cnn_policy_test.cpp network_test.cpp rounds_test.cpp)
 target_include_directories(fedrl_tests PRIVATE ${DOCTEST_INCLUDE_DIR})
-target_link_libraries(fedrl_tests PRIVATE fedrl_core)
-target_compile_definitions(fedrl_tests PRIVATE FEDRL_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(fedrl_tests PRIVATE $<LINK_LIBRARY:WHOLE_ARCHIVE,fedrl_core>)
+# The SimGrid tests load the simgrid module as fedrl does (dlopen, named by FEDRL_SIMGRID_MODULE).
+set_target_properties(fedrl_tests PROPERTIES ENABLE_EXPORTS ON)
+add_dependencies(fedrl_tests fedrl_simgrid)
+target_compile_definitions(fedrl_tests PRIVATE FEDRL_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+                           FEDRL_SIMGRID_MODULE_PATH="$<TARGET_FILE:fedrl_simgrid>")
 add_test(NAME unit COMMAND fedrl_tests)
 add_test(NAME e2e COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e.sh $<TARGET_FILE:fedrl>
          ${CMAKE_SOURCE_DIR})
 # The report (analysis/report.py through fedrl report): needs matplotlib/numpy for /usr/bin/python3.
 add_test(NAME report COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_test.sh $<TARGET_FILE:fedrl>
+         ${CMAKE_SOURCE_DIR})
+# The simgrid model as a run-time module, its install, and what needs a process per SimGrid run.
+add_test(NAME e2e-simgrid COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/simgrid_e2e.sh $<TARGET_FILE:fedrl>
          ${CMAKE_SOURCE_DIR})

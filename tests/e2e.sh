@@ -4,12 +4,7 @@
 set -u
 fedrl=$1
 src=$(cd "$2" && pwd)
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-pass=0
-fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
+source "$(dirname "$0")/e2e_common.sh"
 
 # expect_error NAME EXPECTED_STDERR_SUBSTRING ARGS...: exit 2, message, no output directory.
 expect_error() {

@@ -6,17 +6,19 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <string>
 #include <vector>
 
+#include "engine/process.hpp"
 #include "engine/rng.hpp"
 #include "engine/simulation.hpp"
 #include "network/analytic_network.hpp"
 #include "network/link_params.hpp"
 #include "network/network_model.hpp"
 #include "network/network_spec.hpp"
-#include "network/simgrid_network.hpp"
+#include "network/simgrid_module.hpp"
 #include "scenarios/input_error.hpp"
 #include "scenarios/params.hpp"
 #include "scenarios/scenario.hpp"
@@ -25,6 +27,10 @@
 using namespace fedrl;
 
 namespace {
+
+// The simgrid model is loaded as fedrl loads it: dlopen of the module, here named by the
+// environment variable (the test binary does not sit next to it).
+const bool g_module_named = setenv(kSimgridModuleEnv, FEDRL_SIMGRID_MODULE_PATH, 0) == 0;
 
 NetworkSpec spec_for(int n, const std::string& model, const std::string& latency,
                      const std::string& bandwidth, double jitter = 0.0, double loss = 0.0) {
@@ -432,4 +438,36 @@ TEST_CASE("[network] keys: defaults, per-agent lists and clear errors") {
   }
   CHECK(error("model = \"simgrid\"\nplatform = \"missing.xml\"", 3)
             .find("an existing SimGrid platform file") != std::string::npos);
+}
+
+TEST_CASE(
+    "simgrid module: loaded at run time; a missing module is refused naming where it looked") {
+  // In a child that has not loaded the module yet, with the module named by `path`.
+  auto refusal = [](const std::string& path) {
+    return in_child([path] {
+      setenv(kSimgridModuleEnv, path.c_str(), 1);
+      try {
+        make_network(spec_for(2, "simgrid", "0.01", "1e6"), 2, 1);
+        return std::string("accepted");
+      } catch (const InputError& e) {
+        return std::string(e.what());
+      }
+    });
+  };
+  const std::string missing = refusal("/nonexistent/dir/libfedrl_simgrid.so");
+  CHECK(missing.find("network.model: expected the SimGrid module libfedrl_simgrid.so") == 0);
+  CHECK(missing.find("looked in: /nonexistent/dir/libfedrl_simgrid.so;") != std::string::npos);
+  CHECK(missing.find("set FEDRL_SIMGRID_MODULE") != std::string::npos);
+  // A file that is not a module.
+  const std::string broken = refusal(std::string(FEDRL_SOURCE_DIR) + "/README.md");
+  CHECK(broken.find("network.model: expected a loadable SimGrid module") == 0);
+  // Without the variable the search starts next to the executable, then ../lib/fedrl.
+  const std::string dir = in_child([] {
+    unsetenv(kSimgridModuleEnv);
+    std::string r;
+    for (const auto& c : simgrid_module_candidates()) r += c + "\n";
+    return r;
+  });
+  CHECK(dir.find(executable_dir() + "/libfedrl_simgrid.so\n" + executable_dir() +
+                 "/../lib/fedrl/libfedrl_simgrid.so\n") == 0);
 }

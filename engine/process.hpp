@@ -1,0 +1,26 @@
+// The running program and the programs it starts: where this executable lives, and running a
+// program (typically this executable again) as a worker process that gets `input` on its
+// standard input and whose standard output is collected. Knows nothing of what they run.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace fedrl {
+
+// Absolute path of the running executable (/proc/self/exe), "" if unknown.
+std::string executable_path();
+// Its directory, "" if unknown.
+std::string executable_dir();
+
+struct ProcessResult {
+  int exit_code = -1;  // the exit status, or 128 + signal number if it was killed by one
+  std::string out;     // what it wrote on standard output
+};
+
+// Starts argv[0] (a path) with arguments argv (posix_spawn: safe from a multi-threaded process),
+// writes `input` to its standard input, collects its standard output and waits for it. Its
+// standard error is ours. Throws std::runtime_error if it cannot be started.
+ProcessResult run_process(const std::vector<std::string>& argv, const std::string& input);
+
+}  // namespace fedrl
