@@ -206,6 +206,20 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
   if (s.strategy == "coma") compute_detection(s, fed, r);
   compute_timing(s, fed, r);
 
+  // Each agent's training episodes (in record order), gathered in one pass.
+  struct TrainStats {
+    int episodes = 0, wins = 0;
+    Time first = -1, last = -1;
+  };
+  std::vector<TrainStats> train(static_cast<std::size_t>(s.n_agents));
+  for (const auto& rec : r.episodes) {
+    TrainStats& t = train[static_cast<std::size_t>(rec.agent)];
+    ++t.episodes;
+    t.wins += rec.win ? 1 : 0;
+    if (t.first < 0) t.first = rec.sim_time;
+    t.last = rec.sim_time;
+  }
+
   // Evaluation of each agent's final parameters in its own environment.
   std::vector<const Params*> honest;
   std::vector<double> wr, twr, msf;
@@ -256,16 +270,9 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
     }
     a.win_ratio = s.eval_episodes > 0 ? static_cast<double>(wins) / s.eval_episodes : 0.0;
     a.eval_return = s.eval_episodes > 0 ? ret / s.eval_episodes : 0.0;
-    int tw = 0, tn = 0;
-    Time first = -1, last = -1;
-    for (const auto& rec : r.episodes)
-      if (rec.agent == i) {
-        ++tn;
-        tw += rec.win ? 1 : 0;
-        if (first < 0) first = rec.sim_time;
-        last = rec.sim_time;
-      }
-    if (tn > 1) a.mean_cycle_seconds = to_seconds(last - first) / (tn - 1);
+    const TrainStats& ts = train[static_cast<std::size_t>(i)];
+    const int tw = ts.wins, tn = ts.episodes;
+    if (tn > 1) a.mean_cycle_seconds = to_seconds(ts.last - ts.first) / (tn - 1);
     a.train_win_ratio = tn > 0 ? static_cast<double>(tw) / tn : 0.0;
     a.bytes_sent = ns.bytes_sent_by[i];
     a.messages_sent = ns.messages_sent_by[i];
