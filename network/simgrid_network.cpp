@@ -1,5 +1,6 @@
 #include "network/simgrid_network.hpp"
 
+#include <malloc.h>
 #include <xbt/log.h>
 
 #include <algorithm>
@@ -7,7 +8,9 @@
 #include <cmath>
 #include <functional>
 #include <set>
+#include <simgrid/Exception.hpp>
 #include <simgrid/kernel/ProfileBuilder.hpp>
+#include <simgrid/kernel/resource/Action.hpp>
 #include <simgrid/s4u.hpp>
 #include <sstream>
 #include <unordered_map>
@@ -15,8 +18,8 @@
 #include "engine/check.hpp"
 #include "engine/rng.hpp"
 #include "network/link_params.hpp"
-#include "network/simgrid_module.hpp"
 #include "network/network_spec.hpp"
+#include "network/simgrid_module.hpp"
 #include "scenarios/input_error.hpp"
 
 namespace sg4 = simgrid::s4u;
@@ -26,11 +29,17 @@ namespace fedrl {
 namespace {
 std::atomic<bool> g_engine_claimed{false};
 // Completion handler of the network whose comms the engine runs (one per process, see header).
-std::function<void(const sg4::Activity&)> g_on_completion;
+std::function<void(const simgrid::kernel::resource::Action&)> g_on_action_end;
 // SimGrid's run loop returns once this set is non-empty (the mechanism DAG schedulers use when an
 // activity cannot start); the completion callback puts a marker in it so that
 // Engine::run_until() stops at every completion date. The marker is never dereferenced.
 std::set<sg4::Activity*> g_stop_marks;
+
+// At most this many maestro comms in flight (see start_attempt).
+constexpr std::size_t kDirectMax = 1000;
+
+// The end of fedrl's clock in seconds (int64 ns), where an unbounded SimGrid run stops.
+constexpr double kFarSeconds = 9.2e9;
 
 // Seconds (SimGrid clock) to ns, rounded to nearest.
 Time to_ns(double s) { return static_cast<Time>(std::llround(s * 1e9)); }
@@ -46,13 +55,9 @@ struct SimgridNetwork::Impl {
     bool dropped = false;  // this attempt's loss draw hit
     Time start = 0;
     std::uint64_t seq = 0;  // send order, to order completions at one date
-  };
-  struct InFlight {
-    sg4::CommPtr comm;  // kept until flushed: released outside SimGrid's callbacks
-    std::shared_ptr<Transfer> t;
+    sg4::CommPtr direct;    // a maestro comm, held until its completion is flushed
   };
   struct Done {
-    sg4::CommPtr comm;
     std::shared_ptr<Transfer> t;
     bool failed = false;
     double clock = 0.0;
@@ -69,8 +74,13 @@ struct SimgridNetwork::Impl {
   bool reliable = true;
   Time rto = 0;
   Simulation* sim = nullptr;
-  std::unordered_map<const sg4::Activity*, InFlight> in_flight;
+  // Comms in flight by their kernel activity (what a network action names), and the number of
+  // attempts started and not yet completed (their comm may not exist yet: see start_attempt).
+  std::unordered_map<const void*, std::shared_ptr<Transfer>> in_flight;
+  std::size_t live = 0;
+  std::size_t direct_live = 0;  // maestro comms in flight
   std::vector<Done> done;
+  std::vector<sg4::Mailbox*> mailbox;  // 2 * agent (up), 2 * agent + 1 (down)
   std::uint64_t next_seq = 0;
 
   explicit Impl(SimgridNetwork& s) : self(s) {}
@@ -153,20 +163,25 @@ struct SimgridNetwork::Impl {
   void run(double until_s) {
     if (until_s >= 0 && until_s <= sg4::Engine::get_clock()) return;  // SimGrid refuses the past
     g_stop_marks.clear();
-    if (until_s < 0)
-      engine->run();
-    else
-      engine->run_until(until_s);
+    // "Until the next completion" is a run to the end of fedrl's clock: SimGrid's unbounded run()
+    // refuses to stop at a completion while actors (the transfer pools) are alive.
+    engine->run_until(until_s < 0 ? kFarSeconds : until_s);
     g_stop_marks.clear();
   }
 
-  void on_completion(const sg4::Activity& a) {
-    auto it = in_flight.find(&a);
+  // A network action ended (at SimGrid's current clock, inside its solve step): the comm
+  // completed or failed. Runs before SimGrid's run loop decides whether to go on, so the mark
+  // stops it at this date.
+  void on_action_end(const simgrid::kernel::resource::Action& a) {
+    using State = simgrid::kernel::resource::Action::State;
+    const State st = a.get_state();
+    if (st != State::FINISHED && st != State::FAILED) return;
+    auto it = in_flight.find(a.get_activity());
     if (it == in_flight.end()) return;
-    const bool failed = a.get_state() != sg4::Activity::State::FINISHED;
-    done.push_back(Done{std::move(it->second.comm), std::move(it->second.t), failed,
-                        sg4::Engine::get_clock()});
+    if (it->second->direct) --direct_live;
+    done.push_back(Done{std::move(it->second), st == State::FAILED, sg4::Engine::get_clock()});
     in_flight.erase(it);
+    --live;
     g_stop_marks.insert(nullptr);
   }
 
@@ -178,6 +193,7 @@ struct SimgridNetwork::Impl {
       return x.clock != y.clock ? x.clock < y.clock : x.t->seq < y.t->seq;
     });
     for (Done& d : batch) {
+      d.t->direct = nullptr;  // released here, outside SimGrid's callbacks
       Time at = std::max(s.now(), to_ns(d.clock));
       if (limit != kTimeNever) at = std::min(at, limit);
       auto t = d.t;
@@ -235,11 +251,77 @@ struct SimgridNetwork::Impl {
     t->dropped = msg_rng[2 * t->agent + (t->up ? 0 : 1)].uniform() < loss[t->agent];
     sg4::Host* from = t->up ? agents[t->agent] : server;
     sg4::Host* to = t->up ? server : agents[t->agent];
-    sg4::CommPtr c = sg4::Comm::sendto_init(from, to);
-    c->set_payload_size(t->msg.wire_bytes);
-    in_flight.emplace(c.get(), InFlight{c, t});
-    c->start();
-    g_stop_marks.clear();  // starting may register the comm there; only completions stop runs
+    ++live;
+    // While few comms are in flight, a maestro sendto (SimGrid's direct host-to-host comm). Beyond
+    // that, a mailbox transfer between two actors, one on each host, woken now and run by SimGrid
+    // at this same date (before its clock moves): the sender puts, the receiver gets, both wait.
+    // SimGrid 3.32 keeps every maestro-started (detached) comm in one list and scans all of it at
+    // each completion, which is quadratic in the comms in flight; a waited comm is only in its two
+    // actors' lists, but costs a few actor switches. Route, latency and sharing are the same, so
+    // are the completion dates.
+    if (direct_live < kDirectMax) {
+      ++direct_live;
+      t->direct = sg4::Comm::sendto_init(from, to);
+      t->direct->set_payload_size(t->msg.wire_bytes);
+      t->direct->start();
+      in_flight.emplace(t->direct->get_impl(), t);
+      g_stop_marks.clear();  // starting may register the comm there; only completions stop runs
+      return;
+    }
+    const int agent_pool = t->agent;
+    const int server_pool = static_cast<int>(agents.size());
+    dispatch(t->up ? agent_pool : server_pool, from, true, t);
+    dispatch(t->up ? server_pool : agent_pool, to, false, t);
+  }
+
+  // Transfer actors: a pool per host (agents 0..n-1, the server n) of actors that wait for a job,
+  // do one end of one transfer, and return to their pool. Reusing them keeps SimGrid from
+  // creating (and allocating a stack for) two actors per message.
+  struct Worker {
+    sg4::SemaphorePtr wake = sg4::Semaphore::create(0);
+    std::shared_ptr<Transfer> job;
+    bool send = false;
+    int pool = 0;
+  };
+  std::vector<std::unique_ptr<Worker>> workers;
+  std::vector<std::vector<Worker*>> idle;
+
+  void dispatch(int pool, sg4::Host* host, bool send, std::shared_ptr<Transfer> t) {
+    Worker* w;
+    if (idle[pool].empty()) {
+      workers.push_back(std::make_unique<Worker>());
+      w = workers.back().get();
+      w->pool = pool;
+      sg4::Actor::create(send ? "tx" : "rx", host, [this, w] { work(*w); });
+    } else {
+      w = idle[pool].back();
+      idle[pool].pop_back();
+    }
+    w->job = std::move(t);
+    w->send = send;
+    w->wake->release();
+  }
+
+  void work(Worker& w) {
+    for (;;) {
+      w.wake->acquire();
+      std::shared_ptr<Transfer> t = std::move(w.job);
+      sg4::Mailbox* box = mailbox[2 * t->agent + (t->up ? 0 : 1)];
+      try {
+        if (w.send) {
+          sg4::CommPtr c = box->put_init(t.get(), t->msg.wire_bytes);
+          c->start();
+          in_flight.emplace(c->get_impl(), t);
+          t.reset();
+          c->wait();
+        } else {
+          t.reset();
+          box->get<Transfer>();
+        }
+      } catch (const simgrid::NetworkFailureException&) {  // reported by on_action_end
+      }
+      idle[w.pool].push_back(&w);
+    }
   }
 };
 
@@ -275,21 +357,43 @@ SimgridNetwork::SimgridNetwork(const NetworkSpec& spec, int n_agents, std::uint6
   sg4::Engine::set_config("network/TCP-gamma:1e20");
   sg4::Engine::set_config("network/latency-factor:1.0");
   sg4::Engine::set_config("network/bandwidth-factor:1.0");
+  // Transfer actors (one per end of each concurrent transfer: 2 * 10,000 for 10,000 agents) need
+  // little stack. SimGrid callocs a stack when it has no guard page; with a fixed mmap threshold
+  // below the stack size every stack is its own fresh mapping, which calloc does not clear and the
+  // kernel backs only where it is touched. (A heap stack would be cleared in full: at 64 KiB that
+  // was 1.3 GB of page faults for 10,000 agents.) One VMA each, merged when adjacent.
+  mallopt(M_MMAP_THRESHOLD, 128 * 1024);
+  sg4::Engine::set_config("contexts/stack-size:256");
+  sg4::Engine::set_config("contexts/guard-size:0");
   sg4::Activity::set_vetoed_activities(&g_stop_marks);
-  sg4::Activity::on_completion_cb([](const sg4::Activity& a) {
-    if (g_on_completion) g_on_completion(a);
+  sg4::Link::on_communication_state_change_cb([](const simgrid::kernel::resource::NetworkAction& a,
+                                                 simgrid::kernel::resource::Action::State) {
+    // SimGrid 3.32 installs only a forward declaration of NetworkAction, whose one base is
+    // Action (src/kernel/resource/NetworkModel.hpp): read it through that base.
+    if (g_on_action_end)
+      g_on_action_end(reinterpret_cast<const simgrid::kernel::resource::Action&>(a));
   });
   if (m.generated)
     m.build_star(spec, n_agents, seed);
   else
     m.load_file(spec, n_agents);
-  g_on_completion = [impl = impl_.get()](const sg4::Activity& a) { impl->on_completion(a); };
+  m.idle.resize(static_cast<std::size_t>(n_agents) + 1);
+  for (int i = 0; i < n_agents; ++i)
+    for (const char* dir : {"up-", "down-"})
+      m.mailbox.push_back(sg4::Mailbox::by_name(std::string(dir) + std::to_string(i)));
+  g_on_action_end = [impl = impl_.get()](const simgrid::kernel::resource::Action& a) {
+    impl->on_action_end(a);
+  };
 }
 
 SimgridNetwork::~SimgridNetwork() {
   // Like any model, it must not be destroyed while its Simulation is still run (its events hold
   // it); the Simulation may already be gone, so it is not touched here.
-  g_on_completion = nullptr;
+  g_on_action_end = nullptr;
+  // The pool actors wait on their semaphores for ever (SimGrid aborts if a semaphore someone waits
+  // on is destroyed, and the engine is never run again): their state is kept, never freed.
+  static auto* kept = new std::vector<std::unique_ptr<Impl::Worker>>();
+  for (auto& w : impl_->workers) kept->push_back(std::move(w));
 }
 
 void SimgridNetwork::send(Simulation& sim, Message msg, Deliver on_delivery, Lost on_lost) {
@@ -316,12 +420,12 @@ void SimgridNetwork::send(Simulation& sim, Message msg, Deliver on_delivery, Los
 
 void SimgridNetwork::advance_until(Simulation& sim, Time limit) {
   Impl& m = *impl_;
-  if (m.in_flight.empty()) return;
+  if (m.live == 0) return;
   m.run(limit == kTimeNever ? -1.0 : to_seconds(limit));
   m.flush(sim, limit);
 }
 
-bool SimgridNetwork::busy() const { return !impl_->in_flight.empty(); }
+bool SimgridNetwork::busy() const { return impl_->live > 0; }
 
 }  // namespace fedrl
 

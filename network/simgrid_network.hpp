@@ -1,9 +1,11 @@
 // The simgrid network: SimGrid 3.32's flow-level model (CM02 with crosstraffic off and all
 // factors 1, so k simultaneous transfers of B bytes through a link of bandwidth W that only they
-// cross take latency + k * B / W) co-simulated with the DES kernel. send() starts a comm from
-// the maestro at sim.now(); advance_until() runs SimGrid's engine to the next event time, stopping
-// early at each completion, and turns completed comms into delivery events at their completion
-// time (rounded to ns, never before sim.now()). SimGrid does the bandwidth sharing.
+// cross take latency + k * B / W) co-simulated with the DES kernel. send() starts a comm at
+// sim.now(): a mailbox transfer between two pooled actors, one on each end's host, woken at that
+// date; advance_until() runs SimGrid's engine to the next event time, stopping early at each
+// completion, and turns completed comms into delivery events at their completion time (rounded to
+// ns, never before sim.now()). SimGrid does the bandwidth sharing. Built as the module
+// libfedrl_simgrid.so (network/simgrid_module.hpp), the only code linked with SimGrid.
 //
 // Platform: either generated (a star: host "server" behind one shared link "server-link" that
 // every transfer crosses in both directions, and per agent i a host "agent-i" with an uplink

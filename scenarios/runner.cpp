@@ -98,14 +98,23 @@ void compute_timing(const Scenario& s, const Federation& fed, RunResult& r) {
   int honest = 0;
   for (int i = 0; i < s.n_agents; ++i) honest += fed.is_adversary(i) ? 0 : 1;
   int ready = 0;
+  long total = 0;  // sum of sum[i] over honest agents
   for (const EpisodeRecord* e : order) {
     if (fed.is_adversary(e->agent)) continue;
     auto& w = wins[e->agent];
     w.push_back(e->win ? 1 : 0);
     sum[e->agent] += e->win ? 1 : 0;
-    if (static_cast<int>(w.size()) > window) sum[e->agent] -= w[w.size() - 1 - window];
+    total += e->win ? 1 : 0;
+    if (static_cast<int>(w.size()) > window) {
+      sum[e->agent] -= w[w.size() - 1 - window];
+      total -= w[w.size() - 1 - window];
+    }
     if (static_cast<int>(w.size()) == window) ++ready;
     if (ready < honest) continue;
+    // The exact ratio, from integers, decides when it is clearly short of the target; near it, the
+    // mean is summed as always (agent order), so the reported time does not depend on this
+    // shortcut.
+    if (static_cast<double>(total) / window / honest < s.target_win_ratio - 1e-9) continue;
     double m = 0;
     for (int i = 0; i < s.n_agents; ++i)
       if (!fed.is_adversary(i)) m += static_cast<double>(sum[i]) / window;
