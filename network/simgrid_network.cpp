@@ -161,11 +161,15 @@ struct SimgridNetwork::Impl {
   // Runs SimGrid to `until_s` seconds (negative: until the next completion), stopping early at
   // the first completion date; completions land in `done`.
   void run(double until_s) {
-    if (until_s >= 0 && until_s <= sg4::Engine::get_clock()) return;  // SimGrid refuses the past
-    g_stop_marks.clear();
     // "Until the next completion" is a run to the end of fedrl's clock: SimGrid's unbounded run()
     // refuses to stop at a completion while actors (the transfer pools) are alive.
-    engine->run_until(until_s < 0 ? kFarSeconds : until_s);
+    const double target = until_s < 0 ? kFarSeconds : until_s;
+    g_stop_marks.clear();
+    // SimGrid 3.32's run_until ends after any step that lands within 1e-5 s of its target (the end
+    // of a latency phase, say), short of it and with no completion: go on until the target or a
+    // completion, so that a comm completing in between is delivered at its own date, before the
+    // kernel's events at the target. (SimGrid refuses targets in its past.)
+    while (sg4::Engine::get_clock() < target && g_stop_marks.empty()) engine->run_until(target);
     g_stop_marks.clear();
   }
 
@@ -221,12 +225,11 @@ struct SimgridNetwork::Impl {
   }
 
   void start_attempt(Simulation& s, std::shared_ptr<Transfer> t) {
-    // Bring SimGrid's clock to now (it lags while idle, or by SimGrid's 1e-5 s stop tolerance).
+    // Bring SimGrid's clock to now (it lags while it has nothing in flight: advance_until is not
+    // called then). Completions on the way, if any, are delivered now.
     const double now_s = to_seconds(s.now());
-    if (sg4::Engine::get_clock() < now_s) {
+    while (sg4::Engine::get_clock() < now_s) {
       run(now_s);
-      flush(s, s.now());
-      if (sg4::Engine::get_clock() < now_s) run(now_s);  // a completion stopped it early
       flush(s, s.now());
     }
     t->start = s.now();

@@ -471,3 +471,34 @@ TEST_CASE(
   CHECK(dir.find(executable_dir() + "/libfedrl_simgrid.so\n" + executable_dir() +
                  "/../lib/fedrl/libfedrl_simgrid.so\n") == 0);
 }
+
+TEST_CASE("simgrid: a delivery just before a kernel event runs before it, at its own time") {
+  // Agent 0 sends 999,998 bytes through a 1 MB/s link with no latency: complete at 0.999998 s,
+  // 2 us before a kernel event at 1.0 s. Agent 1's transfer ends its latency phase at 0.999993 s, a
+  // SimGrid step that is no completion; SimGrid 3.32's run_until(1.0) ends any step within 1e-5 s
+  // of its target, so without going on, agent 0's delivery would come after the 1.0 s event.
+  const std::string out = in_child([] {
+    NetworkSpec s = spec_for(2, "simgrid", "0", "1e6");
+    s.latency[1] = *parse_dist("0.999993");
+    s.server_bandwidth = 1e12;
+    auto net = make_network(s, 2, 1);
+    Simulation sim;
+    std::string log;
+    auto send = [&](int agent, std::uint64_t bytes) {
+      net->send(
+          sim, msg(agent, kServerNode, bytes),
+          [&, agent](const Message&) {
+            log += std::to_string(agent) + "@" + std::to_string(sim.now()) + " ";
+          },
+          [&](const Message&) { log += "lost "; });
+    };
+    sim.schedule_at(0, [&] {
+      send(0, 999998);
+      send(1, 1000000);
+    });
+    sim.schedule_at(from_seconds(1.0), [&] { log += "event@" + std::to_string(sim.now()) + " "; });
+    sim.run();
+    return log;
+  });
+  CHECK(out == "0@999998000 event@1000000000 1@1999993000 ");
+}
