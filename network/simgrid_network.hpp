@@ -19,8 +19,8 @@
 //
 // SimGrid's engine is a process-wide singleton that cannot be re-created, and its platform is
 // sealed at the first run: a process can hold ONE simgrid network in its whole life. A second
-// construction (in any thread) throws InputError; sweeps must run simgrid scenarios in separate
-// processes (or one job at a time in fresh processes).
+// construction (in any thread) throws InputError; fedrl runs each simgrid run of a sweep, and a
+// simgrid run's honest twin, in a worker process (scenarios/worker.hpp).
 #pragma once
 
 #include <cstdint>

@@ -20,6 +20,7 @@
 #include "scenarios/runner.hpp"
 #include "scenarios/scenario.hpp"
 #include "scenarios/sweep.hpp"
+#include "scenarios/worker.hpp"
 
 namespace {
 
@@ -243,6 +244,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (cmd == "bench") return fedrl::run_bench(args);
+    if (cmd == "worker") return fedrl::worker_main();  // started by fedrl itself (worker.hpp)
     throw UsageError("unknown command '" + cmd + "'");
   } catch (const UsageError& e) {
     std::fprintf(stderr, "fedrl: %s\n%s", e.what(), kUsage);

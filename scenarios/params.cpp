@@ -481,6 +481,7 @@ void ParamSet::apply_override(const std::string& assignment) {
     t.insert("v", text);  // a bare word: a string
   }
   set(key, convert(*s, *t.get("v"), "--set", 0), ParamOrigin{"--set", 0});
+  overrides_.push_back(assignment);
 }
 
 void ParamSet::set(const std::string& key, ParamValue v, ParamOrigin origin) {

@@ -75,6 +75,9 @@ class ParamSet {
   bool is_set(const std::string& k) const;  // given in the file or by --set
 
   const std::string& file() const { return file_; }
+  // The "key=value" overrides applied so far, in order: with file(), what rebuilds this set in
+  // another process (scenarios/worker.hpp).
+  const std::vector<std::string>& overrides() const { return overrides_; }
   // Directory of the scenario file ("." if none).
   std::string dir() const;
 
@@ -90,6 +93,7 @@ class ParamSet {
   std::map<std::string, ParamOrigin> origins_;
   std::map<std::string, bool> set_;
   std::string file_;
+  std::vector<std::string> overrides_;
 };
 
 std::string type_name(ParamType t);

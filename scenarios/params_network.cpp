@@ -139,13 +139,6 @@ NetworkSpec build_network_spec(const ParamSet& p, int n_agents) {
              "no windows with a platform file (put state profiles in the file instead)",
              std::to_string(n.outages.size()) + " windows");
   }
-  // A process holds one simgrid network (network/README.md); the honest twin would be a second.
-  if (n.model == "simgrid" && p.get_bool("run.baseline") &&
-      !p.get_int_list("adversary.agents").empty())
-    p.fail("network.model",
-           "ideal or analytic with run.baseline = true (one simgrid network per process; the "
-           "honest twin would need a second)",
-           "\"simgrid\"");
   // The sync server waits for every update: a transport that gives up on messages cannot be
   // used with it.
   if (!n.reliable && n.model != "ideal" && p.get_string("federation.rounds") == "sync")

@@ -14,6 +14,7 @@
 #include "scenarios/autonav/autonav.hpp"
 #include "scenarios/autonav/trajectory_svg.hpp"
 #include "scenarios/environments.hpp"
+#include "scenarios/worker.hpp"
 
 namespace fedrl {
 namespace {
@@ -345,8 +346,10 @@ RunResult run_scenario(const Scenario& s, const ProgressFn& progress,
   }
   RunResult r = run_once(s, first);
   if (twin) {
-    const RunResult b =
-        twin_runner ? twin_runner(s.honest_twin()) : run_once(s.honest_twin(), second);
+    // A simgrid twin would be a second SimGrid engine in this process: it runs in a worker.
+    const RunResult b = twin_runner            ? twin_runner(s.honest_twin())
+                        : needs_own_process(s) ? run_twin_in_worker(s)
+                                               : run_once(s.honest_twin(), second);
     apply_baseline(r, b);
     r.wall_seconds += b.wall_seconds;
   }

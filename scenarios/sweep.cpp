@@ -20,6 +20,7 @@
 #include "scenarios/input_error.hpp"
 #include "scenarios/runner.hpp"
 #include "scenarios/scenario.hpp"
+#include "scenarios/worker.hpp"
 
 namespace fedrl {
 
@@ -418,7 +419,23 @@ void write_tables(const SweepPlan& plan, const std::vector<Row>& rows, const std
   write_file_atomic(out + "/aggregate.csv", agg);
 }
 
+// A finished run's outputs and row.csv (its results.csv row) in dir; returns the row.
+std::vector<std::pair<std::string, std::string>> write_run(const std::string& dir,
+                                                           const Scenario& s, const RunResult& r) {
+  auto m = metric_columns(r);
+  m.emplace_back("config_hash", config_hash(s.params));
+  write_outputs(dir, s, r);
+  write_file_atomic(dir + "/row.csv", row_csv(m));
+  return m;
+}
+
 }  // namespace
+
+void sweep_run_to_dir(const std::string& scenario, const std::vector<std::string>& overrides,
+                      const std::string& dir) {
+  const Scenario s = load_scenario(scenario, overrides);
+  write_run(dir, s, run_scenario(s));
+}
 
 int run_sweep(const SweepPlan& plan, const SweepOptions& opt) {
   namespace fs = std::filesystem;
@@ -462,13 +479,17 @@ int run_sweep(const SweepPlan& plan, const SweepOptions& opt) {
       const std::size_t i = todo[k];
       try {
         const Scenario& s = scenarios[i];
-        const RunResult r =
-            run_scenario(s, {}, [&](const Scenario& twin) { return twins.get(twin); });
-        auto m = metric_columns(r);
-        m.emplace_back("config_hash", config_hash(s.params));
         const std::string dir = run_dir(opt.out, plan.runs[i]);
-        write_outputs(dir, s, r);
-        write_file_atomic(dir + "/row.csv", row_csv(m));
+        std::vector<std::pair<std::string, std::string>> m;
+        if (needs_own_process(s)) {
+          run_sweep_run_in_worker(plan.scenario, plan.runs[i].overrides, dir);
+          if (!read_row(dir + "/row.csv", config_hash(s.params), m))
+            throw std::runtime_error(dir + "/row.csv: the worker process left no row for this run");
+        } else {
+          const RunResult r =
+              run_scenario(s, {}, [&](const Scenario& twin) { return twins.get(twin); });
+          m = write_run(dir, s, r);
+        }
         std::lock_guard<std::mutex> lock(mu);
         rows[i].metrics = std::move(m);
         rows[i].done = true;

@@ -48,7 +48,14 @@ struct SweepOptions {
   bool quiet = false;
 };
 
-// Runs the plan; returns the number of runs executed (not reused). Throws on I/O errors.
+// Runs the plan; returns the number of runs executed (not reused). Throws on I/O errors. Runs that
+// need a process of their own (simgrid) run in worker processes (scenarios/worker.hpp), with the
+// same results.
 int run_sweep(const SweepPlan& plan, const SweepOptions& opt);
+
+// One run of a sweep, in this process: load_scenario(scenario, overrides), run it (and its twin if
+// asked), write its outputs and row.csv into dir. What a worker process does for run_sweep.
+void sweep_run_to_dir(const std::string& scenario, const std::vector<std::string>& overrides,
+                      const std::string& dir);
 
 }  // namespace fedrl

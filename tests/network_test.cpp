@@ -426,15 +426,10 @@ TEST_CASE("[network] keys: defaults, per-agent lists and clear errors") {
   CHECK(error("model = \"analytic\"\ntransport = \"lossy\"", 3).find("network.transport") !=
         std::string::npos);
   {
+    // A simgrid run with an honest twin is accepted: the twin runs in a worker process.
     const std::string text =
         "[run]\nbaseline = true\n[adversary]\nagents = [1]\n[network]\nmodel = \"simgrid\"\n";
-    std::string e;
-    try {
-      build_network_spec(ParamSet::from_string(text, "t.toml"), 3);
-    } catch (const InputError& x) {
-      e = x.what();
-    }
-    CHECK(e.find("t.toml:6: network.model: expected ideal or analytic with run.baseline") == 0);
+    CHECK(build_network_spec(ParamSet::from_string(text, "t.toml"), 3).model == "simgrid");
   }
   CHECK(error("model = \"simgrid\"\nplatform = \"missing.xml\"", 3)
             .find("an existing SimGrid platform file") != std::string::npos);

@@ -37,5 +37,36 @@ if cmake --install "$build" --prefix "$work/prefix" >"$work/install.log" 2>&1; t
 "$fedrl" run scenarios/examples/contention-simgrid.toml --set run.episodes=5 --set run.eval_episodes=2 --out "$work/tree" --quiet >/dev/null 2>&1
 cmp -s <(grep '"fingerprint"' "$work/inst/summary.json") <(grep '"fingerprint"' "$work/tree/summary.json") && ok || bad "installed run: other fingerprint than the build tree's"
 
+# A process holds one SimGrid engine: each simgrid run of a sweep runs in a worker process (fedrl
+# itself), and so does a simgrid run's honest twin. --jobs 1 and --jobs 2 give the same
+# results.csv, and each row is the single run's.
+cat >"$work/sg-sweep.toml" <<TOML
+scenario = "$src/$small"
+seeds = [1, 2]
+[set]
+"network.model" = "simgrid"
+"run.baseline" = true
+"adversary.agents" = [0]
+[grid]
+"adversary.lambda" = [1.0, 3.0]
+TOML
+for j in 1 2; do
+  "$fedrl" sweep "$work/sg-sweep.toml" --jobs $j --out "$work/sgsw-$j" --quiet >/dev/null 2>"$work/stderr" || { bad "simgrid sweep --jobs $j failed"; cat "$work/stderr"; }
+done
+[[ $(wc -l <"$work/sgsw-1/results.csv") -eq 5 ]] && cmp -s "$work/sgsw-1/results.csv" "$work/sgsw-2/results.csv" && ok || bad "simgrid sweep: results.csv differs between --jobs 1 and 2 (or lacks rows)"
+col() { head -1 "$1" | tr ',' '\n' | grep -nx "$2" | cut -d: -f1; }
+fp_col=$(col "$work/sgsw-1/results.csv" fingerprint)
+bw_col=$(col "$work/sgsw-1/results.csv" baseline_win_ratio)
+row=$(sed -n 5p "$work/sgsw-1/results.csv")  # lambda 3, seed 2
+"$fedrl" run "$small" --set network.model=simgrid --set run.baseline=true --set "adversary.agents=[0]" --set adversary.lambda=3.0 --seed 2 --out "$work/sg-single" --quiet >/dev/null 2>"$work/stderr" || { bad "simgrid run with an honest twin failed"; cat "$work/stderr"; }
+fp=$(sed -n 's/.*"fingerprint": "\([0-9a-f]*\)".*/\1/p' "$work/sg-single/summary.json" | head -1)
+[[ -n $fp && $(echo "$row" | cut -d, -f"$fp_col") == "$fp" ]] && ok || bad "simgrid sweep row is not the single run ($fp)"
+# The twin really ran: under sync rounds its win ratio does not depend on the network model.
+"$fedrl" run "$small" --set run.baseline=true --set "adversary.agents=[0]" --set adversary.lambda=3.0 --seed 2 --out "$work/id-single" --quiet >/dev/null 2>&1
+b1=$(grep '"baseline_win_ratio"' "$work/sg-single/summary.json")
+b2=$(grep '"baseline_win_ratio"' "$work/id-single/summary.json")
+[[ -n $b1 && "$b1" == "$b2" ]] && ok || bad "simgrid twin: baseline $b1, ideal twin $b2"
+[[ -n $(echo "$row" | cut -d, -f"$bw_col") ]] && ok || bad "simgrid sweep row has no baseline win ratio"
+
 echo "simgrid e2e: $pass passed, $fail failed"
 [[ $fail -eq 0 ]]

@@ -1,0 +1,100 @@
+#include "scenarios/worker.hpp"
+
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+#include <iterator>
+#include <sstream>
+#include <stdexcept>
+
+#include "engine/process.hpp"
+#include "scenarios/input_error.hpp"
+#include "scenarios/sweep.hpp"
+
+namespace fedrl {
+
+namespace {
+
+// A request: NUL-separated fields: mode, scenario file, output folder (or empty), overrides...
+std::string request(const std::string& mode, const std::string& scenario, const std::string& dir,
+                    const std::vector<std::string>& overrides) {
+  std::string r = mode + '\0' + scenario + '\0' + dir;
+  for (const auto& o : overrides) r += '\0' + o;
+  return r;
+}
+
+std::string ask_worker(const std::string& req, const std::string& what) {
+  const std::string exe = executable_path();
+  if (exe.empty()) throw std::runtime_error("cannot find the fedrl executable to run " + what);
+  std::fflush(nullptr);
+  const ProcessResult r = run_process({exe, "worker"}, req);
+  if (r.exit_code == 2)
+    throw InputError("the worker process of " + what + " refused it (its message is above)");
+  if (r.exit_code != 0)
+    throw std::runtime_error("the worker process of " + what + " failed (exit code " +
+                             std::to_string(r.exit_code) + "; its message is above)");
+  return r.out;
+}
+
+std::string exact(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%a", v);
+  return buf;
+}
+
+}  // namespace
+
+bool needs_own_process(const Scenario& s) { return s.network.model == "simgrid"; }
+
+RunResult run_twin_in_worker(const Scenario& s) {
+  const std::string out = ask_worker(request("twin", s.params.file(), "", s.params.overrides()),
+                                     "the honest twin of " + s.params.file());
+  RunResult r;
+  std::istringstream in(out);
+  std::string key, value;
+  int fields = 0;
+  while (in >> key >> value) {
+    const double v = std::strtod(value.c_str(), nullptr);
+    if (key == "win_ratio") r.win_ratio = v, ++fields;
+    if (key == "wall_seconds") r.wall_seconds = v, ++fields;
+    if (key == "mean_safe_flight") {
+      if (value != "none") r.mean_safe_flight = v;
+      ++fields;
+    }
+  }
+  if (fields != 3) throw std::runtime_error("unexpected answer from a worker process: " + out);
+  return r;
+}
+
+void run_sweep_run_in_worker(const std::string& scenario, const std::vector<std::string>& overrides,
+                             const std::string& dir) {
+  ask_worker(request("row", scenario, dir, overrides), "the run in " + dir);
+}
+
+int worker_main() {
+  const std::string in(std::istreambuf_iterator<char>(std::cin), {});
+  std::vector<std::string> f;
+  std::size_t at = 0;
+  for (;;) {
+    const std::size_t nul = in.find('\0', at);
+    f.push_back(in.substr(at, nul == std::string::npos ? std::string::npos : nul - at));
+    if (nul == std::string::npos) break;
+    at = nul + 1;
+  }
+  if (f.size() < 3 || (f[0] != "twin" && f[0] != "row"))
+    throw std::runtime_error(
+        "fedrl worker: expected a request on standard input (it is started "
+        "by fedrl itself)");
+  const std::vector<std::string> overrides(f.begin() + 3, f.end());
+  if (f[0] == "row") {
+    sweep_run_to_dir(f[1], overrides, f[2]);
+    return 0;
+  }
+  const RunResult r = run_once(load_scenario(f[1], overrides).honest_twin());
+  std::printf("win_ratio %s\nmean_safe_flight %s\nwall_seconds %s\n", exact(r.win_ratio).c_str(),
+              r.mean_safe_flight ? exact(*r.mean_safe_flight).c_str() : "none",
+              exact(r.wall_seconds).c_str());
+  return 0;
+}
+
+}  // namespace fedrl
