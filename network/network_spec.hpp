@@ -37,6 +37,9 @@ struct NetworkSpec {
   std::vector<std::string> hosts;      // agent i's host name in the platform file (one per agent)
   std::string server_host = "server";  // the server's host name in the platform file
   bool simgrid_log = false;            // let SimGrid print its own log (warnings and above)
+  // Not a scenario key: at most this many maestro comms in flight, beyond which transfers go
+  // through actors (network/README.md); the tests set 0 to run every comm through actors.
+  int simgrid_direct_comms = 1000;
 };
 
 // Throws InputError for a second simgrid network in one process (see network/README.md).

@@ -35,9 +35,6 @@ std::function<void(const simgrid::kernel::resource::Action&)> g_on_action_end;
 // Engine::run_until() stops at every completion date. The marker is never dereferenced.
 std::set<sg4::Activity*> g_stop_marks;
 
-// At most this many maestro comms in flight (see start_attempt).
-constexpr std::size_t kDirectMax = 1000;
-
 // The end of fedrl's clock in seconds (int64 ns), where an unbounded SimGrid run stops.
 constexpr double kFarSeconds = 9.2e9;
 
@@ -79,6 +76,7 @@ struct SimgridNetwork::Impl {
   std::unordered_map<const void*, std::shared_ptr<Transfer>> in_flight;
   std::size_t live = 0;
   std::size_t direct_live = 0;  // maestro comms in flight
+  std::size_t direct_max = 0;   // spec.simgrid_direct_comms
   std::vector<Done> done;
   std::vector<sg4::Mailbox*> mailbox;  // 2 * agent (up), 2 * agent + 1 (down)
   std::uint64_t next_seq = 0;
@@ -262,7 +260,7 @@ struct SimgridNetwork::Impl {
     // each completion, which is quadratic in the comms in flight; a waited comm is only in its two
     // actors' lists, but costs a few actor switches. Route, latency and sharing are the same, so
     // are the completion dates.
-    if (direct_live < kDirectMax) {
+    if (direct_live < direct_max) {
       ++direct_live;
       t->direct = sg4::Comm::sendto_init(from, to);
       t->direct->set_payload_size(t->msg.wire_bytes);
@@ -342,6 +340,7 @@ SimgridNetwork::SimgridNetwork(const NetworkSpec& spec, int n_agents, std::uint6
   m.reliable = spec.reliable;
   m.rto = from_seconds(spec.retransmit_timeout);
   m.generated = spec.platform.empty();
+  m.direct_max = static_cast<std::size_t>(std::max(0, spec.simgrid_direct_comms));
   FEDRL_CHECK(m.rto > 0);
   FEDRL_CHECK_EQ(spec.loss.size(), static_cast<std::size_t>(n_agents));
   m.loss = spec.loss;

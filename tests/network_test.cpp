@@ -5,9 +5,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -32,9 +34,17 @@ namespace {
 // environment variable (the test binary does not sit next to it).
 const bool g_module_named = setenv(kSimgridModuleEnv, FEDRL_SIMGRID_MODULE_PATH, 0) == 0;
 
+// The SimGrid cases run twice (SIMGRID_BOTH_PATHS): comms started from the maestro, and every
+// comm a transfer between two actors (the path beyond 1000 comms in flight). Same expected times.
+int g_direct_comms = 1000;
+#define SIMGRID_BOTH_PATHS()                          \
+  SUBCASE("maestro comms") { g_direct_comms = 1000; } \
+  SUBCASE("actor transfers") { g_direct_comms = 0; }
+
 NetworkSpec spec_for(int n, const std::string& model, const std::string& latency,
                      const std::string& bandwidth, double jitter = 0.0, double loss = 0.0) {
   NetworkSpec s;
+  s.simgrid_direct_comms = g_direct_comms;
   s.model = model;
   s.latency.assign(n, *parse_dist(latency));
   s.bandwidth.assign(n, *parse_dist(bandwidth));
@@ -271,6 +281,7 @@ TEST_CASE("analytic: same seed same times; links draw independently of the agent
 }
 
 TEST_CASE("simgrid star: k simultaneous uploads share the server link fairly") {
+  SIMGRID_BOTH_PATHS();
   const std::string out = in_child([] {
     const int k = 4;
     NetworkSpec s = spec_for(k, "simgrid", "0.01", "1e8");
@@ -302,6 +313,7 @@ TEST_CASE("simgrid star: k simultaneous uploads share the server link fairly") {
 }
 
 TEST_CASE("simgrid star: unequal sizes finish in fair-sharing order; same seed same times") {
+  SIMGRID_BOTH_PATHS();
   auto run = [](std::uint64_t seed) {
     return in_child([seed] {
       NetworkSpec s = spec_for(3, "simgrid", "uniform(0.001,0.01)", "1e8");
@@ -333,6 +345,7 @@ TEST_CASE("simgrid star: unequal sizes finish in fair-sharing order; same seed s
 }
 
 TEST_CASE("simgrid star: simultaneous downloads are each bound by their own downlink") {
+  SIMGRID_BOTH_PATHS();
   const std::string out = in_child([] {
     NetworkSpec s = spec_for(3, "simgrid", "0.01", "1e6");
     s.server_bandwidth = 1e9;
@@ -348,7 +361,38 @@ TEST_CASE("simgrid star: simultaneous downloads are each bound by their own down
   CHECK(out == times({from_seconds(1.01), from_seconds(1.01), from_seconds(0.51)}));
 }
 
+TEST_CASE("simgrid star: an upload crosses its agent's uplink, a download its downlink") {
+  SIMGRID_BOTH_PATHS();
+  // Links drawn per direction (uniform latency and bandwidth): one transfer alone on each takes
+  // its own link's latency + B / W (a flow's rate is its route's least bandwidth; the server
+  // link's is 1 TB/s).
+  const std::uint64_t seed = 3;
+  const Dist lat = *parse_dist("uniform(0.001,0.05)");
+  const Dist bw = *parse_dist("uniform(1e6,4e6)");
+  const std::string out = in_child([&] {
+    NetworkSpec s = spec_for(2, "simgrid", "uniform(0.001,0.05)", "uniform(1e6,4e6)");
+    s.server_bandwidth = 1e12;
+    auto net = make_network(s, 2, seed);
+    return times(
+        run_messages(*net, {msg(0, kServerNode, 100000), msg(kServerNode, 1, 100000)}, {0, 0})
+            .delivered);
+  });
+  const LinkDraw up = draw_link(lat, bw, seed, 0, true);
+  const LinkDraw down = draw_link(lat, bw, seed, 1, false);
+  const LinkDraw down0 = draw_link(lat, bw, seed, 0, false);
+  const LinkDraw up1 = draw_link(lat, bw, seed, 1, true);
+  auto took = [](const LinkDraw& l) { return l.latency + 100000 / l.bandwidth; };
+  REQUIRE(std::abs(took(up) - took(down0)) > 1e-6);  // the two directions differ
+  REQUIRE(std::abs(took(down) - took(up1)) > 1e-6);
+  std::istringstream in(out);
+  Time t0 = 0, t1 = 0;
+  in >> t0 >> t1;
+  CHECK(std::llabs(t0 - from_seconds(took(up))) <= 1);
+  CHECK(std::llabs(t1 - from_seconds(took(down))) <= 1);
+}
+
 TEST_CASE("simgrid platform file: agents mapped to hosts share the file's links") {
+  SIMGRID_BOTH_PATHS();
   const std::string platform =
       std::string(FEDRL_SOURCE_DIR) + "/scenarios/examples/platform-campus.xml";
   const std::string out = in_child([&] {
@@ -375,6 +419,7 @@ TEST_CASE("simgrid platform file: agents mapped to hosts share the file's links"
 }
 
 TEST_CASE("simgrid star: outages fail comms in flight; reliable resends, lossy gives up") {
+  SIMGRID_BOTH_PATHS();
   auto run = [](bool reliable) {
     return in_child([reliable] {
       NetworkSpec s = spec_for(2, "simgrid", "0.01", "1e6");
@@ -468,6 +513,7 @@ TEST_CASE(
 }
 
 TEST_CASE("simgrid: a delivery just before a kernel event runs before it, at its own time") {
+  SIMGRID_BOTH_PATHS();
   // Agent 0 sends 999,998 bytes through a 1 MB/s link with no latency: complete at 0.999998 s,
   // 2 us before a kernel event at 1.0 s. Agent 1's transfer ends its latency phase at 0.999993 s, a
   // SimGrid step that is no completion; SimGrid 3.32's run_until(1.0) ends any step within 1e-5 s
