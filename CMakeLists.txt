@@ -30,7 +30,7 @@ find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h REQUIRED)
 add_library(fedrl_core STATIC
   engine/simulation.cpp engine/rng.cpp engine/trace.cpp engine/process.cpp
   network/network_model.cpp network/factory.cpp network/link_params.cpp
-  network/analytic_network.cpp network/simgrid_module.cpp
+  network/analytic_network.cpp network/simgrid_module.cpp network/platform_scan.cpp
   agents/policy.cpp agents/learner.cpp agents/aggregation.cpp agents/episode.cpp
   agents/federation.cpp agents/coma.cpp agents/attack.cpp agents/attack_random.cpp
   agents/attack_opposite_goal.cpp agents/attack_adaming.cpp

@@ -6,19 +6,25 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <functional>
+#include <map>
 #include <set>
 #include <simgrid/Exception.hpp>
 #include <simgrid/kernel/ProfileBuilder.hpp>
 #include <simgrid/kernel/resource/Action.hpp>
+#include <simgrid/kernel/routing/NetZoneImpl.hpp>
 #include <simgrid/s4u.hpp>
 #include <sstream>
+#include <typeinfo>
 #include <unordered_map>
 
 #include "engine/check.hpp"
 #include "engine/rng.hpp"
 #include "network/link_params.hpp"
 #include "network/network_spec.hpp"
+#include "network/platform_scan.hpp"
 #include "network/simgrid_module.hpp"
 #include "scenarios/input_error.hpp"
 
@@ -34,6 +40,16 @@ std::function<void(const simgrid::kernel::resource::Action&)> g_on_action_end;
 // activity cannot start); the completion callback puts a marker in it so that
 // Engine::run_until() stops at every completion date. The marker is never dereferenced.
 std::set<sg4::Activity*> g_stop_marks;
+
+// SimGrid settings the model fixes (a platform file's <config> cannot change them). Exact fair
+// sharing: CM02 without reverse (ACK) traffic or model factors, and a TCP window so large that its
+// bound gamma / (2 * latency) never binds (TCP-gamma 0 is not "no bound" in 3.32: it mis-rates
+// all but one of simultaneous flows). Small stacks for the transfer actors (below).
+constexpr std::pair<const char*, const char*> kFixedConfig[] = {
+    {"network/model", "CM02"},           {"network/crosstraffic", "0"},
+    {"network/TCP-gamma", "1e20"},       {"network/latency-factor", "1.0"},
+    {"network/bandwidth-factor", "1.0"}, {"contexts/stack-size", "256"},
+    {"contexts/guard-size", "0"}};
 
 // The end of fedrl's clock in seconds (int64 ns), where an unbounded SimGrid run stops.
 constexpr double kFarSeconds = 9.2e9;
@@ -139,21 +155,142 @@ struct SimgridNetwork::Impl {
   }
 
   void load_file(const NetworkSpec& spec, int n) {
+    const std::string& file = spec.platform;
+    const std::vector<PlatformTag> tags = [&] {
+      std::ifstream in(file);
+      std::stringstream ss;
+      ss << in.rdbuf();
+      return scan_platform_tags(ss.str());
+    }();
+    auto refuse = [&](int line, const std::string& what) -> InputError {
+      return InputError("network.platform: " + file + (line > 0 ? ":" + std::to_string(line) : "") +
+                        ": " + what);
+    };
+    // What SimGrid would abort on while building the platform, and what fedrl does not model.
+    std::map<std::string, int> link_line, host_state, link_state;
+    for (const PlatformTag& t : tags) {
+      const std::string id = t.attr("id");
+      if (t.name == "link" || t.name == "backbone") {
+        auto [it, fresh] = link_line.emplace(id, t.line);
+        if (!fresh)
+          throw refuse(t.line, "expected distinct link ids, found link \"" + id +
+                                   "\" a second time (first at line " + std::to_string(it->second) +
+                                   ")");
+        if (!t.attr("state_file").empty()) link_state.emplace(id, t.line);
+      }
+      if ((t.name == "host" || t.name == "peer") && !t.attr("state_file").empty())
+        host_state.emplace(id, t.line);
+      if (t.name == "trace_connect" && t.attr("kind") == "HOST_AVAIL")
+        host_state.emplace(t.attr("element"), t.line);
+      if (t.name == "trace_connect" && t.attr("kind") == "LINK_AVAIL")
+        throw refuse(t.line, "link \"" + t.attr("element") +
+                                 "\" has a state profile (trace_connect LINK_AVAIL), which SimGrid "
+                                 "3.32 cannot apply (it aborts: the link is sealed); fedrl refuses "
+                                 "link failures from platform files (put outages on the generated "
+                                 "star with network.outages)");
+    }
+    warn_config(tags, file);
     try {
-      engine->load_platform(spec.platform);
+      engine->load_platform(file);
     } catch (const std::exception& e) {
-      throw InputError("network.platform: expected a SimGrid platform file, found " +
-                       spec.platform + " (" + e.what() + ")");
+      throw InputError("network.platform: expected a SimGrid platform file, found " + file + " (" +
+                       e.what() + ")");
     }
     auto host = [&](const std::string& name, const std::string& key) {
       sg4::Host* h = engine->host_by_name_or_null(name);
       if (h == nullptr)
-        throw InputError(key + ": expected a host of " + spec.platform + ", found \"" + name +
-                         "\"");
+        throw InputError(key + ": expected a host of " + file + ", found \"" + name + "\"");
       return h;
     };
     server = host(spec.server_host, "network.server_host");
     for (int i = 0; i < n; ++i) agents.push_back(host(spec.hosts[i], "network.hosts"));
+    engine->seal_platform();  // routing tables (Floyd, Dijkstra, Vivaldi, ...) exist from here
+
+    // Routes between the server and every agent's host, checked now rather than when a transfer
+    // meets them (SimGrid aborts then).
+    std::vector<const sg4::Host*> used = {server};  // in a fixed order, for the messages
+    for (const sg4::Host* a : agents)
+      if (std::find(used.begin(), used.end(), a) == used.end()) used.push_back(a);
+    std::vector<sg4::NetZone*> zones = {engine->get_netzone_root()};
+    for (std::size_t k = 0; k < zones.size(); ++k)
+      for (sg4::NetZone* c : zones[k]->get_children()) zones.push_back(c);
+    for (sg4::NetZone* z : zones) {
+      // routing="None": SimGrid's EmptyZone (its class is not exported), whose routes between two
+      // of its hosts abort. (A lone host is its zone's gateway and needs none.)
+      if (std::string(typeid(*z->get_impl()).name()).find("EmptyZone") == std::string::npos)
+        continue;
+      const std::vector<sg4::Host*> in_zone = z->get_all_hosts();
+      if (in_zone.size() < 2) continue;
+      for (const sg4::Host* h : used)
+        if (std::find(in_zone.begin(), in_zone.end(), h) != in_zone.end())
+          throw refuse(0,
+                       "expected routes between the server and the agents' hosts, found host \"" +
+                           h->get_name() + "\" in zone \"" + z->get_name() +
+                           "\" with routing=\"None\", which routes nothing");
+    }
+    for (const sg4::Host* h : used) {
+      auto it = host_state.find(h->get_name());
+      if (it != host_state.end())
+        throw refuse(it->second, "host \"" + h->get_name() +
+                                     "\" has a state profile: fedrl does not model host failures "
+                                     "(put outages on the generated star with network.outages)");
+    }
+    std::set<std::pair<const sg4::Host*, const sg4::Host*>> checked;
+    for (int i = 0; i < n; ++i) {
+      for (bool up : {true, false}) {
+        const sg4::Host* from = up ? agents[i] : server;
+        const sg4::Host* to = up ? server : agents[i];
+        if (!checked.insert({from, to}).second) continue;
+        std::vector<sg4::Link*> links;
+        double latency = 0;
+        from->route_to(to, links, &latency);
+        const std::string between = "the route from \"" + from->get_name() + "\" to \"" +
+                                    to->get_name() + "\" (agent " + std::to_string(i) + ")";
+        if (links.empty() && !(latency > 0))
+          throw refuse(0,
+                       "expected a route from every agent's host to the server's and back, "
+                       "found none from \"" +
+                           from->get_name() + "\" to \"" + to->get_name() + "\" (agent " +
+                           std::to_string(i) + ")");
+        for (const sg4::Link* l : links) {
+          auto line = link_line.find(l->get_name());
+          const int at = line == link_line.end() ? 0 : line->second;
+          if (!(l->get_bandwidth() > 0))
+            throw refuse(at, "expected links of bandwidth > 0, found link \"" + l->get_name() +
+                                 "\" of bandwidth 0 on " + between);
+          if (l->get_sharing_policy() == sg4::Link::SharingPolicy::WIFI)
+            throw refuse(at, "link \"" + l->get_name() + "\" on " + between +
+                                 " is a WIFI link, which the simgrid model does not support");
+          auto st = link_state.find(l->get_name());
+          if (st != link_state.end())
+            throw refuse(st->second, "link \"" + l->get_name() + "\" on " + between +
+                                         " has a state profile: fedrl refuses link failures from "
+                                         "platform files (put outages on the generated star "
+                                         "with network.outages)");
+        }
+      }
+    }
+  }
+
+  // The file's <config> is honoured except for the settings the model fixes (exact fair sharing,
+  // the actors' stacks): a file value for one of those is overridden, with a warning.
+  void warn_config(const std::vector<PlatformTag>& tags, const std::string& file) {
+    bool in_config = false;
+    for (const PlatformTag& t : tags) {
+      if (t.name == "config") in_config = true;
+      if (t.name != "prop") {
+        if (t.name != "config") in_config = false;
+        continue;
+      }
+      if (!in_config) continue;
+      const std::string key = t.attr("id");
+      for (const auto& [k, v] : kFixedConfig)
+        if (key == k && t.attr("value") != v)
+          std::fprintf(stderr,
+                       "fedrl: warning: %s:%d: <config> %s = \"%s\" is overridden by the simgrid "
+                       "model's %s (network/README.md)\n",
+                       file.c_str(), t.line, key.c_str(), t.attr("value").c_str(), v);
+    }
   }
 
   // Runs SimGrid to `until_s` seconds (negative: until the next completion), stopping early at
@@ -351,22 +488,14 @@ SimgridNetwork::SimgridNetwork(const NetworkSpec& spec, int n_agents, std::uint6
 
   xbt_log_control_set(spec.simgrid_log ? "root.thresh:warning" : "root.thresh:critical");
   m.engine = new sg4::Engine("fedrl");  // never deleted: SimGrid cannot re-create it
-  // Exact fair sharing: CM02 without reverse (ACK) traffic or model factors, and a TCP window
-  // so large that its bound gamma / (2 * latency) never binds. (TCP-gamma 0 is not "no bound"
-  // in 3.32: it mis-rates all but one of simultaneous flows.)
-  sg4::Engine::set_config("network/model:CM02");
-  sg4::Engine::set_config("network/crosstraffic:0");
-  sg4::Engine::set_config("network/TCP-gamma:1e20");
-  sg4::Engine::set_config("network/latency-factor:1.0");
-  sg4::Engine::set_config("network/bandwidth-factor:1.0");
-  // Transfer actors (one per end of each concurrent transfer: 2 * 10,000 for 10,000 agents) need
-  // little stack. SimGrid callocs a stack when it has no guard page; with a fixed mmap threshold
-  // below the stack size every stack is its own fresh mapping, which calloc does not clear and the
-  // kernel backs only where it is touched. (A heap stack would be cleared in full: at 64 KiB that
-  // was 1.3 GB of page faults for 10,000 agents.) One VMA each, merged when adjacent.
+  // The fixed settings (kFixedConfig): exact fair sharing, small actor stacks. Transfer actors
+  // (one per end of each concurrent transfer: 2 * 10,000 for 10,000 agents) need little stack.
+  // SimGrid callocs a stack when it has no guard page; with a fixed mmap threshold below the stack
+  // size every stack is its own fresh mapping, which calloc does not clear and the kernel backs
+  // only where it is touched. (A heap stack would be cleared in full: at 64 KiB that was 1.3 GB of
+  // page faults for 10,000 agents.) One VMA each, merged when adjacent.
   mallopt(M_MMAP_THRESHOLD, 128 * 1024);
-  sg4::Engine::set_config("contexts/stack-size:256");
-  sg4::Engine::set_config("contexts/guard-size:0");
+  for (const auto& [k, v] : kFixedConfig) sg4::Engine::set_config(std::string(k) + ":" + v);
   sg4::Activity::set_vetoed_activities(&g_stop_marks);
   sg4::Link::on_communication_state_change_cb([](const simgrid::kernel::resource::NetworkAction& a,
                                                  simgrid::kernel::resource::Action::State) {
@@ -424,6 +553,12 @@ void SimgridNetwork::advance_until(Simulation& sim, Time limit) {
   Impl& m = *impl_;
   if (m.live == 0) return;
   m.run(limit == kTimeNever ? -1.0 : to_seconds(limit));
+  // Run to the end of the clock with comms in flight and none completed: they never will (a
+  // bandwidth profile that stays at 0, say). An error rather than a kernel spinning for ever.
+  if (limit == kTimeNever && m.done.empty() && m.live > 0)
+    throw std::runtime_error("simgrid: " + std::to_string(m.live) +
+                             " transfers in flight never complete (SimGrid reached the end of "
+                             "fedrl's clock without finishing any)");
   m.flush(sim, limit);
 }
 

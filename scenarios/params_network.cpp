@@ -136,7 +136,7 @@ NetworkSpec build_network_spec(const ParamSet& p, int n_agents) {
              std::to_string(n.hosts.size()) + " names");
     if (!n.outages.empty())
       p.fail("network.outages",
-             "no windows with a platform file (put state profiles in the file instead)",
+             "no windows with a platform file (outages are modelled on the generated star only)",
              std::to_string(n.outages.size()) + " windows");
   }
   // The sync server waits for every update: a transport that gives up on messages cannot be

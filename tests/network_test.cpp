@@ -20,6 +20,7 @@
 #include "network/link_params.hpp"
 #include "network/network_model.hpp"
 #include "network/network_spec.hpp"
+#include "network/platform_scan.hpp"
 #include "network/simgrid_module.hpp"
 #include "scenarios/input_error.hpp"
 #include "scenarios/params.hpp"
@@ -542,4 +543,29 @@ TEST_CASE("simgrid: a delivery just before a kernel event runs before it, at its
     return log;
   });
   CHECK(out == "0@999998000 event@1000000000 1@1999993000 ");
+}
+
+TEST_CASE("platform scan: start tags, attributes and lines; comments and declarations skipped") {
+  const std::string xml =
+      "<?xml version='1.0'?>\n"
+      "<!DOCTYPE platform SYSTEM \"x.dtd\">\n"
+      "<!-- <link id=\"ghost\"/>\n"
+      "  over two lines -->\n"
+      "<platform version=\"4.1\">\n"
+      "  <link id = 'l1' bandwidth=\"1MBps\"\n"
+      "        latency=\"1ms\"/>\n"
+      "  <host id=\"a b\"></host>\n"
+      "</platform>\n";
+  const std::vector<PlatformTag> t = scan_platform_tags(xml);
+  REQUIRE(t.size() == 3);
+  CHECK(t[0].name == "platform");
+  CHECK(t[0].line == 5);
+  CHECK(t[1].name == "link");
+  CHECK(t[1].line == 6);
+  CHECK(t[1].attr("id") == "l1");
+  CHECK(t[1].attr("latency") == "1ms");
+  CHECK(t[1].attr("missing").empty());
+  CHECK(t[2].name == "host");
+  CHECK(t[2].line == 8);
+  CHECK(t[2].attr("id") == "a b");
 }

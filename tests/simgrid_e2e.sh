@@ -68,5 +68,36 @@ b2=$(grep '"baseline_win_ratio"' "$work/id-single/summary.json")
 [[ -n $b1 && "$b1" == "$b2" ]] && ok || bad "simgrid twin: baseline $b1, ideal twin $b2"
 [[ -n $(echo "$row" | cut -d, -f"$bw_col") ]] && ok || bad "simgrid sweep row has no baseline win ratio"
 
+# Platform files: what SimGrid would abort on, or fedrl does not model, is refused at load time with
+# exit 2, naming the file (and line), the host or link and what is wrong; nothing is written.
+cat >"$work/plat.toml" <<TOML
+[run]
+episodes = 3
+eval_episodes = 0
+[federation]
+n_agents = 2
+[network]
+model = "simgrid"
+server_host = "server"
+hosts = ["h1", "h2"]
+TOML
+plat_error() {  # plat_error FILE EXPECTED_STDERR_SUBSTRING
+  local p=$src/tests/platforms/$1
+  timeout 60 "$fedrl" run "$work/plat.toml" --set network.platform="$p" --out "$work/plat-out" >/dev/null 2>"$work/stderr"
+  local rc=$?
+  if [[ $rc -eq 2 ]] && grep -qF -- "network.platform: $p$2" "$work/stderr" && [[ ! -e $work/plat-out ]]; then ok; else
+    bad "platform $1: exit $rc"; cat "$work/stderr"; fi
+}
+plat_error no-route.xml ': expected a route from every agent'"'"'s host to the server'"'"'s and back, found none from "h2" to "server" (agent 1)'
+plat_error empty-zone.xml ': expected routes between the server and the agents'"'"' hosts, found host "server" in zone "world" with routing="None"'
+plat_error dup-link.xml ':10: expected distinct link ids, found link "l1" a second time (first at line 9)'
+plat_error zero-bandwidth.xml ':10: expected links of bandwidth > 0, found link "l2" of bandwidth 0 on the route from "h2" to "server" (agent 1)'
+plat_error host-profile.xml ':18: host "h2" has a state profile: fedrl does not model host failures'
+plat_error link-profile.xml ':10: link "l2" on the route from "h2" to "server" (agent 1) has a state profile'
+plat_error link-trace.xml ':19: link "l2" has a state profile (trace_connect LINK_AVAIL)'
+# A <config> is honoured except for the settings the model fixes: those are overridden, with a warning.
+"$fedrl" run "$work/plat.toml" --set network.platform="$src/tests/platforms/config.xml" --out "$work/plat-cfg" --quiet >/dev/null 2>"$work/stderr"
+[[ $? -eq 0 ]] && grep -qF "fedrl: warning: $src/tests/platforms/config.xml:6: <config> network/model = \"LV08\" is overridden by the simgrid model's CM02" "$work/stderr" && ok || { bad "platform config"; cat "$work/stderr"; }
+
 echo "simgrid e2e: $pass passed, $fail failed"
 [[ $fail -eq 0 ]]

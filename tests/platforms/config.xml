@@ -1,0 +1,17 @@
+<?xml version='1.0'?>
+<!DOCTYPE platform SYSTEM "https://simgrid.org/simgrid.dtd">
+<!-- A <config>: network/model is fixed by fedrl (overridden, with a warning); the rest applies. -->
+<platform version="4.1">
+  <config id="General">
+    <prop id="network/model" value="LV08"/>
+    <prop id="maxmin/precision" value="0.00001"/>
+  </config>
+  <zone id="world" routing="Full">
+    <host id="server" speed="1Gf"/>
+    <host id="h1" speed="1Gf"/>
+    <host id="h2" speed="1Gf"/>
+    <link id="l1" bandwidth="1MBps" latency="1ms"/>
+    <route src="server" dst="h1"><link_ctn id="l1"/></route>
+    <route src="server" dst="h2"><link_ctn id="l1"/></route>
+  </zone>
+</platform>

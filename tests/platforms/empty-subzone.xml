@@ -1,0 +1,15 @@
+<?xml version='1.0'?>
+<!DOCTYPE platform SYSTEM "https://simgrid.org/simgrid.dtd">
+<!-- A zone with no host and no link at all. -->
+<platform version="4.1">
+  <zone id="world" routing="Full">
+    <host id="server" speed="1Gf"/>
+    <host id="h1" speed="1Gf"/>
+    <host id="h2" speed="1Gf"/>
+    <link id="l1" bandwidth="1MBps" latency="1ms"/>
+    <zone id="nothing" routing="Full">
+    </zone>
+    <route src="server" dst="h1"><link_ctn id="l1"/></route>
+    <route src="server" dst="h2"><link_ctn id="l1"/></route>
+  </zone>
+</platform>
