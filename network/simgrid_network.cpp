@@ -51,6 +51,11 @@ constexpr std::pair<const char*, const char*> kFixedConfig[] = {
     {"network/bandwidth-factor", "1.0"}, {"contexts/stack-size", "256"},
     {"contexts/guard-size", "0"}};
 
+// malloc's mmap threshold while a transfer actor's 256 KiB stack is allocated, and otherwise
+// (glibc's own dynamic threshold stops at 32 MiB; setting one fixes it).
+constexpr int kStackMapThreshold = 128 * 1024;
+constexpr int kHeapMapThreshold = 32 * 1024 * 1024;
+
 // The end of fedrl's clock in seconds (int64 ns), where an unbounded SimGrid run stops.
 constexpr double kFarSeconds = 9.2e9;
 
@@ -412,11 +417,11 @@ struct SimgridNetwork::Impl {
     dispatch(t->up ? server_pool : agent_pool, to, false, t);
   }
 
-  // Transfer actors: a pool per host (agents 0..n-1, the server n) of actors that wait for a job,
-  // do one end of one transfer, and return to their pool. Reusing them keeps SimGrid from
-  // creating (and allocating a stack for) two actors per message.
+  // Transfer actors: a pool per host (agents 0..n-1, the server n) of suspended actors, resumed
+  // with a job: one end of one transfer; then they return to their pool. Reusing them keeps SimGrid
+  // from creating (and allocating a stack for) two actors per message.
   struct Worker {
-    sg4::SemaphorePtr wake = sg4::Semaphore::create(0);
+    sg4::ActorPtr actor;  // suspended while idle, resumed with a job
     std::shared_ptr<Transfer> job;
     bool send = false;
     int pool = 0;
@@ -430,19 +435,27 @@ struct SimgridNetwork::Impl {
       workers.push_back(std::make_unique<Worker>());
       w = workers.back().get();
       w->pool = pool;
-      sg4::Actor::create(send ? "tx" : "rx", host, [this, w] { work(*w); });
-    } else {
-      w = idle[pool].back();
-      idle[pool].pop_back();
+      // The actor's stack (SimGrid callocs it when it has no guard page) is a fresh mapping,
+      // which calloc does not clear and the kernel backs only where it is touched: a heap stack
+      // would be cleared in full (at 64 KiB, 1.3 GB of page faults for 10,000 agents). Other
+      // allocations stay on the heap (mapping each large one costs a page fault per page).
+      mallopt(M_MMAP_THRESHOLD, kStackMapThreshold);
+      w->job = std::move(t);
+      w->send = send;
+      w->actor = sg4::Actor::create(send ? "tx" : "rx", host, [this, w] { work(*w); });
+      mallopt(M_MMAP_THRESHOLD, kHeapMapThreshold);
+      return;
     }
+    w = idle[pool].back();
+    idle[pool].pop_back();
     w->job = std::move(t);
     w->send = send;
-    w->wake->release();
+    w->actor->resume();
   }
 
+  // A worker's life: its job, then idle (suspended) until dispatch gives it the next one.
   void work(Worker& w) {
     for (;;) {
-      w.wake->acquire();
       std::shared_ptr<Transfer> t = std::move(w.job);
       sg4::Mailbox* box = mailbox[2 * t->agent + (t->up ? 0 : 1)];
       try {
@@ -459,6 +472,7 @@ struct SimgridNetwork::Impl {
       } catch (const simgrid::NetworkFailureException&) {  // reported by on_action_end
       }
       idle[w.pool].push_back(&w);
+      sg4::this_actor::suspend();
     }
   }
 };
@@ -488,13 +502,9 @@ SimgridNetwork::SimgridNetwork(const NetworkSpec& spec, int n_agents, std::uint6
 
   xbt_log_control_set(spec.simgrid_log ? "root.thresh:warning" : "root.thresh:critical");
   m.engine = new sg4::Engine("fedrl");  // never deleted: SimGrid cannot re-create it
-  // The fixed settings (kFixedConfig): exact fair sharing, small actor stacks. Transfer actors
-  // (one per end of each concurrent transfer: 2 * 10,000 for 10,000 agents) need little stack.
-  // SimGrid callocs a stack when it has no guard page; with a fixed mmap threshold below the stack
-  // size every stack is its own fresh mapping, which calloc does not clear and the kernel backs
-  // only where it is touched. (A heap stack would be cleared in full: at 64 KiB that was 1.3 GB of
-  // page faults for 10,000 agents.) One VMA each, merged when adjacent.
-  mallopt(M_MMAP_THRESHOLD, 128 * 1024);
+  // The fixed settings (kFixedConfig): exact fair sharing, small stacks for the transfer actors
+  // (one per end of each concurrent transfer: 2 * 10,000 for 10,000 agents; see dispatch).
+  mallopt(M_MMAP_THRESHOLD, kHeapMapThreshold);
   for (const auto& [k, v] : kFixedConfig) sg4::Engine::set_config(std::string(k) + ":" + v);
   sg4::Activity::set_vetoed_activities(&g_stop_marks);
   sg4::Link::on_communication_state_change_cb([](const simgrid::kernel::resource::NetworkAction& a,
@@ -521,8 +531,8 @@ SimgridNetwork::~SimgridNetwork() {
   // Like any model, it must not be destroyed while its Simulation is still run (its events hold
   // it); the Simulation may already be gone, so it is not touched here.
   g_on_action_end = nullptr;
-  // The pool actors wait on their semaphores for ever (SimGrid aborts if a semaphore someone waits
-  // on is destroyed, and the engine is never run again): their state is kept, never freed.
+  // The pool actors stay suspended for ever (the engine is never run again); the state their code
+  // refers to is kept, never freed.
   static auto* kept = new std::vector<std::unique_ptr<Impl::Worker>>();
   for (auto& w : impl_->workers) kept->push_back(std::move(w));
 }
