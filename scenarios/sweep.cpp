@@ -63,12 +63,6 @@ std::string csv_field(const std::string& s) {
       input_message(file, static_cast<int>(n.source().begin.line), key, expected, found));
 }
 
-std::string config_hash(const ParamSet& p) {
-  Fingerprint f;
-  f.add_string(config_json(p));
-  return f.hex();
-}
-
 // Caches honest-twin results shared by the runs of a sweep (keyed by the twin's configuration).
 class TwinCache {
  public:
@@ -98,6 +92,12 @@ class TwinCache {
 };
 
 }  // namespace
+
+std::string config_hash(const ParamSet& p) {
+  Fingerprint f;
+  f.add_string(config_json(p));
+  return f.hex();
+}
 
 SweepPlan load_sweep(const std::string& path) {
   const std::string text = [&] {

@@ -20,6 +20,8 @@
 #include <string>
 #include <vector>
 
+#include "scenarios/params.hpp"
+
 namespace fedrl {
 
 struct SweepRun {
@@ -52,6 +54,10 @@ struct SweepOptions {
 // need a process of their own (simgrid) run in worker processes (scenarios/worker.hpp), with the
 // same results.
 int run_sweep(const SweepPlan& plan, const SweepOptions& opt);
+
+// A digest of the resolved configuration (every key's value): equal for equal scenarios. A
+// finished run's row.csv carries it, so a rerun reuses only runs whose configuration is unchanged.
+std::string config_hash(const ParamSet& p);
 
 // One run of a sweep, in this process: load_scenario(scenario, overrides), run it (and its twin if
 // asked), write its outputs and row.csv into dir. What a worker process does for run_sweep.

@@ -15,7 +15,8 @@ namespace fedrl {
 
 namespace {
 
-// A request: NUL-separated fields: mode, scenario file, output folder (or empty), overrides...
+// A request: NUL-separated fields: mode ("row" or "twin"), scenario file, the output folder (row)
+// or the twin's configuration digest (twin), then the overrides.
 std::string request(const std::string& mode, const std::string& scenario, const std::string& dir,
                     const std::vector<std::string>& overrides) {
   std::string r = mode + '\0' + scenario + '\0' + dir;
@@ -47,8 +48,10 @@ std::string exact(double v) {
 bool needs_own_process(const Scenario& s) { return s.network.model == "simgrid"; }
 
 RunResult run_twin_in_worker(const Scenario& s) {
-  const std::string out = ask_worker(request("twin", s.params.file(), "", s.params.overrides()),
-                                     "the honest twin of " + s.params.file());
+  // The twin's configuration digest goes along: the worker checks that it rebuilt that scenario.
+  const std::string out = ask_worker(
+      request("twin", s.params.file(), config_hash(s.honest_twin().params), s.params.overrides()),
+      "the honest twin of " + s.params.file());
   RunResult r;
   std::istringstream in(out);
   std::string key, value;
@@ -90,7 +93,11 @@ int worker_main() {
     sweep_run_to_dir(f[1], overrides, f[2]);
     return 0;
   }
-  const RunResult r = run_once(load_scenario(f[1], overrides).honest_twin());
+  const Scenario twin = load_scenario(f[1], overrides).honest_twin();
+  if (config_hash(twin.params) != f[2])
+    throw std::runtime_error("fedrl worker: the scenario rebuilt from " + f[1] +
+                             " and its overrides is not the one asked for");
+  const RunResult r = run_once(twin);
   std::printf("win_ratio %s\nmean_safe_flight %s\nwall_seconds %s\n", exact(r.win_ratio).c_str(),
               r.mean_safe_flight ? exact(*r.mean_safe_flight).c_str() : "none",
               exact(r.wall_seconds).c_str());
