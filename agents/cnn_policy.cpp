@@ -1,5 +1,7 @@
 #include "agents/cnn_policy.hpp"
 
+#include <fmt/core.h>
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -56,9 +58,9 @@ CnnPolicy::CnnPolicy(CnnConfig cfg) : cfg_(std::move(cfg)) {
                        (s.w + 2 * g.pad - g.k) / g.stride + 1};
     g.out = g.pool ? Shape{l.channels, g.conv_out.h / 2, g.conv_out.w / 2} : g.conv_out;
     if (g.out.h < 1 || g.out.w < 1)
-      throw std::invalid_argument("cnn: the image is too small for the conv layers (" +
-                                  std::to_string(cfg_.in_height) + "x" +
-                                  std::to_string(cfg_.in_width) + ")");
+      throw std::invalid_argument(
+          fmt::format("cnn: the image is too small for the conv layers ({}x{})", cfg_.in_height,
+                      cfg_.in_width));
     g.w_off = off;
     off += static_cast<Eigen::Index>(l.channels) * s.c * g.k * g.k;
     g.b_off = off;

@@ -1,8 +1,9 @@
 #include "analysis/json.hpp"
 
+#include <fmt/core.h>
+
 #include <charconv>
 #include <cmath>
-#include <cstdio>
 
 namespace fedrl {
 
@@ -27,9 +28,7 @@ std::string json_escape(const std::string& s) {
         break;
       default:
         if (c < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          o += buf;
+          o += fmt::format("\\u{:04x}", c);
         } else {
           o += static_cast<char>(c);
         }

@@ -1,8 +1,11 @@
 #include "analysis/summary.hpp"
 
-#include <cstdio>
+#include <fmt/core.h>
+
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <stdexcept>
 
@@ -34,13 +37,15 @@ void optional_value(JsonWriter& w, const std::optional<double>& v) {
 }
 }  // namespace
 
+std::string csv_number(double d) { return std::isfinite(d) ? fmt::format("{}", d) : "null"; }
+
 namespace {
 // The first adversary's detection latency (episodes or seconds); "" if none or never flagged.
 std::string detection_first(const RunResult& r, bool episodes) {
   if (r.detection_adversaries.empty()) return "";
   const auto& d = r.detection_adversaries.front();
   if (episodes) return d.latency_episodes ? std::to_string(*d.latency_episodes) : "";
-  return d.latency_seconds ? json_number(*d.latency_seconds) : "";
+  return d.latency_seconds ? csv_number(*d.latency_seconds) : "";
 }
 // 1 if every adversary ends flagged, 0 if not; "" without ComA or adversaries.
 std::string detection_all(const RunResult& r) {
@@ -60,16 +65,16 @@ std::string honest_flagged(const RunResult& r, bool at_end) {
 }  // namespace
 
 std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult& r) {
-  auto opt = [](const std::optional<double>& v) { return v ? json_number(*v) : std::string(); };
-  return {{"win_ratio", json_number(r.win_ratio)},
-          {"train_win_ratio", json_number(r.train_win_ratio)},
+  auto opt = [](const std::optional<double>& v) { return v ? csv_number(*v) : std::string(); };
+  return {{"win_ratio", csv_number(r.win_ratio)},
+          {"train_win_ratio", csv_number(r.train_win_ratio)},
           {"baseline_win_ratio", opt(r.baseline_win_ratio)},
           {"p_sa", opt(r.p_sa)},
-          {"consensus_std", json_number(r.consensus_std)},
-          {"consensus_norm", json_number(r.consensus_norm)},
+          {"consensus_std", csv_number(r.consensus_std)},
+          {"consensus_norm", csv_number(r.consensus_norm)},
           {"mean_safe_flight", opt(r.mean_safe_flight)},
           {"baseline_mean_safe_flight", opt(r.baseline_mean_safe_flight)},
-          {"sim_time_seconds", json_number(r.sim_time_seconds)},
+          {"sim_time_seconds", csv_number(r.sim_time_seconds)},
           {"mean_round_period_seconds", opt(r.mean_round_period_seconds)},
           {"time_to_target_seconds", opt(r.time_to_target_seconds)},
           {"mean_comm_adversarial", opt(r.mean_comm_adversarial)},
@@ -233,22 +238,18 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
 
 std::string episodes_csv(const Scenario&, const RunResult& r) {
   std::string out = "episode,agent,return,steps,win,progress,sim_time,interval\n";
-  char buf[200];
-  for (const auto& e : r.episodes) {
-    std::snprintf(buf, sizeof buf, "%d,%d,%s,%d,%d,%s,%s,%d\n", e.episode, e.agent,
-                  json_number(e.total_reward).c_str(), e.steps, e.win ? 1 : 0,
-                  json_number(e.progress).c_str(), json_number(to_seconds(e.sim_time)).c_str(),
-                  e.interval);
-    out += buf;
-  }
+  for (const auto& e : r.episodes)
+    fmt::format_to(std::back_inserter(out), "{},{},{},{},{},{},{},{}\n", e.episode, e.agent,
+                   csv_number(e.total_reward), e.steps, e.win ? 1 : 0, csv_number(e.progress),
+                   csv_number(to_seconds(e.sim_time)), e.interval);
   return out;
 }
 
 std::string consensus_csv(const RunResult& r) {
   std::string out = "round,sim_time,norm,std\n";
   for (const auto& c : r.consensus)
-    out += std::to_string(c.round) + "," + json_number(to_seconds(c.time)) + "," +
-           json_number(c.norm) + "," + json_number(c.std) + "\n";
+    fmt::format_to(std::back_inserter(out), "{},{},{},{}\n", c.round,
+                   csv_number(to_seconds(c.time)), csv_number(c.norm), csv_number(c.std));
   return out;
 }
 
@@ -258,11 +259,11 @@ std::string intervals_csv(const Scenario& s, const RunResult& r) {
                                    std::vector<int>(s.n_agents, 0));
   for (const auto& e : r.episodes) iv[e.episode - 1][e.agent] = e.interval;
   std::string out = "episode";
-  for (int i = 0; i < s.n_agents; ++i) out += ",agent" + std::to_string(i);
+  for (int i = 0; i < s.n_agents; ++i) fmt::format_to(std::back_inserter(out), ",agent{}", i);
   out += "\n";
   for (int k = 0; k < s.episodes; ++k) {
-    out += std::to_string(k + 1);
-    for (int i = 0; i < s.n_agents; ++i) out += "," + std::to_string(iv[k][i]);
+    fmt::format_to(std::back_inserter(out), "{}", k + 1);
+    for (int i = 0; i < s.n_agents; ++i) fmt::format_to(std::back_inserter(out), ",{}", iv[k][i]);
     out += "\n";
   }
   return out;

@@ -13,6 +13,10 @@
 
 namespace fedrl {
 
+// A number in a CSV cell: the shortest decimal that reads back to the same double, "null" if
+// not finite (as summary.json writes it).
+std::string csv_number(double d);
+
 // The scalar metrics of a run as (column, text) pairs, in a fixed order: the columns of a
 // sweep's results.csv. Absent values (no baseline) are empty strings.
 std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult& r);

@@ -2,21 +2,20 @@
 // handled here (see scenarios/input_error.hpp).
 #pragma once
 
+#include <fmt/core.h>
+
 #include <cstdio>
 #include <cstdlib>
-#include <sstream>
 #include <string>
 
 namespace fedrl::detail {
 [[noreturn]] inline void check_failed(const char* file, int line, const std::string& what) {
-  std::fprintf(stderr, "fedrl: internal check failed at %s:%d: %s\n", file, line, what.c_str());
+  fmt::print(stderr, "fedrl: internal check failed at {}:{}: {}\n", file, line, what);
   std::abort();
 }
 template <class A, class B>
 std::string describe(const char* expr, const A& a, const B& b) {
-  std::ostringstream os;
-  os << expr << " (" << a << " vs " << b << ")";
-  return os.str();
+  return fmt::format("{} ({} vs {})", expr, a, b);
 }
 }  // namespace fedrl::detail
 

@@ -1,14 +1,11 @@
 #include "engine/trace.hpp"
 
-#include <cstdio>
+#include <fmt/core.h>
 
 namespace fedrl {
 
 std::string Fingerprint::hex() const {
-  char buf[33];
-  std::snprintf(buf, sizeof buf, "%016llx%016llx", static_cast<unsigned long long>(mix(a_)),
-                static_cast<unsigned long long>(mix(b_ ^ count_)));
-  return buf;
+  return fmt::format("{:016x}{:016x}", mix(a_), mix(b_ ^ count_));
 }
 
 std::uint32_t TraceSink::kind(const std::string& name) {

@@ -1,5 +1,6 @@
 #include "network/simgrid_network.hpp"
 
+#include <fmt/core.h>
 #include <xbt/log.h>
 
 #include <algorithm>
@@ -9,7 +10,6 @@
 #include <set>
 #include <simgrid/kernel/ProfileBuilder.hpp>
 #include <simgrid/s4u.hpp>
-#include <sstream>
 #include <unordered_map>
 
 #include "engine/check.hpp"
@@ -84,7 +84,7 @@ struct SimgridNetwork::Impl {
                     true);
     std::vector<sg4::Link*> ups, downs;
     for (int i = 0; i < n; ++i) {
-      const std::string name = "agent-" + std::to_string(i);
+      const std::string name = fmt::format("agent-{}", i);
       auto* h = zone->create_host(name, 1e9);
       const LinkDraw u = draw_link(spec.latency[i], spec.bandwidth[i], seed, i, true);
       const LinkDraw d = draw_link(spec.latency[i], spec.bandwidth[i], seed, i, false);
@@ -111,11 +111,12 @@ struct SimgridNetwork::Impl {
           merged.back().second = std::max(merged.back().second, x.second);
         else
           merged.push_back(x);
-      std::ostringstream text;
-      text.precision(17);
-      for (const auto& [b, e] : merged) text << to_seconds(b) << " 0\n" << to_seconds(e) << " 1\n";
+      // Shortest round-trip decimals: SimGrid reads back exactly these dates.
+      std::string text;
+      for (const auto& [b, e] : merged)
+        text += fmt::format("{} 0\n{} 1\n", to_seconds(b), to_seconds(e));
       l->set_state_profile(simgrid::kernel::profile::ProfileBuilder::from_string(
-          l->get_name() + "-outages", text.str(), -1));
+          l->get_name() + "-outages", text, -1));
     };
     profile(shared, [](const Outage& o) { return o.target == Outage::Target::kServer; });
     for (int i = 0; i < n; ++i) {

@@ -1,8 +1,9 @@
 #include "scenarios/bench.hpp"
 
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
 
 #include "agents/episode.hpp"
 #include "agents/learner.hpp"
@@ -37,10 +38,8 @@ int run_bench(const std::vector<std::string>& args) {
                static_cast<std::uint32_t>(i));
       while (!q.empty()) checksum += q.pop().payload;
       const double s = seconds_since(t0);
-      std::printf(
-          "event queue, bulk %s (%llu schedules, then %llu pops): %.3f s, %.1f M events/s\n",
-          pass == 0 ? "cold" : "warm", static_cast<unsigned long long>(n),
-          static_cast<unsigned long long>(n), s, n / s / 1e6);
+      fmt::print("event queue, bulk {} ({} schedules, then {} pops): {:.3f} s, {:.1f} M events/s\n",
+                 pass == 0 ? "cold" : "warm", n, n, s, n / s / 1e6);
     }
   }
   {  // Hold model: 1000 pending events; each pop schedules one more at a later random time.
@@ -53,8 +52,8 @@ int run_bench(const std::vector<std::string>& args) {
       q.push(e.time + static_cast<Time>(rng.uniform_int(1'000'000)), e.payload);
     }
     const double s = seconds_since(t0);
-    std::printf("event queue, hold   (1000 pending, %llu pop+schedule): %.3f s, %.1f M events/s\n",
-                static_cast<unsigned long long>(n), s, n / s / 1e6);
+    fmt::print("event queue, hold   (1000 pending, {} pop+schedule): {:.3f} s, {:.1f} M events/s\n",
+               n, s, n / s / 1e6);
   }
   {  // The Simulation with handlers (std::function) in the hold model.
     Simulation sim;
@@ -71,8 +70,8 @@ int run_bench(const std::vector<std::string>& args) {
     const auto t0 = std::chrono::steady_clock::now();
     sim.run();
     const double s = seconds_since(t0);
-    std::printf("simulation, handlers (hold, %llu events): %.3f s, %.1f M events/s\n",
-                static_cast<unsigned long long>(fired), s, fired / s / 1e6);
+    fmt::print("simulation, handlers (hold, {} events): {:.3f} s, {:.1f} M events/s\n", fired, s,
+               fired / s / 1e6);
   }
   {  // The paper's GridWorld FedRL run (12 agents x 1000 episodes), best of 3.
     const std::string path = data_root() + "/scenarios/paper/gridworld-fedrl.toml";
@@ -84,11 +83,10 @@ int run_bench(const std::vector<std::string>& args) {
       r = run_scenario(sc);
       best = std::min(best, seconds_since(t0));
     }
-    std::printf(
-        "paper GridWorld FedRL run (%d agents x %d episodes, %llu events): %.3f s "
-        "(best of %d), win ratio %.3f\n",
-        sc.n_agents, sc.episodes, static_cast<unsigned long long>(r.events), best, quick ? 1 : 3,
-        r.win_ratio);
+    fmt::print(
+        "paper GridWorld FedRL run ({} agents x {} episodes, {} events): {:.3f} s (best of {}), "
+        "win ratio {:.3f}\n",
+        sc.n_agents, sc.episodes, r.events, best, quick ? 1 : 3, r.win_ratio);
   }
   {  // AutoNav-lite: environment steps (random actions) and training steps (sampled episodes
      // with the CNN policy plus their REINFORCE/Adam update), agent 0 of the shipped scenario.
@@ -104,8 +102,8 @@ int run_bench(const std::vector<std::string>& args) {
       checksum += static_cast<std::uint64_t>(env->observation().features[0] * 1000);
     }
     double s = seconds_since(t0);
-    std::printf("autonav environment (%dx%d depth image, random actions): %.0f steps/s\n",
-                sc.autonav.image_width, sc.autonav.image_height, steps / s);
+    fmt::print("autonav environment ({}x{} depth image, random actions): {:.0f} steps/s\n",
+               sc.autonav.image_width, sc.autonav.image_height, steps / s);
     auto policy = make_policy(sc, *env);
     Learner learner(sc.learner);
     long done = 0;
@@ -117,12 +115,12 @@ int run_bench(const std::vector<std::string>& args) {
       learner.update(*policy, traj);
     }
     s = seconds_since(t0);
-    std::printf(
-        "autonav training (%lld parameters, %d episodes, %ld steps): %.0f steps/s, "
-        "%.2f ms/episode\n",
-        static_cast<long long>(policy->num_params()), episodes, done, done / s, 1e3 * s / episodes);
+    fmt::print(
+        "autonav training ({} parameters, {} episodes, {} steps): {:.0f} steps/s, {:.2f} "
+        "ms/episode\n",
+        policy->num_params(), episodes, done, done / s, 1e3 * s / episodes);
   }
-  std::printf("(checksum %llu)\n", static_cast<unsigned long long>(checksum));
+  fmt::print("(checksum {})\n", checksum);
   return 0;
 }
 

@@ -1,4 +1,5 @@
 // The fedrl command line: run scenarios, print the parameter reference, benchmark.
+#include <fmt/core.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -46,8 +47,8 @@ class Progress {
     if (el < 2.0 || el - last_ < 1.0) return;
     last_ = el;
     const double left = f > 0 ? el * (1 - f) / f : 0.0;
-    std::fprintf(stderr, "fedrl: %5.1f%% done, %.0f s elapsed, about %.0f s left\n", 100 * f, el,
-                 left);
+    fmt::print(stderr, "fedrl: {:5.1f}% done, {:.0f} s elapsed, about {:.0f} s left\n", 100 * f, el,
+               left);
   }
 
  private:
@@ -97,52 +98,49 @@ int cmd_run(const std::vector<std::string>& args) {
   fedrl::write_outputs(out, s, r);
 
   int n_adv = static_cast<int>(s.adversaries.size());
-  std::printf("fedrl run %s (seed %llu)\n", path.c_str(), static_cast<unsigned long long>(s.seed));
-  std::printf("  %-20s %d (%d adversarial)\n", "agents", s.n_agents, n_adv);
-  std::printf("  %-20s %d\n", "episodes per agent", s.episodes);
+  fmt::print("fedrl run {} (seed {})\n", path, s.seed);
+  fmt::print("  {:<20} {} ({} adversarial)\n", "agents", s.n_agents, n_adv);
+  fmt::print("  {:<20} {}\n", "episodes per agent", s.episodes);
   if (!r.mean_safe_flight) {  // GridWorld: win ratios; AutoNav reports the safe flight below
-    std::printf("  %-20s %.4f\n", "win ratio", r.win_ratio);
-    std::printf("  %-20s %.4f\n", "train win ratio", r.train_win_ratio);
+    fmt::print("  {:<20} {:.4f}\n", "win ratio", r.win_ratio);
+    fmt::print("  {:<20} {:.4f}\n", "train win ratio", r.train_win_ratio);
     if (r.baseline_win_ratio)
-      std::printf("  %-20s %.4f\n", "baseline win ratio", *r.baseline_win_ratio);
+      fmt::print("  {:<20} {:.4f}\n", "baseline win ratio", *r.baseline_win_ratio);
   }
-  if (r.mean_safe_flight) std::printf("  %-20s %.2f m\n", "mean safe flight", *r.mean_safe_flight);
+  if (r.mean_safe_flight)
+    fmt::print("  {:<20} {:.2f} m\n", "mean safe flight", *r.mean_safe_flight);
   if (r.baseline_mean_safe_flight)
-    std::printf("  %-20s %.2f m\n", "baseline MSF", *r.baseline_mean_safe_flight);
-  if (r.p_sa) std::printf("  %-20s %.2f%%\n", "p_sa", 100 * *r.p_sa);
-  std::printf("  %-20s %.4f\n", "consensus std", r.consensus_std);
-  std::printf("  %-20s %.3f s\n", "simulated time", r.sim_time_seconds);
+    fmt::print("  {:<20} {:.2f} m\n", "baseline MSF", *r.baseline_mean_safe_flight);
+  if (r.p_sa) fmt::print("  {:<20} {:.2f}%\n", "p_sa", 100 * *r.p_sa);
+  fmt::print("  {:<20} {:.4f}\n", "consensus std", r.consensus_std);
+  fmt::print("  {:<20} {:.3f} s\n", "simulated time", r.sim_time_seconds);
   if (r.mean_round_period_seconds)
-    std::printf("  %-20s %.4f s\n", "mean round period", *r.mean_round_period_seconds);
+    fmt::print("  {:<20} {:.4f} s\n", "mean round period", *r.mean_round_period_seconds);
   if (r.time_to_target_seconds)
-    std::printf("  %-20s %.3f s (episode %d)\n", "time to target WR", *r.time_to_target_seconds,
-                *r.episode_at_target);
+    fmt::print("  {:<20} {:.3f} s (episode {})\n", "time to target WR", *r.time_to_target_seconds,
+               *r.episode_at_target);
   if (r.retransmissions > 0 || r.lost > 0)
-    std::printf("  %-20s %llu retransmissions, %llu lost\n", "network",
-                static_cast<unsigned long long>(r.retransmissions),
-                static_cast<unsigned long long>(r.lost));
+    fmt::print("  {:<20} {} retransmissions, {} lost\n", "network", r.retransmissions, r.lost);
   if (r.coma && !r.detection_adversaries.empty()) {
     for (const auto& d : r.detection_adversaries) {
       if (d.flagged_from_episode)
-        std::printf("  %-20s agent %d flagged from episode %d (latency %d episodes, %.3f s)\n",
-                    "detection", d.agent, *d.flagged_from_episode, *d.latency_episodes,
-                    *d.latency_seconds);
+        fmt::print("  {:<20} agent {} flagged from episode {} (latency {} episodes, {:.3f} s)\n",
+                   "detection", d.agent, *d.flagged_from_episode, *d.latency_episodes,
+                   *d.latency_seconds);
       else
-        std::printf("  %-20s agent %d not flagged at the end\n", "detection", d.agent);
+        fmt::print("  {:<20} agent {} not flagged at the end\n", "detection", d.agent);
     }
   }
   if (r.coma) {
     int at_end = 0;
     for (const auto& h : r.detection_honest) at_end += h.flagged_at_end ? 1 : 0;
-    std::printf("  %-20s %d honest agents flagged at the end\n", "false positives", at_end);
+    fmt::print("  {:<20} {} honest agents flagged at the end\n", "false positives", at_end);
   }
-  std::printf("  %-20s %.3f s\n", "wall time", r.wall_seconds);
-  std::printf("  %-20s %llu events, %llu messages, %llu bytes\n", "counts",
-              static_cast<unsigned long long>(r.events),
-              static_cast<unsigned long long>(r.messages),
-              static_cast<unsigned long long>(r.bytes));
-  std::printf("  %-20s %s\n", "fingerprint", r.fingerprint.c_str());
-  std::printf("  %-20s %s/summary.json, %s/episodes.csv\n", "outputs", out.c_str(), out.c_str());
+  fmt::print("  {:<20} {:.3f} s\n", "wall time", r.wall_seconds);
+  fmt::print("  {:<20} {} events, {} messages, {} bytes\n", "counts", r.events, r.messages,
+             r.bytes);
+  fmt::print("  {:<20} {}\n", "fingerprint", r.fingerprint);
+  fmt::print("  {:<20} {}/summary.json, {}/episodes.csv\n", "outputs", out, out);
   return 0;
 }
 
@@ -209,16 +207,16 @@ int cmd_report(const std::vector<std::string>& args) {
   if (pid < 0) throw std::runtime_error("fork failed");
   if (pid == 0) {
     execv(python.c_str(), argv_c.data());
-    std::fprintf(stderr, "fedrl: cannot run %s: %s\n", python.c_str(), std::strerror(errno));
+    fmt::print(stderr, "fedrl: cannot run {}: {}\n", python, std::strerror(errno));
     _exit(127);
   }
   int status = 0;
   if (waitpid(pid, &status, 0) < 0) throw std::runtime_error("waitpid failed");
   const int rc = WIFEXITED(status) ? WEXITSTATUS(status) : 1;
   if (rc == 0)
-    std::printf("fedrl report: %s/report.md\n", out.c_str());
+    fmt::print("fedrl report: {}/report.md\n", out);
   else
-    std::fprintf(stderr, "fedrl report: report.py failed (exit %d)\n", rc);
+    fmt::print(stderr, "fedrl report: report.py failed (exit {})\n", rc);
   return rc;
 }
 
@@ -245,13 +243,13 @@ int main(int argc, char** argv) {
     if (cmd == "bench") return fedrl::run_bench(args);
     throw UsageError("unknown command '" + cmd + "'");
   } catch (const UsageError& e) {
-    std::fprintf(stderr, "fedrl: %s\n%s", e.what(), kUsage);
+    fmt::print(stderr, "fedrl: {}\n{}", e.what(), kUsage);
     return 2;
   } catch (const fedrl::InputError& e) {
-    std::fprintf(stderr, "fedrl: %s\n", e.what());
+    fmt::print(stderr, "fedrl: {}\n", e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "fedrl: error: %s\n", e.what());
+    fmt::print(stderr, "fedrl: error: {}\n", e.what());
     return 1;
   }
 }

@@ -12,6 +12,8 @@ class InputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// "FILE:LINE" (":LINE" omitted if LINE <= 0).
+std::string input_location(const std::string& file, int line);
 // "FILE:LINE: KEY: expected EXPECTED, found FOUND" (LINE omitted if <= 0, KEY if empty).
 std::string input_message(const std::string& file, int line, const std::string& key,
                           const std::string& expected, const std::string& found);

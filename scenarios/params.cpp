@@ -1,25 +1,25 @@
 #include "scenarios/params.hpp"
 
+#include <fmt/core.h>
 #include <toml++/toml.h>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
-#include <fstream>
-#include <sstream>
+#include <iterator>
 
+#include "scenarios/files.hpp"
 #include "scenarios/input_error.hpp"
 
 namespace fedrl {
 
+std::string input_location(const std::string& file, int line) {
+  return line > 0 ? fmt::format("{}:{}", file, line) : file;
+}
+
 std::string input_message(const std::string& file, int line, const std::string& key,
                           const std::string& expected, const std::string& found) {
-  std::string s = file;
-  if (line > 0) s += ":" + std::to_string(line);
-  s += ": ";
-  if (!key.empty()) s += key + ": ";
-  s += "expected " + expected + ", found " + found;
-  return s;
+  return fmt::format("{}: {}{}expected {}, found {}", input_location(file, line), key,
+                     key.empty() ? "" : ": ", expected, found);
 }
 
 namespace {
@@ -180,10 +180,8 @@ std::vector<ParamSpec> build_specs() {
 
 // Shortest text that reads back to the same double, always with a '.', 'e', "inf" or "nan".
 std::string num(double d) {
-  char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof buf, d);
-  std::string s(buf, res.ptr);
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  std::string s = fmt::format("{}", d);                        // shortest round-trip
+  if (s.find_first_of(".en") == std::string::npos) s += ".0";  // a float, not an integer
   return s;
 }
 
@@ -221,11 +219,7 @@ std::string expected_text(const ParamSpec& s) {
       base = "a string or an array of strings";
       break;
   }
-  auto bound = [](double d) {
-    std::ostringstream os;
-    os << d;
-    return os.str();
-  };
+  auto bound = [](double d) { return fmt::format("{}", d); };
   if (s.min && s.max)
     base += " in [" + bound(*s.min) + ", " + bound(*s.max) + "]";
   else if (s.min)
@@ -242,7 +236,7 @@ std::string expected_text(const ParamSpec& s) {
 }
 
 std::string describe_node(const toml::node& n) {
-  if (auto v = n.as_integer()) return std::to_string(v->get()) + " (an integer)";
+  if (auto v = n.as_integer()) return fmt::format("{} (an integer)", v->get());
   if (auto v = n.as_floating_point()) return num(v->get()) + " (a number)";
   if (auto v = n.as_boolean()) return std::string(v->get() ? "true" : "false") + " (a boolean)";
   if (auto v = n.as_string()) return quoted(v->get()) + " (a string)";
@@ -443,11 +437,9 @@ ParamSet::ParamSet() {
 }
 
 ParamSet ParamSet::from_file(const std::string& path) {
-  std::ifstream f(path);
-  if (!f) throw InputError(path + ": cannot open the scenario file");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return from_string(ss.str(), path);
+  const auto text = read_file(path);
+  if (!text) throw InputError(path + ": cannot open the scenario file");
+  return from_string(*text, path);
 }
 
 ParamSet ParamSet::from_string(const std::string& text, const std::string& file) {
@@ -457,8 +449,8 @@ ParamSet ParamSet::from_string(const std::string& text, const std::string& file)
   try {
     t = toml::parse(text, file);
   } catch (const toml::parse_error& e) {
-    throw InputError(file + ":" + std::to_string(e.source().begin.line) +
-                     ": TOML syntax error: " + std::string(e.description()));
+    throw InputError(
+        fmt::format("{}:{}: TOML syntax error: {}", file, e.source().begin.line, e.description()));
   }
   read_table(t, "", out, file);
   return out;
@@ -557,20 +549,19 @@ struct TomlRender {
 std::string to_toml(const ParamValue& v) { return std::visit(TomlRender{}, v); }
 
 std::string explain_params() {
-  std::ostringstream os;
-  os << "fedrl scenario keys (TOML; sections are the part before the dot)\n\n";
+  std::string out = "fedrl scenario keys (TOML; sections are the part before the dot)\n\n";
   std::string section;
   for (const auto& s : param_specs()) {
     const std::string sec = s.key.substr(0, s.key.find('.'));
     if (sec != section) {
-      os << "[" << sec << "]\n";
+      fmt::format_to(std::back_inserter(out), "[{}]\n", sec);
       section = sec;
     }
-    os << "  " << s.key << " (" << type_name(s.type) << (s.unit.empty() ? "" : ", " + s.unit)
-       << ") = " << to_toml(s.def) << "\n      " << s.doc << "\n      accepts " << expected_text(s)
-       << "\n";
+    fmt::format_to(std::back_inserter(out), "  {} ({}{}) = {}\n      {}\n      accepts {}\n", s.key,
+                   type_name(s.type), s.unit.empty() ? "" : ", " + s.unit, to_toml(s.def), s.doc,
+                   expected_text(s));
   }
-  return os.str();
+  return out;
 }
 
 }  // namespace fedrl
@@ -578,16 +569,15 @@ std::string explain_params() {
 namespace fedrl {
 
 std::string explain_params_markdown() {
-  std::ostringstream os;
-  os << "| key | type | default | unit | meaning (accepts) |\n|---|---|---|---|---|\n";
+  std::string out = "| key | type | default | unit | meaning (accepts) |\n|---|---|---|---|---|\n";
   for (const auto& s : param_specs()) {
     std::string def = to_toml(s.def);
     for (auto& c : def)
       if (c == '|') c = '/';
-    os << "| `" << s.key << "` | " << type_name(s.type) << " | `" << def << "` | " << s.unit
-       << " | " << s.doc << " (" << expected_text(s) << ") |\n";
+    fmt::format_to(std::back_inserter(out), "| `{}` | {} | `{}` | {} | {} ({}) |\n", s.key,
+                   type_name(s.type), def, s.unit, s.doc, expected_text(s));
   }
-  return os.str();
+  return out;
 }
 
 }  // namespace fedrl

@@ -1,5 +1,7 @@
 // The [autonav] section of the scenario reference (SPEC section 6), and building the typed
 // AutoNav part of a Scenario from it.
+#include <fmt/core.h>
+
 #include "scenarios/autonav/autonav.hpp"
 #include "scenarios/input_error.hpp"
 #include "scenarios/params.hpp"
@@ -66,8 +68,8 @@ std::vector<std::int64_t> per_layer(const ParamSet& p, const std::string& key, s
   const auto& v = p.get_int_list(key);
   if (v.size() == 1) return std::vector<std::int64_t>(n, v.front());
   if (v.size() == n) return v;
-  p.fail(key, "1 value or " + std::to_string(n) + " values (one per conv layer)",
-         std::to_string(v.size()) + " values");
+  p.fail(key, fmt::format("1 value or {} values (one per conv layer)", n),
+         fmt::format("{} values", v.size()));
 }
 }  // namespace
 
@@ -94,8 +96,8 @@ void build_autonav(const ParamSet& p, Scenario& s) {
       s.floorplans.push_back(load_floorplan(path));
     } catch (const InputError& e) {
       const ParamOrigin& o = p.origin("autonav.floorplans");
-      throw InputError(o.file + (o.line > 0 ? ":" + std::to_string(o.line) : "") +
-                       ": autonav.floorplans: " + e.what());
+      throw InputError(
+          fmt::format("{}: autonav.floorplans: {}", input_location(o.file, o.line), e.what()));
     }
   }
 
@@ -120,9 +122,9 @@ void build_autonav(const ParamSet& p, Scenario& s) {
     if (L.pool) h /= 2, w /= 2;
     if (h < 1 || w < 1)
       p.fail("autonav.conv_channels",
-             "conv layers that leave a spatial extent of the " + std::to_string(n.in_height) + "x" +
-                 std::to_string(n.in_width) + " image",
-             "nothing left after layer " + std::to_string(l + 1));
+             fmt::format("conv layers that leave a spatial extent of the {}x{} image", n.in_height,
+                         n.in_width),
+             fmt::format("nothing left after layer {}", l + 1));
     n.conv.push_back(L);
   }
   n.hidden = static_cast<int>(p.get_int("autonav.hidden"));

@@ -1,5 +1,7 @@
 // The [network] section of the scenario reference. Syntax of link values and outage windows:
 // network/link_params.hpp and network/README.md.
+#include <fmt/core.h>
+
 #include <filesystem>
 
 #include "network/network_spec.hpp"
@@ -67,8 +69,8 @@ std::vector<T> per_agent(const ParamSet& p, const std::string& key, const std::v
                          int n) {
   if (v.size() == 1) return std::vector<T>(static_cast<std::size_t>(n), v.front());
   if (v.size() == static_cast<std::size_t>(n)) return v;
-  p.fail(key, "1 value or " + std::to_string(n) + " values (one per agent)",
-         std::to_string(v.size()) + " values");
+  p.fail(key, fmt::format("1 value or {} values (one per agent)", n),
+         fmt::format("{} values", v.size()));
 }
 
 std::vector<Dist> dists(const ParamSet& p, const std::string& key, int n, bool positive) {
@@ -105,7 +107,7 @@ NetworkSpec build_network_spec(const ParamSet& p, int n_agents) {
     for (double l : n.loss)
       if (l >= 1.0)
         p.fail("network.loss", "values < 1 with network.transport = \"reliable\"",
-               std::to_string(l));
+               fmt::format("{}", l));
   for (const std::string& text : p.get_string_list("network.outages")) {
     auto o = parse_outage(text);
     if (!o)
@@ -114,7 +116,7 @@ NetworkSpec build_network_spec(const ParamSet& p, int n_agents) {
              "with 0 <= A < B seconds",
              "\"" + text + "\"");
     if (o->agent >= n_agents)
-      p.fail("network.outages", "agent indices in [0, " + std::to_string(n_agents - 1) + "]",
+      p.fail("network.outages", fmt::format("agent indices in [0, {}]", n_agents - 1),
              "\"" + text + "\"");
     n.outages.push_back(*o);
   }
@@ -132,12 +134,12 @@ NetworkSpec build_network_spec(const ParamSet& p, int n_agents) {
       p.fail("network.platform", "an existing SimGrid platform file", "\"" + n.platform + "\"");
     n.hosts = p.get_string_list("network.hosts");
     if (n.hosts.size() != static_cast<std::size_t>(n_agents))
-      p.fail("network.hosts", std::to_string(n_agents) + " host names (one per agent)",
-             std::to_string(n.hosts.size()) + " names");
+      p.fail("network.hosts", fmt::format("{} host names (one per agent)", n_agents),
+             fmt::format("{} names", n.hosts.size()));
     if (!n.outages.empty())
       p.fail("network.outages",
              "no windows with a platform file (put state profiles in the file instead)",
-             std::to_string(n.outages.size()) + " windows");
+             fmt::format("{} windows", n.outages.size()));
   }
   // A process holds one simgrid network (network/README.md); the honest twin would be a second.
   if (n.model == "simgrid" && p.get_bool("run.baseline") &&

@@ -1,8 +1,10 @@
 #include "scenarios/runner.hpp"
 
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
+#include <iterator>
 #include <stdexcept>
 
 #include "agents/episode.hpp"
@@ -234,10 +236,8 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
     }
     if (nav != nullptr) {
       a.mean_safe_flight = s.eval_episodes > 0 ? flown / s.eval_episodes : 0.0;
-      char title[160];
-      std::snprintf(title, sizeof title, "agent %d %s, %s, MSF %.1f m", i, nav->plan().name.c_str(),
-                    a.role.c_str(), *a.mean_safe_flight);
-      panel.title = title;
+      panel.title = fmt::format("agent {} {}, {}, MSF {:.1f} m", i, nav->plan().name, a.role,
+                                *a.mean_safe_flight);
       panel.plan = &s.floorplans.at(static_cast<std::size_t>(i));
       panels.push_back(std::move(panel));
     }
@@ -298,9 +298,8 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
   if (s.events) {
     std::string csv = "time_ns,kind,entity,a,b\n";
     for (const TraceRecord& e : sim.trace().records())
-      csv += std::to_string(e.time) + "," + sim.trace().kind_name(e.kind) + "," +
-             std::to_string(e.entity) + "," + std::to_string(e.a) + "," + std::to_string(e.b) +
-             "\n";
+      fmt::format_to(std::back_inserter(csv), "{},{},{},{},{}\n", e.time,
+                     sim.trace().kind_name(e.kind), e.entity, e.a, e.b);
     r.events_csv = std::move(csv);
   }
   Fingerprint& tf = sim.trace().fingerprint();

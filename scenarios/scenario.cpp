@@ -1,5 +1,7 @@
 #include "scenarios/scenario.hpp"
 
+#include <fmt/core.h>
+
 #include <cstdlib>
 #include <set>
 
@@ -38,8 +40,8 @@ std::vector<T> per_entity(const ParamSet& p, const std::string& key, const std::
                           std::size_t n, const std::string& what) {
   if (v.size() == 1) return std::vector<T>(n, v.front());
   if (v.size() == n) return v;
-  p.fail(key, "1 value or " + std::to_string(n) + " values (one per " + what + ")",
-         std::to_string(v.size()) + " values");
+  p.fail(key, fmt::format("1 value or {} values (one per {})", n, what),
+         fmt::format("{} values", v.size()));
 }
 
 }  // namespace
@@ -98,8 +100,7 @@ Scenario build_scenario(const ParamSet& p) {
       s.mazes.push_back(load_maze(path));
     } catch (const InputError& e) {
       const ParamOrigin& o = p.origin("env.mazes");
-      throw InputError(o.file + (o.line > 0 ? ":" + std::to_string(o.line) : "") +
-                       ": env.mazes: " + e.what());
+      throw InputError(fmt::format("{}: env.mazes: {}", input_location(o.file, o.line), e.what()));
     }
   }
 
@@ -129,10 +130,10 @@ Scenario build_scenario(const ParamSet& p) {
     std::set<std::int64_t> seen;
     for (std::size_t j = 0; j < na; ++j) {
       if (advs[j] >= s.n_agents)
-        p.fail("adversary.agents", "agent indices in [0, " + std::to_string(s.n_agents - 1) + "]",
+        p.fail("adversary.agents", fmt::format("agent indices in [0, {}]", s.n_agents - 1),
                std::to_string(advs[j]));
       if (!seen.insert(advs[j]).second)
-        p.fail("adversary.agents", "distinct agent indices", std::to_string(advs[j]) + " twice");
+        p.fail("adversary.agents", "distinct agent indices", fmt::format("{} twice", advs[j]));
       AdversarySpec a;
       a.agent = static_cast<int>(advs[j]);
       a.attack.name = attacks[j];
@@ -146,7 +147,7 @@ Scenario build_scenario(const ParamSet& p) {
     }
     if (static_cast<int>(na) >= s.n_agents)
       p.fail("adversary.agents", "at least one honest agent",
-             std::to_string(na) + " adversaries among " + std::to_string(s.n_agents) + " agents");
+             fmt::format("{} adversaries among {} agents", na, s.n_agents));
   }
   // An agent whose update or reply is lost waits forever unless it has a reply timeout.
   if (!s.network.reliable && s.reply_timeout <= 0.0)

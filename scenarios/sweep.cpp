@@ -1,22 +1,23 @@
 #include "scenarios/sweep.hpp"
 
+#include <fmt/core.h>
 #include <toml++/toml.h>
 
 #include <atomic>
 #include <chrono>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <iterator>
 #include <map>
 #include <mutex>
-#include <sstream>
 #include <thread>
 
 #include "analysis/json.hpp"
 #include "analysis/metrics.hpp"
 #include "analysis/summary.hpp"
 #include "engine/fingerprint.hpp"
+#include "scenarios/files.hpp"
 #include "scenarios/input_error.hpp"
 #include "scenarios/runner.hpp"
 #include "scenarios/scenario.hpp"
@@ -99,19 +100,15 @@ class TwinCache {
 }  // namespace
 
 SweepPlan load_sweep(const std::string& path) {
-  const std::string text = [&] {
-    std::ifstream f(path);
-    if (!f) throw InputError(path + ": cannot open the sweep file");
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
-  }();
+  const auto read = read_file(path);
+  if (!read) throw InputError(path + ": cannot open the sweep file");
+  const std::string& text = *read;
   toml::table t;
   try {
     t = toml::parse(std::string_view(text), std::string_view(path));
   } catch (const toml::parse_error& e) {
-    throw InputError(path + ":" + std::to_string(e.source().begin.line) +
-                     ": TOML syntax error: " + std::string(e.description()));
+    throw InputError(
+        fmt::format("{}:{}: TOML syntax error: {}", path, e.source().begin.line, e.description()));
   }
   SweepPlan plan;
   plan.file = path;
@@ -177,7 +174,7 @@ SweepPlan load_sweep(const std::string& path) {
         }
         c.sets.push_back({std::string(k.str()), node_text(v), &v});
       }
-      if (c.label.empty()) c.label = "case" + std::to_string(i);
+      if (c.label.empty()) c.label = fmt::format("case{}", i);
       cases.push_back(std::move(c));
     }
   }
@@ -213,7 +210,7 @@ SweepPlan load_sweep(const std::string& path) {
       std::string msg = e.what();
       const std::string prefix = "--set: ";
       if (msg.rfind(prefix, 0) == 0) msg = msg.substr(prefix.size());
-      throw InputError(path + ":" + std::to_string(a.node->source().begin.line) + ": " + msg);
+      throw InputError(fmt::format("{}:{}: {}", path, a.node->source().begin.line, msg));
     }
   };
   for (const auto& a : base) check(a);
@@ -256,7 +253,7 @@ SweepPlan load_sweep(const std::string& path) {
         r.label = label;
         r.swept = swept;
         r.overrides = ov;
-        r.overrides.push_back("run.seed=" + std::to_string(seed));
+        r.overrides.push_back(fmt::format("run.seed={}", seed));
         r.seed = seed;
         plan.runs.push_back(std::move(r));
       }
@@ -275,17 +272,16 @@ struct Row {
 };
 
 std::string run_dir(const std::string& out, const SweepRun& r) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "/runs/c%03d/seed-%ld", r.config, r.seed);
-  return out + buf;
+  return fmt::format("{}/runs/c{:03}/seed-{}", out, r.config, r.seed);
 }
 
 // A row.csv: header line and one value line.
 std::string row_csv(const std::vector<std::pair<std::string, std::string>>& m) {
   std::string h, v;
   for (std::size_t i = 0; i < m.size(); ++i) {
-    h += (i ? "," : "") + m[i].first;
-    v += (i ? "," : "") + csv_field(m[i].second);
+    const char* sep = i ? "," : "";
+    fmt::format_to(std::back_inserter(h), "{}{}", sep, m[i].first);
+    fmt::format_to(std::back_inserter(v), "{}{}", sep, csv_field(m[i].second));
   }
   return h + "\n" + v + "\n";
 }
@@ -356,14 +352,14 @@ void write_tables(const SweepPlan& plan, const std::vector<Row>& rows, const std
   for (std::size_t i = 0; i < rows.size(); ++i) {
     if (!rows[i].done) continue;
     const SweepRun& r = plan.runs[i];
-    res += std::to_string(r.index) + "," + std::to_string(r.config) + "," + csv_field(r.label);
+    res += fmt::format("{},{},{}", r.index, r.config, csv_field(r.label));
     for (const auto& k : plan.swept_keys) {
       std::string v;
       for (const auto& [sk, sv] : r.swept)
         if (sk == k) v = display(sv);
       res += "," + csv_field(v);
     }
-    res += "," + std::to_string(r.seed);
+    res += fmt::format(",{}", r.seed);
     for (const auto& k : metric_keys) res += "," + csv_field(metric(rows[i].metrics, k));
     res += "\n";
   }
@@ -401,17 +397,17 @@ void write_tables(const SweepPlan& plan, const std::vector<Row>& rows, const std
       }
     }
     if (first == nullptr) continue;
-    agg += std::to_string(c) + "," + csv_field(first->label);
+    agg += fmt::format("{},{}", c, csv_field(first->label));
     for (const auto& k : plan.swept_keys) {
       std::string v;
       for (const auto& [sk, sv] : first->swept)
         if (sk == k) v = display(sv);
       agg += "," + csv_field(v);
     }
-    agg += "," + std::to_string(n);
+    agg += fmt::format(",{}", n);
     for (const auto& k : present) {
       const auto& v = vals[k];
-      agg += v.empty() ? ",," : "," + json_number(mean(v)) + "," + json_number(stddev(v));
+      agg += v.empty() ? ",," : fmt::format(",{},{}", csv_number(mean(v)), csv_number(stddev(v)));
     }
     agg += "\n";
   }
@@ -440,10 +436,8 @@ int run_sweep(const SweepPlan& plan, const SweepOptions& opt) {
       todo.push_back(i);
   }
   if (!opt.quiet)
-    std::fprintf(stderr,
-                 "fedrl sweep: %zu runs (%d configurations), %zu to run, %zu reused, "
-                 "%d jobs\n",
-                 n, plan.configs, todo.size(), n - todo.size(), opt.jobs);
+    fmt::print(stderr, "fedrl sweep: {} runs ({} configurations), {} to run, {} reused, {} jobs\n",
+               n, plan.configs, todo.size(), n - todo.size(), opt.jobs);
   std::mutex mu;
   write_tables(plan, rows, opt.out);
   TwinCache twins;
@@ -478,11 +472,10 @@ int run_sweep(const SweepPlan& plan, const SweepOptions& opt) {
           const double el =
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
           const double left = el / finished * (todo.size() - finished);
-          std::fprintf(stderr,
-                       "fedrl sweep: [%zu/%zu] %s seed %ld done; %.0f s elapsed, about "
-                       "%.0f s left\n",
-                       finished, todo.size(), plan.runs[i].label.c_str(), plan.runs[i].seed, el,
-                       left);
+          fmt::print(
+              stderr,
+              "fedrl sweep: [{}/{}] {} seed {} done; {:.0f} s elapsed, about {:.0f} s left\n",
+              finished, todo.size(), plan.runs[i].label, plan.runs[i].seed, el, left);
         }
       } catch (...) {
         std::lock_guard<std::mutex> lock(mu);
@@ -499,9 +492,9 @@ int run_sweep(const SweepPlan& plan, const SweepOptions& opt) {
 
   if (!opt.quiet) {
     // A short table: per configuration, mean +- std of the headline metrics.
-    std::printf("fedrl sweep %s: %zu runs, results in %s/results.csv and aggregate.csv\n",
-                plan.file.c_str(), n, opt.out.c_str());
-    std::printf("  %-48s %6s %18s %18s\n", "configuration", "seeds", "win ratio", "p_sa");
+    fmt::print("fedrl sweep {}: {} runs, results in {}/results.csv and aggregate.csv\n", plan.file,
+               n, opt.out);
+    fmt::print("  {:<48} {:>6} {:>18} {:>18}\n", "configuration", "seeds", "win ratio", "p_sa");
     for (int c = 0; c < plan.configs; ++c) {
       std::vector<double> wr, ps;
       std::string label;
@@ -512,11 +505,10 @@ int run_sweep(const SweepPlan& plan, const SweepOptions& opt) {
         const std::string p = metric(rows[i].metrics, "p_sa");
         if (!p.empty()) ps.push_back(std::stod(p));
       }
-      char psbuf[40] = "-";
-      if (!ps.empty())
-        std::snprintf(psbuf, sizeof psbuf, "%6.2f%% +- %5.2f", 100 * mean(ps), 100 * stddev(ps));
-      std::printf("  %-48s %6zu %8.4f +- %6.4f %18s\n", label.c_str(), wr.size(), mean(wr),
-                  stddev(wr), psbuf);
+      const std::string psa =
+          ps.empty() ? "-" : fmt::format("{:6.2f}% +- {:5.2f}", 100 * mean(ps), 100 * stddev(ps));
+      fmt::print("  {:<48} {:6} {:8.4f} +- {:6.4f} {:>18}\n", label, wr.size(), mean(wr),
+                 stddev(wr), psa);
     }
   }
   return static_cast<int>(todo.size());

@@ -6,7 +6,7 @@
 #include <map>
 #include <sstream>
 
-#include "analysis/json.hpp"
+#include "analysis/summary.hpp"
 #include "scenarios/runner.hpp"
 #include "scenarios/scenario.hpp"
 
@@ -14,10 +14,10 @@ using namespace fedrl;
 
 namespace {
 std::map<std::string, std::string> golden_values(const RunResult& r) {
-  return {{"win_ratio", json_number(r.win_ratio)},
-          {"train_win_ratio", json_number(r.train_win_ratio)},
-          {"consensus_std", json_number(r.consensus_std)},
-          {"sim_time_seconds", json_number(r.sim_time_seconds)},
+  return {{"win_ratio", csv_number(r.win_ratio)},
+          {"train_win_ratio", csv_number(r.train_win_ratio)},
+          {"consensus_std", csv_number(r.consensus_std)},
+          {"sim_time_seconds", csv_number(r.sim_time_seconds)},
           {"events", std::to_string(r.events)},
           {"messages", std::to_string(r.messages)},
           {"bytes", std::to_string(r.bytes)},

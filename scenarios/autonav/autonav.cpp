@@ -1,8 +1,9 @@
 #include "scenarios/autonav/autonav.hpp"
 
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <numbers>
 #include <sstream>
 
@@ -77,14 +78,14 @@ FloorPlan parse_floorplan(const std::string& text, const std::string& file) {
     for (std::string t; ls >> t;) fields.push_back(t);
     auto numbers = [&](std::size_t min_count, bool exact, const std::string& what) {
       if (exact ? fields.size() != min_count : fields.size() < min_count)
-        fail(lineno, "'" + word + "' followed by " + what,
-             std::to_string(fields.size()) + " fields");
+        fail(lineno, fmt::format("'{}' followed by {}", word, what),
+             fmt::format("{} fields", fields.size()));
       std::vector<double> v;
       for (const auto& t : fields) {
         char* end = nullptr;
         const double d = std::strtod(t.c_str(), &end);
         if (end == t.c_str() || *end != '\0' || !std::isfinite(d))
-          fail(lineno, "a number in '" + word + "'", "\"" + t + "\"");
+          fail(lineno, fmt::format("a number in '{}'", word), fmt::format("\"{}\"", t));
         v.push_back(d);
       }
       return v;
@@ -96,7 +97,7 @@ FloorPlan parse_floorplan(const std::string& text, const std::string& file) {
     };
     if (word == "name") {
       if (fields.size() != 1)
-        fail(lineno, "'name' followed by one word", std::to_string(fields.size()) + " fields");
+        fail(lineno, "'name' followed by one word", fmt::format("{} fields", fields.size()));
       f.name = fields[0];
     } else if (word == "floor") {
       f.floor = numbers(1, true, "a height (m)")[0];
@@ -135,7 +136,7 @@ FloorPlan parse_floorplan(const std::string& text, const std::string& file) {
       const int n = static_cast<int>(v[3]);
       if (v[2] <= 0 || n < 3 || static_cast<double>(n) != v[3])
         fail(lineno, "a positive radius and an integer number of sides >= 3",
-             "radius " + fields[2] + ", sides " + fields[3]);
+             fmt::format("radius {}, sides {}", fields[2], fields[3]));
       for (int i = 0; i < n; ++i) {
         const double a0 = v[4] * kDeg + 2 * std::numbers::pi * i / n;
         const double a1 = v[4] * kDeg + 2 * std::numbers::pi * (i + 1) / n;
@@ -144,20 +145,20 @@ FloorPlan parse_floorplan(const std::string& text, const std::string& file) {
       }
     } else {
       fail(lineno, "a statement name, floor, ceiling, start, wall, box, poly or ngon",
-           "\"" + word + "\"");
+           fmt::format("\"{}\"", word));
     }
   }
   if (f.walls.empty()) fail(lineno, "at least one wall", "none");
   if (!have_start) fail(lineno, "a 'start x y z yaw' line", "none");
   if (!(f.ceiling > f.floor))
     fail(floor_line, "ceiling above floor",
-         "floor " + std::to_string(f.floor) + ", ceiling " + std::to_string(f.ceiling));
+         fmt::format("floor {}, ceiling {}", f.floor, f.ceiling));
   if (!(f.start.z > f.floor + kStartClearance && f.start.z < f.ceiling - kStartClearance))
     fail(start_line, "a start height at least 0.5 m inside the floor-ceiling band",
-         "z = " + std::to_string(f.start.z));
+         fmt::format("z = {}", f.start.z));
   if (min_wall_distance(f, f.start.x, f.start.y) < kStartClearance)
     fail(start_line, "a start position at least 0.5 m from every wall",
-         std::to_string(min_wall_distance(f, f.start.x, f.start.y)) + " m");
+         fmt::format("{} m", min_wall_distance(f, f.start.x, f.start.y)));
   f.min_x = f.max_x = f.walls[0].x1;
   f.min_y = f.max_y = f.walls[0].y1;
   for (const auto& w : f.walls) {
@@ -170,11 +171,9 @@ FloorPlan parse_floorplan(const std::string& text, const std::string& file) {
 }
 
 FloorPlan load_floorplan(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open the floor plan file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_floorplan(ss.str(), path);
+  const auto text = read_file(path);
+  if (!text) throw InputError(path + ": cannot open the floor plan file");
+  return parse_floorplan(*text, path);
 }
 
 void action_angles(int action, double& pitch, double& yaw_change) {

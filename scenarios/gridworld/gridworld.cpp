@@ -1,7 +1,8 @@
 #include "scenarios/gridworld/gridworld.hpp"
 
+#include <fmt/core.h>
+
 #include <cstdlib>
-#include <fstream>
 #include <queue>
 #include <sstream>
 
@@ -32,14 +33,14 @@ Maze parse_maze(const std::string& text, const std::string& file) {
           input_message(file, lineno, "", "exactly 10 maze rows", "an extra row \"" + line + "\""));
     if (static_cast<int>(line.size()) != Maze::kSize)
       throw InputError(input_message(file, lineno, "", "a row of 10 cells",
-                                     std::to_string(line.size()) + " characters"));
+                                     fmt::format("{} characters", line.size())));
     for (int c = 0; c < Maze::kSize; ++c) {
       const char ch = line[c];
       if (ch != '.' && ch != 'X' && ch != 'S' && ch != 'G')
-        throw InputError(input_message(
-            file, lineno, "",
-            "a cell character '.', 'X', 'S' or 'G' (column " + std::to_string(c + 1) + ")",
-            std::string("'") + ch + "'"));
+        throw InputError(
+            input_message(file, lineno, "",
+                          fmt::format("a cell character '.', 'X', 'S' or 'G' (column {})", c + 1),
+                          fmt::format("'{}'", ch)));
       if (ch == 'S') {
         ++sources;
         m.source_row = rows;
@@ -87,11 +88,9 @@ Maze parse_maze(const std::string& text, const std::string& file) {
 }
 
 Maze load_maze(const std::string& path) {
-  std::ifstream f(path);
-  if (!f) throw InputError(path + ": cannot open the maze file");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return parse_maze(ss.str(), path);
+  const auto text = read_file(path);
+  if (!text) throw InputError(path + ": cannot open the maze file");
+  return parse_maze(*text, path);
 }
 
 GridWorld::GridWorld(Maze maze) : maze_(std::move(maze)) { obs_.index = 0; }
