@@ -14,26 +14,27 @@
 namespace fedrl {
 
 namespace {
-struct JsonParam {
-  JsonWriter& w;
-  void operator()(bool b) const { w.value(b); }
-  void operator()(std::int64_t i) const { w.value(i); }
-  void operator()(double d) const { w.value(d); }
-  void operator()(const std::string& s) const { w.value(s); }
-  template <class T>
-  void operator()(const std::vector<T>& l) const {
-    w.begin_array();
-    for (const auto& x : l) (*this)(x);
-    w.end_array();
-  }
-};
-void param_value(JsonWriter& w, const ParamValue& v) { std::visit(JsonParam{w}, v); }
+Json param_json(const ParamValue& v) {
+  return std::visit([](const auto& x) { return Json(x); }, v);
+}
+template <class T>
+Json optional_json(const std::optional<T>& v) {
+  return v ? Json(*v) : Json(nullptr);
+}
 
-void optional_value(JsonWriter& w, const std::optional<double>& v) {
-  if (v)
-    w.value(*v);
-  else
-    w.null();
+// The resolved parameters nested by section, sections and keys in sorted order.
+Json config_object(const ParamSet& p) {
+  std::map<std::string, std::map<std::string, ParamValue>> sections;
+  for (const auto& [k, v] : p.values()) {
+    const auto dot = k.find('.');
+    sections[k.substr(0, dot)][k.substr(dot + 1)] = v;
+  }
+  Json out = Json::object();
+  for (const auto& [sec, keys] : sections) {
+    Json& o = out[sec] = Json::object();
+    for (const auto& [k, v] : keys) o[k] = param_json(v);
+  }
+  return out;
 }
 }  // namespace
 
@@ -91,149 +92,91 @@ std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult&
           {"params_fingerprint", r.params_fingerprint}};
 }
 
-std::string config_json(const ParamSet& p) {
-  // Group keys by section, keeping each section's keys sorted.
-  std::map<std::string, std::map<std::string, ParamValue>> sections;
-  for (const auto& [k, v] : p.values()) {
-    const auto dot = k.find('.');
-    sections[k.substr(0, dot)][k.substr(dot + 1)] = v;
-  }
-  JsonWriter w;
-  w.begin_object();
-  for (const auto& [sec, keys] : sections) {
-    w.key(sec).begin_object();
-    for (const auto& [k, v] : keys) {
-      w.key(k);
-      param_value(w, v);
-    }
-    w.end_object();
-  }
-  w.end_object();
-  std::string out = w.str();
-  while (!out.empty() && out.back() == '\n') out.pop_back();
-  return out;
-}
+std::string config_json(const ParamSet& p) { return json_text(config_object(p)); }
 
 std::string summary_json(const Scenario& s, const RunResult& r) {
-  JsonWriter w;
-  w.begin_object();
-  w.key("fedrl_version").value("0.1.0");
-  w.key("scenario").value(s.params.file());
-  w.key("name").value(s.name);
-  w.key("seed").value(static_cast<std::uint64_t>(s.seed));
-  w.key("config");
-  // Re-indent the nested config under this key.
-  std::string cfg = config_json(s.params);
-  std::string indented;
-  for (char c : cfg) {
-    indented += c;
-    if (c == '\n') indented += "  ";
-  }
-  w.raw(indented);
-  w.key("win_ratio").value(r.win_ratio);
-  w.key("train_win_ratio").value(r.train_win_ratio);
-  w.key("baseline_win_ratio");
-  optional_value(w, r.baseline_win_ratio);
-  w.key("p_sa");
-  optional_value(w, r.p_sa);
+  Json j;
+  j["fedrl_version"] = "0.1.0";
+  j["scenario"] = s.params.file();
+  j["name"] = s.name;
+  j["seed"] = static_cast<std::uint64_t>(s.seed);
+  j["config"] = config_object(s.params);
+  j["win_ratio"] = r.win_ratio;
+  j["train_win_ratio"] = r.train_win_ratio;
+  j["baseline_win_ratio"] = optional_json(r.baseline_win_ratio);
+  j["p_sa"] = optional_json(r.p_sa);
   if (s.env_kind == "autonav") {
-    w.key("mean_safe_flight");
-    optional_value(w, r.mean_safe_flight);
-    w.key("baseline_mean_safe_flight");
-    optional_value(w, r.baseline_mean_safe_flight);
+    j["mean_safe_flight"] = optional_json(r.mean_safe_flight);
+    j["baseline_mean_safe_flight"] = optional_json(r.baseline_mean_safe_flight);
   }
-  w.key("consensus_std").value(r.consensus_std);
-  w.key("consensus_norm").value(r.consensus_norm);
-  w.key("agents").begin_array();
+  j["consensus_std"] = r.consensus_std;
+  j["consensus_norm"] = r.consensus_norm;
+  Json& agents = j["agents"] = Json::array();
   for (const auto& a : r.agents) {
-    w.begin_object();
-    w.key("id").value(a.id);
-    w.key("role").value(a.role);
-    w.key("environment").value(a.environment);
-    w.key("win_ratio").value(a.win_ratio);
-    w.key("train_win_ratio").value(a.train_win_ratio);
-    w.key("eval_return").value(a.eval_return);
-    if (a.mean_safe_flight) w.key("mean_safe_flight").value(*a.mean_safe_flight);
-    w.key("mean_cycle_seconds").value(a.mean_cycle_seconds);
+    Json o;
+    o["id"] = a.id;
+    o["role"] = a.role;
+    o["environment"] = a.environment;
+    o["win_ratio"] = a.win_ratio;
+    o["train_win_ratio"] = a.train_win_ratio;
+    o["eval_return"] = a.eval_return;
+    if (a.mean_safe_flight) o["mean_safe_flight"] = *a.mean_safe_flight;
+    o["mean_cycle_seconds"] = a.mean_cycle_seconds;
     if (a.cross_eval_reward_pretrain)
-      w.key("cross_eval_reward_pretrain").value(*a.cross_eval_reward_pretrain);
-    if (a.cross_eval_reward) w.key("cross_eval_reward").value(*a.cross_eval_reward);
-    w.key("messages_sent").value(a.messages_sent);
-    w.key("bytes_sent").value(a.bytes_sent);
-    w.key("bytes_received").value(a.bytes_received);
-    w.end_object();
+      o["cross_eval_reward_pretrain"] = *a.cross_eval_reward_pretrain;
+    if (a.cross_eval_reward) o["cross_eval_reward"] = *a.cross_eval_reward;
+    o["messages_sent"] = a.messages_sent;
+    o["bytes_sent"] = a.bytes_sent;
+    o["bytes_received"] = a.bytes_received;
+    agents.push_back(std::move(o));
   }
-  w.end_array();
-  w.key("strategy").value(s.strategy);
-  w.key("detection");
+  j["strategy"] = s.strategy;
   if (!r.coma) {
-    w.null();
+    j["detection"] = nullptr;
   } else {
-    w.begin_object();
-    w.key("adversaries").begin_array();
-    for (const auto& d : r.detection_adversaries) {
-      w.begin_object();
-      w.key("agent").value(d.agent);
-      auto opt_int = [&](const std::optional<int>& v) {
-        if (v)
-          w.value(*v);
-        else
-          w.null();
-      };
-      w.key("flagged_from_episode");
-      opt_int(d.flagged_from_episode);
-      w.key("flagged_from_seconds");
-      optional_value(w, d.flagged_from_seconds);
-      w.key("latency_episodes");
-      opt_int(d.latency_episodes);
-      w.key("latency_seconds");
-      optional_value(w, d.latency_seconds);
-      w.end_object();
+    Json d;
+    Json& adv = d["adversaries"] = Json::array();
+    for (const auto& a : r.detection_adversaries) {
+      Json o;
+      o["agent"] = a.agent;
+      o["flagged_from_episode"] = optional_json(a.flagged_from_episode);
+      o["flagged_from_seconds"] = optional_json(a.flagged_from_seconds);
+      o["latency_episodes"] = optional_json(a.latency_episodes);
+      o["latency_seconds"] = optional_json(a.latency_seconds);
+      adv.push_back(std::move(o));
     }
-    w.end_array();
-    w.key("honest").begin_array();
+    Json& honest = d["honest"] = Json::array();
     for (const auto& h : r.detection_honest) {
-      w.begin_object();
-      w.key("agent").value(h.agent);
-      w.key("episodes_flagged").value(h.episodes_flagged);
-      w.key("flagged_at_end").value(h.flagged_at_end);
-      w.end_object();
+      Json o;
+      o["agent"] = h.agent;
+      o["episodes_flagged"] = h.episodes_flagged;
+      o["flagged_at_end"] = h.flagged_at_end;
+      honest.push_back(std::move(o));
     }
-    w.end_array();
-    w.key("mean_comm_interval_adversarial");
-    optional_value(w, r.mean_comm_adversarial);
-    w.key("mean_comm_interval_honest");
-    optional_value(w, r.mean_comm_honest);
-    w.key("cross_evaluations").value(r.cross_evals);
-    w.end_object();
+    d["mean_comm_interval_adversarial"] = optional_json(r.mean_comm_adversarial);
+    d["mean_comm_interval_honest"] = optional_json(r.mean_comm_honest);
+    d["cross_evaluations"] = r.cross_evals;
+    j["detection"] = std::move(d);
   }
-  w.key("rounds").value(static_cast<std::uint64_t>(r.rounds.size()));
-  w.key("rounds_mode").value(s.rounds);
-  w.key("mean_round_duration_seconds");
-  optional_value(w, r.mean_round_duration_seconds);
-  w.key("mean_round_period_seconds");
-  optional_value(w, r.mean_round_period_seconds);
-  w.key("target_win_ratio").value(s.target_win_ratio);
-  w.key("time_to_target_seconds");
-  optional_value(w, r.time_to_target_seconds);
-  w.key("episode_at_target");
-  if (r.episode_at_target)
-    w.value(*r.episode_at_target);
-  else
-    w.null();
-  w.key("late_updates").value(r.late_updates);
-  w.key("reply_timeouts").value(r.reply_timeouts);
-  w.key("sim_time_seconds").value(r.sim_time_seconds);
-  w.key("wall_seconds").value(r.wall_seconds);
-  w.key("events").value(r.events);
-  w.key("messages").value(r.messages);
-  w.key("bytes").value(r.bytes);
-  w.key("retransmissions").value(r.retransmissions);
-  w.key("lost_messages").value(r.lost);
-  w.key("fingerprint").value(r.fingerprint);
-  w.key("params_fingerprint").value(r.params_fingerprint);
-  w.end_object();
-  return w.str();
+  j["rounds"] = static_cast<std::uint64_t>(r.rounds.size());
+  j["rounds_mode"] = s.rounds;
+  j["mean_round_duration_seconds"] = optional_json(r.mean_round_duration_seconds);
+  j["mean_round_period_seconds"] = optional_json(r.mean_round_period_seconds);
+  j["target_win_ratio"] = s.target_win_ratio;
+  j["time_to_target_seconds"] = optional_json(r.time_to_target_seconds);
+  j["episode_at_target"] = optional_json(r.episode_at_target);
+  j["late_updates"] = r.late_updates;
+  j["reply_timeouts"] = r.reply_timeouts;
+  j["sim_time_seconds"] = r.sim_time_seconds;
+  j["wall_seconds"] = r.wall_seconds;
+  j["events"] = r.events;
+  j["messages"] = r.messages;
+  j["bytes"] = r.bytes;
+  j["retransmissions"] = r.retransmissions;
+  j["lost_messages"] = r.lost;
+  j["fingerprint"] = r.fingerprint;
+  j["params_fingerprint"] = r.params_fingerprint;
+  return json_text(j);
 }
 
 std::string episodes_csv(const Scenario&, const RunResult& r) {

@@ -13,7 +13,6 @@
 #include <mutex>
 #include <thread>
 
-#include "analysis/json.hpp"
 #include "analysis/metrics.hpp"
 #include "analysis/summary.hpp"
 #include "engine/fingerprint.hpp"

@@ -1,0 +1,108 @@
+#include "analysis/summary.hpp"
+
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <limits>
+
+#include "analysis/json.hpp"
+#include "engine/rng.hpp"
+#include "test_util.hpp"
+
+using namespace fedrl;
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+bool same_bits(double a, double b) {
+  return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+}
+}  // namespace
+
+TEST_CASE("csv_number: the shortest decimal that reads back, null when not finite") {
+  CHECK(csv_number(0.1) == "0.1");
+  CHECK(csv_number(1.0) == "1");
+  CHECK(csv_number(0.0005) == "0.0005");
+  CHECK(csv_number(1.0 / 3.0) == "0.3333333333333333");
+  CHECK(csv_number(6.7330000000000005) == "6.7330000000000005");
+  CHECK(csv_number(-2.5e-300) == "-2.5e-300");
+  CHECK(csv_number(std::nan("")) == "null");
+  CHECK(csv_number(kInf) == "null");
+  CHECK(csv_number(-kInf) == "null");
+  // Any finite double reads back bit for bit.
+  Rng rng(5);
+  int checked = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const double d = std::bit_cast<double>(rng.next_u64());
+    if (!std::isfinite(d)) continue;
+    ++checked;
+    const std::string text = csv_number(d);
+    REQUIRE_MESSAGE(same_bits(std::strtod(text.c_str(), nullptr), d), text);
+  }
+  CHECK(checked > 19000);
+}
+
+TEST_CASE("to_toml: a float always reads back as a float") {
+  CHECK(to_toml(ParamValue{1.0}) == "1.0");
+  CHECK(to_toml(ParamValue{-1.0}) == "-1.0");
+  CHECK(to_toml(ParamValue{0.0005}) == "0.0005");
+  CHECK(to_toml(ParamValue{1e16}) == "1e+16");
+  CHECK(to_toml(ParamValue{kInf}) == "inf");
+  CHECK(to_toml(ParamValue{std::nan("")}) == "nan");
+  CHECK(to_toml(ParamValue{std::int64_t{3}}) == "3");
+  CHECK(to_toml(ParamValue{std::vector<double>{1.0, 0.25}}) == "[1.0, 0.25]");
+}
+
+TEST_CASE("summary.json: keys in order, numbers read back exactly, non-finite as null") {
+  const Scenario s = test::scenario_from("[federation]\nn_agents = 2\n");
+  RunResult r;
+  r.win_ratio = 1.0 / 3.0;
+  r.train_win_ratio = 0.1;
+  r.p_sa = 4.9406564584124654e-324;  // the smallest subnormal
+  r.consensus_std = std::nan("");
+  r.consensus_norm = kInf;
+  r.sim_time_seconds = 1.7976931348623157e308;
+  r.events = std::numeric_limits<std::uint64_t>::max();
+  r.fingerprint = "ab\x01\"\\";
+  AgentSummary a;
+  a.role = "honest";
+  a.environment = "maze\xff";  // not UTF-8
+  a.win_ratio = -0.0;
+  r.agents.push_back(a);
+  const std::string text = summary_json(s, r);
+  REQUIRE(text.back() == '\n');
+  const Json j = Json::parse(text);
+
+  std::vector<std::string> keys;
+  for (const auto& [k, v] : j.items()) keys.push_back(k);
+  REQUIRE(keys.size() > 8);
+  CHECK(std::vector<std::string>(keys.begin(), keys.begin() + 8) ==
+        std::vector<std::string>{"fedrl_version", "scenario", "name", "seed", "config", "win_ratio",
+                                 "train_win_ratio", "baseline_win_ratio"});
+  CHECK(keys.back() == "params_fingerprint");
+  // Config sections and their keys sorted.
+  std::vector<std::string> sections;
+  for (const auto& [k, v] : j["config"].items()) sections.push_back(k);
+  CHECK(std::is_sorted(sections.begin(), sections.end()));
+  CHECK(j["config"]["federation"]["n_agents"] == 2);
+  CHECK(j["config"]["learner"]["gamma"].is_number_float());  // 0.95, written as a float
+
+  CHECK(same_bits(j["win_ratio"].get<double>(), 1.0 / 3.0));
+  CHECK(same_bits(j["train_win_ratio"].get<double>(), 0.1));
+  CHECK(same_bits(j["p_sa"].get<double>(), 4.9406564584124654e-324));
+  CHECK(same_bits(j["sim_time_seconds"].get<double>(), 1.7976931348623157e308));
+  CHECK(same_bits(j["agents"][0]["win_ratio"].get<double>(), -0.0));
+  CHECK(j["baseline_win_ratio"].is_null());
+  CHECK(j["consensus_std"].is_null());
+  CHECK(j["consensus_norm"].is_null());
+  CHECK(j["detection"].is_null());
+  CHECK(j["events"].get<std::uint64_t>() == std::numeric_limits<std::uint64_t>::max());
+  CHECK(j["fingerprint"] == "ab\x01\"\\");
+  CHECK(j["agents"][0]["environment"] == "maze\xef\xbf\xbd");  // U+FFFD
+  CHECK(text.find("\"consensus_std\": null,\n") != std::string::npos);
+  CHECK(text.find("\n  \"config\": {\n    \"adversary\": {\n") != std::string::npos);
+}
