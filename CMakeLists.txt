@@ -24,6 +24,7 @@ pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
+find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(Threads REQUIRED)
 find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h REQUIRED)
 
@@ -40,14 +41,15 @@ add_library(fedrl_core STATIC
   scenarios/autonav/trajectory_svg.cpp
   analysis/metrics.cpp analysis/json.cpp analysis/summary.cpp)
 target_include_directories(fedrl_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(fedrl_core PUBLIC FEDRL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+target_compile_definitions(fedrl_core PUBLIC FEDRL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+                           FEDRL_VERSION="${PROJECT_VERSION}")
 target_link_libraries(fedrl_core PUBLIC Eigen3::Eigen PkgConfig::TOMLPP fmt::fmt
                       nlohmann_json::nlohmann_json Threads::Threads)
 # SimGrid is linked privately: only network/simgrid*.cpp include its headers.
 target_link_libraries(fedrl_core PRIVATE PkgConfig::SIMGRID)
 
-add_executable(fedrl scenarios/fedrl_main.cpp)
-target_link_libraries(fedrl PRIVATE fedrl_core)
+add_executable(fedrl scenarios/fedrl_main.cpp scenarios/command_line.cpp)
+target_link_libraries(fedrl PRIVATE fedrl_core Boost::program_options)
 
 enable_testing()
 add_subdirectory(tests)

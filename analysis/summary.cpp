@@ -96,7 +96,7 @@ std::string config_json(const ParamSet& p) { return json_text(config_object(p));
 
 std::string summary_json(const Scenario& s, const RunResult& r) {
   Json j;
-  j["fedrl_version"] = "0.1.0";
+  j["fedrl_version"] = FEDRL_VERSION;
   j["scenario"] = s.params.file();
   j["name"] = s.name;
   j["seed"] = static_cast<std::uint64_t>(s.seed);

@@ -21,8 +21,7 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 }
 }  // namespace
 
-int run_bench(const std::vector<std::string>& args) {
-  const bool quick = std::find(args.begin(), args.end(), "--quick") != args.end();
+int run_bench(bool quick) {
   const std::uint64_t n = quick ? 1'000'000 : 10'000'000;
   Rng rng(42);
   std::uint64_t checksum = 0;

@@ -1,9 +1,7 @@
 // `fedrl bench`: measured figures, printed; never asserted in tests.
 #pragma once
 
-#include <string>
-#include <vector>
-
 namespace fedrl {
-int run_bench(const std::vector<std::string>& args);
-}
+// quick: a tenth of the work (the command line's --quick).
+int run_bench(bool quick);
+}  // namespace fedrl

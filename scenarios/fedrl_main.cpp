@@ -1,4 +1,5 @@
-// The fedrl command line: run scenarios, print the parameter reference, benchmark.
+// The fedrl command line: run scenarios and sweeps, write the report, print the parameter
+// reference, benchmark. Options are parsed by scenarios/command_line (Boost.Program_options).
 #include <fmt/core.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -7,15 +8,16 @@
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <iostream>
+#include <limits>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "analysis/summary.hpp"
 #include "scenarios/bench.hpp"
+#include "scenarios/command_line.hpp"
 #include "scenarios/files.hpp"
 #include "scenarios/input_error.hpp"
 #include "scenarios/runner.hpp"
@@ -24,17 +26,33 @@
 
 namespace {
 
-constexpr const char* kUsage =
-    "usage: fedrl run SCENARIO [--set key=value]... [--seed N] [--out DIR] [--quiet]\n"
-    "       fedrl sweep SWEEP [--jobs N] [--out DIR] [--quiet]\n"
-    "       fedrl report DIR... [--out REPORT_DIR]   the paper's figures and tables (report.md)\n"
-    "       fedrl explain [--markdown] print every scenario key with type, default, unit, meaning\n"
-    "       fedrl bench [--quick]    event-queue rate, the paper GridWorld run's wall time,\n"
-    "                                AutoNav environment and training steps/s\n";
+using fedrl::CommandLine;
+using fedrl::UsageError;
 
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
+// Each command's usage line and what it does: its --help and fedrl --help.
+struct CommandInfo {
+  const char* name;
+  const char* synopsis;
+  const char* about;
 };
+// `about` is one line of at most 72 characters.
+constexpr CommandInfo kRun = {
+    "run", "fedrl run SCENARIO [--set key=value]... [--seed N] [--out DIR] [--quiet]",
+    "run a scenario: DIR/summary.json, episodes.csv and a summary table"};
+constexpr CommandInfo kSweep = {
+    "sweep", "fedrl sweep SWEEP [--jobs N] [--out DIR] [--quiet]",
+    "run a sweep's configurations x seeds: DIR/results.csv and aggregate.csv"};
+constexpr CommandInfo kReport = {"report", "fedrl report DIR... [--out REPORT_DIR]",
+                                 "the paper's figures and tables from run and sweep directories"};
+constexpr CommandInfo kExplain = {
+    "explain", "fedrl explain [--markdown]",
+    "print every scenario key with type, default, unit, meaning, accepted values"};
+constexpr CommandInfo kBench = {
+    "bench", "fedrl bench [--quick]",
+    "event-queue rates, the paper GridWorld run's wall time, AutoNav steps/s"};
+constexpr CommandInfo kCommands[] = {kRun, kSweep, kReport, kExplain, kBench};
+
+CommandLine command_line(const CommandInfo& c) { return CommandLine(c.name, c.synopsis, c.about); }
 
 // Reports progress on stderr once a run has taken more than two seconds of wall time.
 class Progress {
@@ -57,40 +75,23 @@ class Progress {
   double last_ = 0;
 };
 
-// The one positional argument of run and sweep: an unknown option or a second file is an error.
-void take_file(const std::string& a, std::string& path, const char* what) {
-  if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a);
-  if (!path.empty())
-    throw UsageError("more than one " + std::string(what) + " given (" + path + ", " + a + ")");
-  path = a;
-}
-
 int cmd_run(const std::vector<std::string>& args) {
-  std::string path, out;
-  std::vector<std::string> overrides;
-  bool quiet = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto need = [&](const char* what) -> const std::string& {
-      if (i + 1 >= args.size()) throw UsageError(a + " needs " + what);
-      return args[++i];
-    };
-    if (a == "--set") {
-      overrides.push_back(need("key=value"));
-    } else if (a.rfind("--set=", 0) == 0) {
-      overrides.push_back(a.substr(6));
-    } else if (a == "--seed") {
-      const std::string& v = need("a seed");
-      overrides.push_back("run.seed=" + v);
-    } else if (a == "--out") {
-      out = need("a directory");
-    } else if (a == "--quiet") {
-      quiet = true;
-    } else {
-      take_file(a, path, "scenario");
-    }
-  }
-  if (path.empty()) throw UsageError("fedrl run needs a scenario file");
+  CommandLine cl = command_line(kRun);
+  cl.values("set", "key=value", "key=value",
+            "override a scenario key (the value in TOML syntax; a bare word is a string); "
+            "repeatable")
+      .value("seed", "N", "a seed", "set run.seed (after every --set)")
+      .value("out", "DIR", "a directory", "output directory (default: runs/<scenario name>)")
+      .flag("quiet", "no progress on stderr")
+      .positional("scenario", "a scenario file");
+  if (!cl.parse(args)) return 0;
+  const std::string path = cl.arguments().front();
+  std::vector<std::string> overrides = cl.all("set");
+  if (cl.has("seed"))
+    overrides.push_back(fmt::format(
+        "run.seed={}", cl.integer("seed", 0, std::numeric_limits<std::int64_t>::max())));
+  std::string out = cl.has("out") ? cl.get("out") : "";
+  const bool quiet = cl.has("quiet");
   const fedrl::Scenario s = fedrl::load_scenario(path, overrides);
   if (out.empty()) out = "runs/" + fedrl::file_stem(path);
   Progress progress(quiet);
@@ -145,31 +146,18 @@ int cmd_run(const std::vector<std::string>& args) {
 }
 
 int cmd_sweep(const std::vector<std::string>& args) {
-  std::string path;
+  CommandLine cl = command_line(kSweep);
+  cl.value("jobs", "N", "a number", "worker threads (default: the number of cores)")
+      .value("out", "DIR", "a directory", "output directory (default: runs/<sweep name>)")
+      .flag("quiet", "no progress on stderr and no table")
+      .positional("sweep file", "a sweep file");
+  if (!cl.parse(args)) return 0;
+  const std::string path = cl.arguments().front();
   fedrl::SweepOptions opt;
-  opt.jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto need = [&](const char* what) -> const std::string& {
-      if (i + 1 >= args.size()) throw UsageError(a + " needs " + what);
-      return args[++i];
-    };
-    if (a == "--jobs") {
-      const std::string& v = need("a number");
-      char* end = nullptr;
-      const long j = std::strtol(v.c_str(), &end, 10);
-      if (end == v.c_str() || *end != '\0' || j < 1 || j > 256)
-        throw UsageError("--jobs: expected an integer in [1, 256], found '" + v + "'");
-      opt.jobs = static_cast<int>(j);
-    } else if (a == "--out") {
-      opt.out = need("a directory");
-    } else if (a == "--quiet") {
-      opt.quiet = true;
-    } else {
-      take_file(a, path, "sweep file");
-    }
-  }
-  if (path.empty()) throw UsageError("fedrl sweep needs a sweep file");
+  opt.jobs = cl.has("jobs") ? static_cast<int>(cl.integer("jobs", 1, 256))
+                            : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (cl.has("out")) opt.out = cl.get("out");
+  opt.quiet = cl.has("quiet");
   const fedrl::SweepPlan plan = fedrl::load_sweep(path);
   if (opt.out.empty()) opt.out = "runs/" + fedrl::file_stem(path);
   fedrl::run_sweep(plan, opt);
@@ -179,19 +167,12 @@ int cmd_sweep(const std::vector<std::string>& args) {
 // Runs analysis/report.py with the system python (which has matplotlib and numpy) over run and
 // sweep directories; its exit code is ours.
 int cmd_report(const std::vector<std::string>& args) {
-  std::string out = "report";
-  std::vector<std::string> dirs;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--out") {
-      if (i + 1 >= args.size()) throw UsageError("--out needs a directory");
-      out = args[++i];
-    } else if (!args[i].empty() && args[i][0] == '-') {
-      throw UsageError("unknown option " + args[i]);
-    } else {
-      dirs.push_back(args[i]);
-    }
-  }
-  if (dirs.empty()) throw UsageError("fedrl report needs run or sweep directories");
+  CommandLine cl = command_line(kReport);
+  cl.value("out", "REPORT_DIR", "a directory", "report directory (default: report)")
+      .positional("directory", "run or sweep directories", true);
+  if (!cl.parse(args)) return 0;
+  const std::vector<std::string>& dirs = cl.arguments();
+  const std::string out = cl.has("out") ? cl.get("out") : "report";
   const std::string python = "/usr/bin/python3";
   const std::string script = fedrl::data_root() + "/analysis/report.py";
   if (access(script.c_str(), R_OK) != 0)
@@ -220,30 +201,68 @@ int cmd_report(const std::vector<std::string>& args) {
   return rc;
 }
 
+int cmd_explain(const std::vector<std::string>& args) {
+  CommandLine cl = command_line(kExplain);
+  cl.flag("markdown", "the reference as a Markdown table (the README's)");
+  if (!cl.parse(args)) return 0;
+  fmt::print("{}", cl.has("markdown") ? fedrl::explain_params_markdown() : fedrl::explain_params());
+  return 0;
+}
+
+int cmd_bench(const std::vector<std::string>& args) {
+  CommandLine cl = command_line(kBench);
+  cl.flag("quick", "a tenth of the work: quicker, noisier figures");
+  if (!cl.parse(args)) return 0;
+  return fedrl::run_bench(cl.has("quick"));
+}
+
+// fedrl itself: its usage lists the commands; its options are --help and --version.
+CommandLine fedrl_options() {
+  std::string about = "\ncommands:\n";
+  for (const auto& c : kCommands) about += fmt::format("  {}\n      {}\n", c.synopsis, c.about);
+  about += "'fedrl COMMAND --help' (or 'fedrl help COMMAND') lists a command's options.";
+  CommandLine cl("", "fedrl COMMAND [ARGUMENTS]", about);
+  cl.flag("version", "print the version");
+  return cl;
+}
+
+int run_command(const std::string& cmd, const std::vector<std::string>& args) {
+  if (cmd == "run") return cmd_run(args);
+  if (cmd == "sweep") return cmd_sweep(args);
+  if (cmd == "report") return cmd_report(args);
+  if (cmd == "explain") return cmd_explain(args);
+  if (cmd == "bench") return cmd_bench(args);
+  if (cmd == "help") {  // fedrl help [COMMAND]
+    if (args.empty()) return run_command("--help", {});
+    if (args.size() > 1) throw UsageError("", fmt::format("unexpected argument '{}'", args[1]));
+    if (args[0] == "help" || args[0][0] == '-')
+      throw UsageError("", fmt::format("unknown command '{}'", args[0]));
+    return run_command(args[0], {"--help"});
+  }
+  if (!cmd.empty() && cmd[0] == '-') {
+    std::vector<std::string> all = {cmd};
+    all.insert(all.end(), args.begin(), args.end());
+    CommandLine cl = fedrl_options();
+    if (cl.parse(all) && cl.has("version")) fmt::print("fedrl {}\n", FEDRL_VERSION);
+    return 0;
+  }
+  throw UsageError("", fmt::format("unknown command '{}'", cmd));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
-  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
-    std::fputs(kUsage, args.empty() ? stderr : stdout);
-    return args.empty() ? 2 : 0;
+  if (args.empty()) {
+    fedrl_options().print_help(std::cerr);
+    return 2;
   }
   const std::string cmd = args[0];
   args.erase(args.begin());
   try {
-    if (cmd == "run") return cmd_run(args);
-    if (cmd == "sweep") return cmd_sweep(args);
-    if (cmd == "report") return cmd_report(args);
-    if (cmd == "explain") {
-      const bool md = !args.empty() && args[0] == "--markdown";
-      std::fputs(md ? fedrl::explain_params_markdown().c_str() : fedrl::explain_params().c_str(),
-                 stdout);
-      return 0;
-    }
-    if (cmd == "bench") return fedrl::run_bench(args);
-    throw UsageError("unknown command '" + cmd + "'");
+    return run_command(cmd, args);
   } catch (const UsageError& e) {
-    fmt::print(stderr, "fedrl: {}\n{}", e.what(), kUsage);
+    fmt::print(stderr, "fedrl: {}\n{}\n", e.what(), fedrl::usage_hint(e.command()));
     return 2;
   } catch (const fedrl::InputError& e) {
     fmt::print(stderr, "fedrl: {}\n", e.what());

@@ -89,6 +89,81 @@ printf '[federation]\nn_agents = 2\n[env]\nmazes = ["bad_maze.txt"]\n' >"$work/m
 expect_error bad-maze "bad_maze.txt:11: expected a cell character '.', 'X', 'S' or 'G' (column 10), found '?'" run "$work/maze.toml"
 expect_error bad-option "unknown option --frobnicate" run "$small" --frobnicate
 
+# The command line: one error style for every command (exit 2, "fedrl: MESSAGE", then a hint to
+# the command's --help, nothing on stdout, nothing written), --help everywhere, --version.
+expect_usage() {  # NAME MESSAGE HINT_COMMAND ARGS...
+  local name=$1 want=$2 hint=$3
+  shift 3
+  (cd "$work" && "$fedrl" "$@" >"$work/stdout" 2>"$work/stderr")
+  local rc=$?
+  local hint_line="Try 'fedrl ${hint:+$hint }--help' for more information."
+  if [[ $rc -ne 2 ]]; then bad "$name: exit $rc, expected 2"; cat "$work/stderr"; return; fi
+  if [[ $(sed -n 1p "$work/stderr") != "fedrl: $want" || $(sed -n 2p "$work/stderr") != "$hint_line" ||
+        $(wc -l <"$work/stderr") -ne 2 || -s $work/stdout ]]; then
+    bad "$name: expected 'fedrl: $want' and '$hint_line', got:"; cat "$work/stderr" "$work/stdout"; return
+  fi
+  if [[ -e $work/runs || -e $work/report ]]; then bad "$name: wrote output"; rm -rf "$work/runs" "$work/report"; return; fi
+  ok
+}
+sm=$src/$small
+sw=$src/tests/golden/sweep-small.toml
+expect_usage run-unknown-option "unknown option --frobnicate" run run "$sm" --frobnicate
+expect_usage run-missing-value "--out needs a directory" run run "$sm" --out
+expect_usage run-missing-set "--set needs key=value" run run "$sm" --set
+expect_usage run-bad-seed '--seed: expected an integer >= 0, found "12x"' run run "$sm" --seed 12x
+expect_usage run-negative-seed '--seed: expected an integer >= 0, found "-1"' run run "$sm" --seed=-1
+expect_usage run-no-file "run needs a scenario file" run run --quiet
+expect_usage run-two-files "more than one scenario given ($sm, $sm)" run run "$sm" "$sm"
+expect_usage run-flag-value "--quiet takes no value" run run "$sm" --quiet=yes
+expect_usage run-twice "--out given more than once" run run "$sm" --out a --out b
+expect_usage run-no-abbreviation "unknown option --qui" run run "$sm" --qui
+expect_usage sweep-unknown-option "unknown option --frobnicate" sweep sweep "$sw" --frobnicate
+expect_usage sweep-missing-value "--jobs needs a number" sweep sweep "$sw" --jobs
+expect_usage sweep-bad-jobs '--jobs: expected an integer in [1, 256], found "0"' sweep sweep "$sw" --jobs 0
+expect_usage sweep-jobs-word '--jobs: expected an integer in [1, 256], found "two"' sweep sweep "$sw" --jobs=two
+expect_usage sweep-no-file "sweep needs a sweep file" sweep sweep
+expect_usage sweep-two-files "more than one sweep file given ($sw, $sw)" sweep sweep "$sw" "$sw"
+expect_usage report-unknown-option "unknown option --frobnicate" report report "$work" --frobnicate
+expect_usage report-missing-value "--out needs a directory" report report "$work" --out
+expect_usage report-no-dir "report needs run or sweep directories" report report
+expect_usage explain-unknown-option "unknown option --frobnicate" explain explain --frobnicate
+expect_usage explain-argument "unexpected argument 'keys'" explain explain keys
+expect_usage bench-unknown-option "unknown option --frobnicate" bench bench --frobnicate
+expect_usage bench-argument "unexpected argument 'quick'" bench bench quick
+expect_usage unknown-command "unknown command 'frobnicate'" "" frobnicate
+expect_usage fedrl-unknown-option "unknown option --frobnicate" "" --frobnicate
+expect_usage help-unknown-command "unknown command 'frobnicate'" "" help frobnicate
+# --help: usage and every option, on stdout, exit 0, for fedrl and every command.
+"$fedrl" --help >"$work/stdout" 2>&1 && grep -q '^usage: fedrl COMMAND' "$work/stdout" &&
+  for c in run sweep report explain bench; do grep -q "^  fedrl $c" "$work/stdout" || exit 1; done &&
+  grep -q -- '--version' "$work/stdout" && ok || bad "fedrl --help"
+help_lists() {  # COMMAND OPTION...: fedrl COMMAND --help (and fedrl help COMMAND) list the options
+  local c=$1
+  shift
+  for form in "$c --help" "$c -h" "help $c"; do
+    # shellcheck disable=SC2086
+    "$fedrl" $form >"$work/stdout" 2>"$work/stderr" || { bad "fedrl $form: exit $?"; return; }
+    grep -q "^usage: fedrl $c" "$work/stdout" || { bad "fedrl $form: no usage line"; return; }
+    for o in "$@"; do grep -qw -- "$o" "$work/stdout" || { bad "fedrl $form lacks $o"; return; }; done
+  done
+  ok
+}
+help_lists run --set --seed --out --quiet --help
+help_lists sweep --jobs --out --quiet --help
+help_lists report --out --help
+help_lists explain --markdown --help
+help_lists bench --quick --help
+# --help wins over a missing argument; --version prints the CMake project version.
+"$fedrl" run --help >/dev/null 2>&1 && ok || bad "run --help without a scenario"
+want_version=$(sed -n 's/^project(fedrl VERSION \([0-9.]*\).*/\1/p' CMakeLists.txt)
+[[ -n $want_version && $("$fedrl" --version) == "fedrl $want_version" ]] && ok || bad "fedrl --version: $("$fedrl" --version)"
+grep -q "\"fedrl_version\": \"$want_version\"" "$work/good/summary.json" && ok || bad "summary.json fedrl_version"
+# --set key=value and --set=key=value, repeatable; --seed wins over --set run.seed.
+"$fedrl" run "$small" --set=run.episodes=4 --set run.eval_episodes=2 --set run.seed=5 --seed 7 \
+  --out "$work/sets" --quiet >/dev/null 2>&1
+grep -q '"episodes": 4,' "$work/sets/summary.json" && grep -q '"eval_episodes": 2,' "$work/sets/summary.json" &&
+  grep -q '"seed": 7,' "$work/sets/summary.json" && ok || bad "--set=key=value, --set key=value, --seed"
+
 # Sweeps: the same results for any --jobs; resumable; bad sweep input gives exit 2.
 sweep=tests/golden/sweep-small.toml
 "$fedrl" sweep "$sweep" --jobs 1 --out "$work/sw1" --quiet >/dev/null 2>&1 && ok || bad "sweep --jobs 1"
