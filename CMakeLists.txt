@@ -46,7 +46,7 @@ target_compile_definitions(fedrl_core PUBLIC FEDRL_SOURCE_DIR="${CMAKE_CURRENT_S
 target_link_libraries(fedrl_core PUBLIC Eigen3::Eigen PkgConfig::TOMLPP fmt::fmt
                       nlohmann_json::nlohmann_json Threads::Threads)
 # SimGrid is linked privately: only network/simgrid*.cpp include its headers.
-target_link_libraries(fedrl_core PRIVATE PkgConfig::SIMGRID)
+target_link_libraries(fedrl_core PRIVATE PkgConfig::SIMGRID Boost::headers)
 
 add_executable(fedrl scenarios/fedrl_main.cpp scenarios/command_line.cpp)
 target_link_libraries(fedrl PRIVATE fedrl_core Boost::program_options)

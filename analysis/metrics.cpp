@@ -1,5 +1,6 @@
 #include "analysis/metrics.hpp"
 
+#include <boost/math/distributions/students_t.hpp>
 #include <cmath>
 
 namespace fedrl {
@@ -35,6 +36,18 @@ double stddev(const std::vector<double>& v) {
   double s = 0.0;
   for (double x : v) s += (x - mu) * (x - mu);
   return std::sqrt(s / static_cast<double>(v.size() - 1));
+}
+
+SampleStats sample_stats(const std::vector<double>& v) {
+  SampleStats s;
+  s.n = v.size();
+  s.mean = mean(v);
+  s.std = stddev(v);
+  if (s.n >= 2) {
+    const boost::math::students_t t(static_cast<double>(s.n - 1));
+    s.ci95 = boost::math::quantile(t, 0.975) * s.std / std::sqrt(static_cast<double>(s.n));
+  }
+  return s;
 }
 
 }  // namespace fedrl

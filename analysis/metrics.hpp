@@ -19,4 +19,15 @@ double element_std(const Params& v);
 double mean(const std::vector<double>& v);
 double stddev(const std::vector<double>& v);  // sample standard deviation (n - 1); 0 if n < 2
 
+// One metric over the seeds that gave a value: their count, mean, sample standard deviation and
+// the half-width of the Student-t 95% confidence interval of the mean,
+// ci95 = t_{0.975, n-1} s / sqrt(n) (absent if n < 2). E.g. {1, 2, 3}: mean 2, s 1,
+// t_{0.975, 2} = 4.302653, ci95 = 4.302653 / sqrt(3) = 2.484138.
+struct SampleStats {
+  std::size_t n = 0;
+  double mean = 0, std = 0;
+  std::optional<double> ci95;
+};
+SampleStats sample_stats(const std::vector<double>& v);
+
 }  // namespace fedrl

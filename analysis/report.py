@@ -87,7 +87,8 @@ def describe(summary):
 
 
 class Config:
-    """One configuration: mean/std metrics over seeds and the run directories behind them."""
+    """One configuration: per metric the mean, std, count (n) and Student-t 95% half-width (ci95)
+    over the seeds that gave a value, and the run directories behind them."""
 
     def __init__(self, label, swept, metrics, seeds, run_dirs):
         self.label, self.swept, self.metrics, self.seeds = label, swept, metrics, seeds
@@ -101,6 +102,28 @@ class Config:
 
     def std(self, m):
         return self.metrics.get(m + "_std")
+
+    def ci95(self, m):
+        return self.metrics.get(m + "_ci95")
+
+    def n(self, m):
+        n = self.metrics.get(m + "_n")
+        return None if n is None else int(n)
+
+    def pm(self, m, scale=1.0, fmt="%.3f", unit=""):
+        """mean ± ci95 (no ± when there is no interval or it is 0), and "(n = k)" when only k of
+        the seeds run gave a value."""
+        mean = self.mean(m)
+        if mean is None:
+            return "n/a"
+        s = num(mean * scale, fmt)
+        if self.ci95(m):
+            s += " ± " + num(self.ci95(m) * scale, fmt)
+        s += unit
+        n = self.n(m)
+        if n is not None and n < self.seeds:
+            s += f" (n = {n})"
+        return s
 
 
 class Input:
@@ -143,7 +166,7 @@ def load_sweep(path):
         if not dirs:
             sys.stderr.write(f"report.py: {path}: config {cid} has no run directory; skipped\n")
             continue
-        metrics = {k: fnum(v) for k, v in row.items() if k.endswith("_mean") or k.endswith("_std")}
+        metrics = {k: fnum(v) for k, v in row.items() if k.endswith(("_mean", "_std", "_n", "_ci95"))}
         configs.append(Config(row["label"], {k: row[k] for k in keys}, metrics,
                               int(row["seeds"]), dirs))
     return Input(path, os.path.basename(os.path.normpath(path)), keys, configs)
@@ -156,6 +179,7 @@ def run_metrics(summary):
               "consensus_norm", "sim_time_seconds"):
         v = summary.get(k)
         m[k + "_mean"], m[k + "_std"] = (float(v) if v is not None else None), 0.0
+        m[k + "_n"] = 0 if v is None else 1
     m["mean_comm_adversarial_mean"] = det.get("mean_comm_interval_adversarial")
     m["mean_comm_honest_mean"] = det.get("mean_comm_interval_honest")
     lat = [a.get("latency_episodes") for a in det.get("adversaries", [])]
@@ -185,15 +209,6 @@ def num(v, fmt):
     if not math.isfinite(v):
         return str(v)
     return "%.3g" % v if abs(v) >= 1e4 else fmt % v
-
-
-def pm(mean, std, scale=1.0, fmt="%.3f"):
-    if mean is None:
-        return "n/a"
-    s = num(mean * scale, fmt)
-    if std:
-        s += " ± " + num(std * scale, fmt)
-    return s
 
 
 def strategy_name(c):
@@ -289,7 +304,7 @@ def slug(s):
 
 # ----------------------------------------------------------------------------- figures
 def bars_by_attack(rep, inp, configs, strategy, tag):
-    """p_sa per attack, one bar per remaining label (e.g. lambda), error bars = std over seeds."""
+    """p_sa per attack, one bar per remaining label (e.g. lambda), error bars = ci95 over seeds."""
     attacks = []
     for c in configs:
         if attack_name(c) not in attacks:
@@ -311,7 +326,7 @@ def bars_by_attack(rep, inp, configs, strategy, tag):
             if c._hue == h and c.mean("p_sa") is not None:
                 xs.append(attacks.index(attack_name(c)) + (j - (len(hues) - 1) / 2) * width)
                 ys.append(100 * c.mean("p_sa"))
-                es.append(100 * (c.std("p_sa") or 0.0))
+                es.append(100 * (c.ci95("p_sa") or 0.0))
         ax.bar(xs, ys, width, yerr=es, capsize=3, label=h or None)
     ax.set_xticks(range(len(attacks)), attacks)
     ax.set_ylabel("p_sa (%)")
@@ -322,7 +337,8 @@ def bars_by_attack(rep, inp, configs, strategy, tag):
     ax.grid(axis="y", alpha=0.3)
     seeds = sorted({c.seeds for c in configs})
     rep.save(fig, f"psa-{tag}", f"{strategy}: p_sa per attack from {inp.name}; error bars are "
-             f"the std over {'/'.join(map(str, seeds))} seed(s).")
+             f"the 95% confidence intervals of the mean (Student t) over "
+             f"{'/'.join(map(str, seeds))} seed(s).")
 
 
 def line_plot(rep, inp, key):
@@ -335,7 +351,7 @@ def line_plot(rep, inp, key):
         x = [fnum(c.swept[key]) for c in cs]
         for ax, m, scale in ((axes[0], "p_sa", 100), (axes[1], "consensus_std", 1)):
             y = [None if c.mean(m) is None else scale * c.mean(m) for c in cs]
-            e = [scale * (c.std(m) or 0.0) for c in cs]
+            e = [scale * (c.ci95(m) or 0.0) for c in cs]
             ax.errorbar(x, [np.nan if v is None else v for v in y], yerr=e, marker="o",
                         capsize=3, label=name)
     axes[0].set_ylabel("p_sa (%)")
@@ -347,7 +363,8 @@ def line_plot(rep, inp, key):
     axes[0].set_title(f"p_sa against {short_key(key)} ({inp.name})")
     axes[1].set_title(f"consensus std against {short_key(key)}")
     rep.save(fig, f"line-{slug(inp.name)}", f"p_sa and consensus std against {key} from "
-             f"{inp.name}, one line per series; error bars are the std over seeds.")
+             f"{inp.name}, one line per series; error bars are the 95% confidence intervals of "
+             f"the mean (Student t) over seeds.")
     return series
 
 
@@ -359,7 +376,7 @@ def consensus_bars(rep, inp):
         raw = [c.mean(m) for c in cs]
         ok = [v is not None and math.isfinite(v) for v in raw]
         y = [v if k else 0.0 for v, k in zip(raw, ok)]
-        e = [(c.std(m) or 0.0) if k else 0.0 for c, k in zip(cs, ok)]
+        e = [(c.ci95(m) or 0.0) if k else 0.0 for c, k in zip(cs, ok)]
         ax.bar(x, y, yerr=e, capsize=3, color="tab:gray")
         pos = [v for v in y if v > 0]
         if pos and max(pos) / min(pos) > 1e3:
@@ -374,7 +391,8 @@ def consensus_bars(rep, inp):
         ax.grid(axis="y", alpha=0.3)
     fig.suptitle(f"Final consensus parameters ({inp.name})")
     rep.save(fig, f"consensus-{slug(inp.name)}", f"Final consensus parameter norm and std per "
-             f"config from {inp.name}; error bars are the std over seeds; n/a: no finite value.")
+             f"config from {inp.name}; error bars are the 95% confidence intervals of the mean "
+             f"(Student t) over seeds; n/a: no finite value.")
 
 
 def return_curves(rep, inp):
@@ -468,8 +486,8 @@ def rth_plot(rep, inp):
             continue
         name = ", ".join(f"{k.split('.')[-1]}={v}" for k, v in other) or "r_th"
         ax.errorbar([p[0] for p in pts], [p[1] for p in pts],
-                    xerr=[p[2].std("detection_honest_flagged_episodes") or 0 for p in pts],
-                    yerr=[p[2].std("detection_latency_episodes") or 0 for p in pts],
+                    xerr=[p[2].ci95("detection_honest_flagged_episodes") or 0 for p in pts],
+                    yerr=[p[2].ci95("detection_latency_episodes") or 0 for p in pts],
                     marker="o", capsize=3, ls="-", label=name)
         for i, (a, b, c) in enumerate(pts):  # staggered so that close points stay legible
             ax.annotate(f"{c.swept[RTH_KEY]}", (a, b), textcoords="offset points",
@@ -482,7 +500,8 @@ def rth_plot(rep, inp):
         ax.legend(fontsize=8)
     rep.save(fig, f"rth-{slug(inp.name)}", f"Detection latency against false positives, one "
              f"point per r_th (labels), one line per setting of the other swept keys, from "
-             f"{inp.name}; error bars are the std over seeds; r_th values that never flag the "
+             f"{inp.name}; error bars are the 95% confidence intervals of the mean (Student t) "
+             f"over seeds; r_th values that never flag the "
              f"adversary have no latency and no point.")
 
 
@@ -554,7 +573,9 @@ def claim_matches(claim, c):
 def paper_table(rep, inputs):
     rep.md("## The paper's numbers beside ours", "",
            "Paper: the values the paper reports (GridWorld, n = 12 unless stated, adversary "
-           "agent 0). Ours: mean ± std over seeds, from every input config with the same "
+           "agent 0). Ours: mean ± the half-width of the 95% confidence interval of the mean "
+           "(Student t) over seeds, \"(n = k)\" where only k seeds gave a value, from every "
+           "input config with the same "
            "strategy, attack, n and lambda (learning-rate and r_th sweeps are left out: they vary "
            "the setting on purpose).", "")
     rows = []
@@ -567,8 +588,7 @@ def paper_table(rep, inputs):
         if not found:
             rows.append(setting + ["not in the inputs", "", "", "", ""])
         for inp, c in found:
-            rows.append(setting + [pm(c.mean("p_sa"), c.std("p_sa"), 100, "%.2f") + "%",
-                                   pm(c.mean("consensus_std"), c.std("consensus_std")),
+            rows.append(setting + [c.pm("p_sa", 100, "%.2f", "%"), c.pm("consensus_std"),
                                    c.info["lr"], c.seeds, f"{inp.name}: {c.label}"])
     rep.table(["strategy", "attack", "n", "lambda", "paper p_sa", "our p_sa",
                "our consensus std", "lr", "seeds", "input: config"], rows)
@@ -608,18 +628,12 @@ def config_table(rep, inp):
     rows = []
     for c in inp.configs:
         r = [c.label, strategy_name(c), attack_name(c), c.info["n"], c.info["lambda"],
-             c.info["lr"], c.seeds, pm(c.mean("p_sa"), c.std("p_sa"), 100, "%.2f") + "%",
-             pm(c.mean("win_ratio"), c.std("win_ratio")),
-             pm(c.mean("baseline_win_ratio"), c.std("baseline_win_ratio")),
-             pm(c.mean("consensus_std"), c.std("consensus_std")),
-             pm(c.mean("consensus_norm"), c.std("consensus_norm"))]
+             c.info["lr"], c.seeds, c.pm("p_sa", 100, "%.2f", "%"), c.pm("win_ratio"),
+             c.pm("baseline_win_ratio"), c.pm("consensus_std"), c.pm("consensus_norm")]
         if coma:
-            r += [pm(c.mean("mean_comm_adversarial"), c.std("mean_comm_adversarial"), 1, "%.1f"),
-                  pm(c.mean("mean_comm_honest"), c.std("mean_comm_honest"), 1, "%.1f"),
-                  pm(c.mean("detection_latency_episodes"), c.std("detection_latency_episodes"),
-                     1, "%.0f"),
-                  pm(c.mean("detection_honest_flagged_episodes"),
-                     c.std("detection_honest_flagged_episodes"), 1, "%.0f")]
+            r += [c.pm("mean_comm_adversarial", 1, "%.1f"), c.pm("mean_comm_honest", 1, "%.1f"),
+                  c.pm("detection_latency_episodes", 1, "%.0f"),
+                  c.pm("detection_honest_flagged_episodes", 1, "%.0f")]
         rows.append(r)
     rep.table(header, rows)
 
@@ -628,7 +642,9 @@ def section(rep, inp):
     kind = inp.kind()
     keys = ", ".join(inp.keys) if inp.keys else "none (single runs)"
     rep.md(f"## {inp.name}", "", f"Input: `{inp.name}`; swept keys: {keys}; "
-           f"{len(inp.configs)} config(s).", "")
+           f"{len(inp.configs)} config(s). ± is the half-width of the 95% confidence interval of "
+           "the mean (Student t) over the seeds; \"(n = k)\": only k of the seeds gave a value "
+           "(p_sa is undefined where the honest twin scores 0).", "")
     config_table(rep, inp)
     if kind == "rth":
         rth_plot(rep, inp)

@@ -335,7 +335,32 @@ std::string metric(const std::vector<std::pair<std::string, std::string>>& m,
   return "";
 }
 
+// The values of metric `k` over the finished seeds of configuration `config` that gave one
+// (empty and null cells left out).
+std::vector<double> metric_values(const SweepPlan& plan, const std::vector<Row>& rows, int config,
+                                  const std::string& k) {
+  std::vector<double> out;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    if (plan.runs[i].config != config || !rows[i].done) continue;
+    const std::string v = metric(rows[i].metrics, k);
+    if (!v.empty() && v != "null") out.push_back(std::stod(v));
+  }
+  return out;
+}
+
+// "mean,std,n,ci95" of a metric's values (mean and std empty without a value, ci95 if n < 2).
+std::string stats_cells(const std::vector<double>& v) {
+  const SampleStats st = sample_stats(v);
+  if (st.n == 0) return ",,0,";
+  return fmt::format("{},{},{},{}", csv_number(st.mean), csv_number(st.std), st.n,
+                     st.ci95 ? csv_number(*st.ci95) : "");
+}
+
 void write_tables(const SweepPlan& plan, const std::vector<Row>& rows, const std::string& out) {
+  auto cell = [](std::string& row, const std::string& text) {  // ",text"
+    row += ',';
+    row += text;
+  };
   // results.csv
   std::vector<std::string> metric_keys;
   for (const auto& r : rows)
@@ -344,9 +369,9 @@ void write_tables(const SweepPlan& plan, const std::vector<Row>& rows, const std
       break;
     }
   std::string res = "run,config,label";
-  for (const auto& k : plan.swept_keys) res += "," + csv_field(k);
+  for (const auto& k : plan.swept_keys) cell(res, csv_field(k));
   res += ",seed";
-  for (const auto& k : metric_keys) res += "," + k;
+  for (const auto& k : metric_keys) cell(res, k);
   res += "\n";
   for (std::size_t i = 0; i < rows.size(); ++i) {
     if (!rows[i].done) continue;
@@ -356,15 +381,16 @@ void write_tables(const SweepPlan& plan, const std::vector<Row>& rows, const std
       std::string v;
       for (const auto& [sk, sv] : r.swept)
         if (sk == k) v = display(sv);
-      res += "," + csv_field(v);
+      cell(res, csv_field(v));
     }
     res += fmt::format(",{}", r.seed);
-    for (const auto& k : metric_keys) res += "," + csv_field(metric(rows[i].metrics, k));
+    for (const auto& k : metric_keys) cell(res, csv_field(metric(rows[i].metrics, k)));
     res += "\n";
   }
   write_file_atomic(out + "/results.csv", res);
 
-  // aggregate.csv: mean and sample std over the finished seeds of each configuration.
+  // aggregate.csv: per configuration the seeds run and, per metric, the mean, sample std, count
+  // and Student-t 95% half-width over the seeds that gave a value.
   static const std::vector<std::string> agg_keys = {
       "win_ratio",     "train_win_ratio", "baseline_win_ratio", "p_sa",
       "consensus_std", "consensus_norm",  "sim_time_seconds"};
@@ -378,22 +404,18 @@ void write_tables(const SweepPlan& plan, const std::vector<Row>& rows, const std
          k.rfind("baseline_mean_", 0) == 0))
       present.push_back(k);
   std::string agg = "config,label";
-  for (const auto& k : plan.swept_keys) agg += "," + csv_field(k);
+  for (const auto& k : plan.swept_keys) cell(agg, csv_field(k));
   agg += ",seeds";
-  for (const auto& k : present) agg += "," + k + "_mean," + k + "_std";
+  for (const auto& k : present)
+    fmt::format_to(std::back_inserter(agg), ",{0}_mean,{0}_std,{0}_n,{0}_ci95", k);
   agg += "\n";
   for (int c = 0; c < plan.configs; ++c) {
-    std::map<std::string, std::vector<double>> vals;
     const SweepRun* first = nullptr;
     int n = 0;
     for (std::size_t i = 0; i < rows.size(); ++i) {
       if (plan.runs[i].config != c || !rows[i].done) continue;
       if (first == nullptr) first = &plan.runs[i];
       ++n;
-      for (const auto& k : present) {
-        const std::string v = metric(rows[i].metrics, k);
-        if (!v.empty() && v != "null") vals[k].push_back(std::stod(v));
-      }
     }
     if (first == nullptr) continue;
     agg += fmt::format("{},{}", c, csv_field(first->label));
@@ -401,13 +423,10 @@ void write_tables(const SweepPlan& plan, const std::vector<Row>& rows, const std
       std::string v;
       for (const auto& [sk, sv] : first->swept)
         if (sk == k) v = display(sv);
-      agg += "," + csv_field(v);
+      cell(agg, csv_field(v));
     }
     agg += fmt::format(",{}", n);
-    for (const auto& k : present) {
-      const auto& v = vals[k];
-      agg += v.empty() ? ",," : fmt::format(",{},{}", csv_number(mean(v)), csv_number(stddev(v)));
-    }
+    for (const auto& k : present) cell(agg, stats_cells(metric_values(plan, rows, c, k)));
     agg += "\n";
   }
   write_file_atomic(out + "/aggregate.csv", agg);
@@ -490,25 +509,33 @@ int run_sweep(const SweepPlan& plan, const SweepOptions& opt) {
   if (failure) std::rethrow_exception(failure);
 
   if (!opt.quiet) {
-    // A short table: per configuration, mean +- std of the headline metrics.
+    // A short table: per configuration, mean +- std of the headline metrics over the seeds, and
+    // n, the seeds that gave a p_sa (none where the honest twin wins nothing).
     fmt::print("fedrl sweep {}: {} runs, results in {}/results.csv and aggregate.csv\n", plan.file,
                n, opt.out);
-    fmt::print("  {:<48} {:>6} {:>18} {:>18}\n", "configuration", "seeds", "win ratio", "p_sa");
+    fmt::print("  {:<48} {:>6} {:>18} {:>18} {:>3}\n", "configuration", "seeds", "win ratio",
+               "p_sa", "n");
+    bool any_psa = false, partial = false;
     for (int c = 0; c < plan.configs; ++c) {
-      std::vector<double> wr, ps;
       std::string label;
-      for (std::size_t i = 0; i < n; ++i) {
-        if (plan.runs[i].config != c) continue;
-        label = plan.runs[i].label;
-        wr.push_back(std::stod(metric(rows[i].metrics, "win_ratio")));
-        const std::string p = metric(rows[i].metrics, "p_sa");
-        if (!p.empty()) ps.push_back(std::stod(p));
-      }
-      const std::string psa =
-          ps.empty() ? "-" : fmt::format("{:6.2f}% +- {:5.2f}", 100 * mean(ps), 100 * stddev(ps));
-      fmt::print("  {:<48} {:6} {:8.4f} +- {:6.4f} {:>18}\n", label, wr.size(), mean(wr),
-                 stddev(wr), psa);
+      std::size_t seeds = 0;
+      for (const auto& r : plan.runs)
+        if (r.config == c) {
+          label = r.label;
+          ++seeds;
+        }
+      const SampleStats wr = sample_stats(metric_values(plan, rows, c, "win_ratio"));
+      const SampleStats ps = sample_stats(metric_values(plan, rows, c, "p_sa"));
+      std::string psa = "-";
+      if (ps.n == 1) psa = fmt::format("{:6.2f}%", 100 * ps.mean);
+      if (ps.n > 1) psa = fmt::format("{:6.2f}% +- {:5.2f}", 100 * ps.mean, 100 * ps.std);
+      any_psa = any_psa || ps.n > 0;
+      partial = partial || ps.n < seeds;
+      fmt::print("  {:<48} {:6} {:8.4f} +- {:6.4f} {:>18} {:3}\n", label, seeds, wr.mean, wr.std,
+                 psa, ps.n);
     }
+    if (any_psa && partial)
+      fmt::print("  n: the seeds with a p_sa (it is undefined where the honest twin scores 0)\n");
   }
   return static_cast<int>(todo.size());
 }

@@ -2,8 +2,9 @@
 // do not depend on the number of jobs. Resumable: each finished run leaves DIR/runs/cNNN/seed-S/
 // with summary.json, episodes.csv and row.csv; rerunning into DIR reuses every finished run whose
 // resolved configuration is unchanged. DIR/results.csv (one row per run) and DIR/aggregate.csv
-// (mean and standard deviation over seeds per configuration) are rewritten atomically after every
-// finished run, so a sweep killed at any moment loses no finished run and leaves no broken row.
+// (per configuration and metric X: X_mean, X_std, X_n and X_ci95 over the seeds that gave a
+// value) are rewritten atomically after every finished run, so a sweep killed at any moment loses
+// no finished run and leaves no broken row.
 //
 // Sweep file (TOML):
 //   scenario = "gridworld-adaming.toml"     # relative to the sweep file

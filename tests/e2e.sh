@@ -172,7 +172,7 @@ cmp -s "$work/sw1/results.csv" "$work/sw2/results.csv" && ok || bad "results.csv
 cmp -s "$work/sw1/aggregate.csv" "$work/sw2/aggregate.csv" && ok || bad "aggregate.csv differs between --jobs 1 and 2"
 [[ $(wc -l <"$work/sw1/results.csv") -eq 5 ]] && ok || bad "results.csv should have 4 runs"
 head -1 "$work/sw1/results.csv" | grep -q '^run,config,label,adversary.attack,seed,win_ratio,' && ok || bad "results.csv header"
-grep -q ',p_sa_mean,p_sa_std' "$work/sw1/aggregate.csv" && ok || bad "aggregate.csv lacks p_sa mean/std"
+grep -q ',p_sa_mean,p_sa_std,p_sa_n,p_sa_ci95' "$work/sw1/aggregate.csv" && ok || bad "aggregate.csv lacks p_sa mean/std/n/ci95"
 # Rerunning reuses every finished run; removing one run reruns only that one.
 "$fedrl" sweep "$sweep" --out "$work/sw1" 2>"$work/stderr" >/dev/null
 grep -q '0 to run, 4 reused' "$work/stderr" && ok || bad "rerun did not reuse finished runs"
@@ -191,6 +191,31 @@ if [[ -f $work/sw3/results.csv ]]; then
 else ok; fi
 "$fedrl" sweep "$sweep" --out "$work/sw3" --quiet >/dev/null 2>&1
 cmp -s "$work/sw3/results.csv" "$work/sw2/results.csv" && ok || bad "resumed sweep differs"
+# aggregate.csv counts, per metric, the seeds that gave a value: X_n is the number of results.csv
+# cells of the configuration that are not empty, X_ci95 is empty below 2. The paper's n = 4 Random
+# point: p_sa exists in 1 of 5 seeds (the other honest twins win nothing), and the table says so.
+printf 'scenario = "%s/scenarios/paper/gridworld-adaming.toml"\nseeds = 5\n[grid]\n"federation.n_agents" = [4]\n"adversary.attack" = ["random"]\n' "$src" >"$work/n4.toml"
+"$fedrl" sweep "$work/n4.toml" --jobs 2 --out "$work/n4" >"$work/stdout" 2>/dev/null || bad "n = 4 sweep failed"
+/usr/bin/python3 - "$work/n4" <<'PY' && ok || bad "aggregate.csv X_n / X_ci95 do not match results.csv"
+import csv, sys
+d = sys.argv[1]
+res = list(csv.DictReader(open(d + "/results.csv")))
+agg = list(csv.DictReader(open(d + "/aggregate.csv")))
+assert agg, "no rows"
+for a in agg:
+    rows = [r for r in res if r["config"] == a["config"]]
+    assert int(a["seeds"]) == len(rows) == 5, a["seeds"]
+    metrics = [k[:-5] for k in a if k.endswith("_mean")]
+    assert "p_sa" in metrics and "win_ratio" in metrics
+    for m in metrics:
+        n = sum(1 for r in rows if r[m] not in ("", "null"))
+        assert int(a[m + "_n"]) == n, (m, a[m + "_n"], n)
+        assert (a[m + "_ci95"] == "") == (n < 2), (m, a[m + "_ci95"], n)
+assert agg[0]["p_sa_n"] == "1", agg[0]["p_sa_n"]
+assert agg[0]["win_ratio_n"] == "5"
+PY
+grep -qE '^  attack=random n_agents=4 +5 .*100\.00% +1$' "$work/stdout" && grep -q '^  n: the seeds with a p_sa' "$work/stdout" && ok ||
+  { bad "sweep table lacks n for p_sa:"; cat "$work/stdout"; }
 printf 'scenario = "%s/tests/golden/small.toml"\n[grid]\n"adversary.lamda" = [1, 2]\n' "$src" >"$work/badsweep.toml"
 "$fedrl" sweep "$work/badsweep.toml" --out "$work/badsw" >/dev/null 2>"$work/stderr"
 rc=$?

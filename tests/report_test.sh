@@ -65,11 +65,31 @@ PY
 for want in "> 96%" "98%" "99.75%" "99.49%" "0.036" "0.031" "< 10%" "1076" "1042" "1156"; do
   grep -qF -- "$want" "$md" || bad "report.md does not quote the paper's '$want'"
 done
-# Our numbers come from the inputs: the sweep's p_sa values appear in the report.
-for v in $(awk -F, 'NR > 1 { for (i = 1; i <= NF; ++i) if (h[i] == "p_sa_mean") printf "%.2f\n", 100 * $i }
-                   NR == 1 { for (i = 1; i <= NF; ++i) h[i] = $i }' "$work/sweep/aggregate.csv"); do
-  grep -qF "$v" "$md" || bad "report.md lacks the sweep's p_sa $v%"
-done
+# Our numbers come from the inputs: the sweep's p_sa (%) and win ratios appear in the report's
+# cells as mean ± the Student-t 95% half-width (aggregate.csv's X_ci95; the mean alone without
+# one), followed by "(n = k)" when only k of the seeds gave a value.
+n_pm=0
+while IFS= read -r v; do
+  [[ $v == *±* ]] && n_pm=$((n_pm + 1))
+  grep -qF -- "| $v |" "$md" || bad "report.md lacks the sweep's '$v'"
+done < <(awk -F, 'function cell(m, scale, f, unit,   mean, ci, n, s) {
+                    mean = $h[m "_mean"]; ci = $h[m "_ci95"]; n = $h[m "_n"]
+                    if (mean == "") return
+                    s = sprintf(f, scale * mean)
+                    if (ci != "" && ci + 0 != 0) s = s " ± " sprintf(f, scale * ci)
+                    s = s unit
+                    if (n + 0 < $h["seeds"] + 0) s = s " (n = " n ")"
+                    print s }
+                  NR == 1 { for (i = 1; i <= NF; ++i) h[$i] = i; next }
+                  { cell("p_sa", 100, "%.2f", "%"); cell("win_ratio", 1, "%.3f", "")
+                    cell("baseline_win_ratio", 1, "%.3f", "") }' "$work/sweep/aggregate.csv")
+[[ $n_pm -gt 0 ]] || bad "no sweep value with a confidence interval was checked"
+# Where only some seeds give a p_sa, the report says how many: the paper's n = 4 Random point.
+printf 'scenario = "%s/scenarios/paper/gridworld-adaming.toml"\nseeds = 5\n[grid]\n"federation.n_agents" = [4]\n"adversary.attack" = ["random"]\n' "$src" >"$work/n4.toml"
+"$fedrl" sweep "$work/n4.toml" --jobs 2 --quiet --out "$work/n4" >/dev/null || bad "n = 4 sweep failed"
+"$fedrl" report "$work/n4" --out "$work/report-n4" >/dev/null 2>&1 || bad "fedrl report n4 failed"
+grep -E '^\| attack=random n_agents=4 \|.*\| 5 \| 100\.00% \(n = 1\) \|' "$work/report-n4/report.md" >/dev/null ||
+  { bad "report.md does not say n = 1 of 5 seeds for the n = 4 Random p_sa:"; grep 'n_agents=4' "$work/report-n4/report.md"; }
 
 if [[ $fail -ne 0 ]]; then echo "report test: $fail failure(s)"; exit 1; fi
 echo "report test: ok ($nfig figures)"

@@ -1,5 +1,3 @@
-#include "analysis/summary.hpp"
-
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -10,6 +8,8 @@
 #include <limits>
 
 #include "analysis/json.hpp"
+#include "analysis/metrics.hpp"
+#include "analysis/summary.hpp"
 #include "engine/rng.hpp"
 #include "test_util.hpp"
 
@@ -105,4 +105,30 @@ TEST_CASE("summary.json: keys in order, numbers read back exactly, non-finite as
   CHECK(j["agents"][0]["environment"] == "maze\xef\xbf\xbd");  // U+FFFD
   CHECK(text.find("\"consensus_std\": null,\n") != std::string::npos);
   CHECK(text.find("\n  \"config\": {\n    \"adversary\": {\n") != std::string::npos);
+}
+
+TEST_CASE("sample_stats: the Student-t 95% half-width, worked by hand") {
+  // {1, 2, 3}: mean 2, s = 1, t_{0.975, 2} = 4.302653 (t table), 4.302653 / sqrt(3) = 2.484138.
+  const SampleStats a = sample_stats({1.0, 2.0, 3.0});
+  CHECK(a.n == 3);
+  CHECK(a.mean == 2.0);
+  CHECK(a.std == 1.0);
+  REQUIRE(a.ci95.has_value());
+  CHECK(*a.ci95 == doctest::Approx(2.484138).epsilon(1e-6));
+  // {0, 10}: s = sqrt(50), t_{0.975, 1} = 12.706205, 12.706205 * sqrt(50) / sqrt(2) = 63.531024.
+  const SampleStats b = sample_stats({0.0, 10.0});
+  REQUIRE(b.ci95.has_value());
+  CHECK(*b.ci95 == doctest::Approx(63.531024).epsilon(1e-6));
+  // Five equal values: no spread, a zero-width interval.
+  const SampleStats c = sample_stats({0.5, 0.5, 0.5, 0.5, 0.5});
+  CHECK(c.n == 5);
+  REQUIRE(c.ci95.has_value());
+  CHECK(*c.ci95 == 0.0);
+  // One value or none: no interval.
+  const SampleStats d = sample_stats({1.0});
+  CHECK(d.n == 1);
+  CHECK(d.mean == 1.0);
+  CHECK_FALSE(d.ci95.has_value());
+  CHECK(sample_stats({}).n == 0);
+  CHECK_FALSE(sample_stats({}).ci95.has_value());
 }
