@@ -24,6 +24,8 @@ pkg_check_modules(SIMGRID REQUIRED IMPORTED_TARGET simgrid)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(Threads REQUIRED)
 find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h REQUIRED)
 
@@ -40,9 +42,11 @@ add_library(fedrl_core STATIC
   scenarios/autonav/trajectory_svg.cpp
   analysis/metrics.cpp analysis/json.cpp analysis/summary.cpp)
 target_include_directories(fedrl_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(fedrl_core PUBLIC FEDRL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(fedrl_core PUBLIC Eigen3::Eigen PkgConfig::TOMLPP fmt::fmt Threads::Threads
-                                        ${CMAKE_DL_LIBS})
+target_compile_definitions(fedrl_core PUBLIC FEDRL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+                           FEDRL_VERSION="${PROJECT_VERSION}")
+target_link_libraries(fedrl_core PUBLIC Eigen3::Eigen PkgConfig::TOMLPP fmt::fmt
+                      nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS})
+target_link_libraries(fedrl_core PRIVATE Boost::headers)
 target_compile_definitions(fedrl_core PRIVATE
   FEDRL_MODULE_INSTALL_DIR="${CMAKE_INSTALL_FULL_LIBDIR}/fedrl")
 
@@ -53,13 +57,13 @@ target_compile_definitions(fedrl_core PRIVATE
 # ENABLE_EXPORTS on the executables). Built next to the fedrl binary, where the loader looks first.
 add_library(fedrl_simgrid MODULE network/simgrid_network.cpp)
 target_include_directories(fedrl_simgrid PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(fedrl_simgrid PRIVATE PkgConfig::SIMGRID)
+target_link_libraries(fedrl_simgrid PRIVATE PkgConfig::SIMGRID fmt::fmt)
 set_target_properties(fedrl_simgrid PROPERTIES PREFIX "lib" OUTPUT_NAME fedrl_simgrid
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
-add_executable(fedrl scenarios/fedrl_main.cpp)
+add_executable(fedrl scenarios/fedrl_main.cpp scenarios/command_line.cpp)
 # The whole core archive, so that every symbol the module needs is in the executable.
-target_link_libraries(fedrl PRIVATE $<LINK_LIBRARY:WHOLE_ARCHIVE,fedrl_core>)
+target_link_libraries(fedrl PRIVATE $<LINK_LIBRARY:WHOLE_ARCHIVE,fedrl_core> Boost::program_options)
 set_target_properties(fedrl PROPERTIES ENABLE_EXPORTS ON)
 add_dependencies(fedrl fedrl_simgrid)
 

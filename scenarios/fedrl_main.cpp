@@ -1,4 +1,6 @@
-// The fedrl command line: run scenarios, print the parameter reference, benchmark.
+// The fedrl command line: run scenarios and sweeps, write the report, print the parameter
+// reference, benchmark. Options are parsed by scenarios/command_line (Boost.Program_options).
+#include <fmt/core.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -6,15 +8,16 @@
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <iostream>
+#include <limits>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "analysis/summary.hpp"
 #include "scenarios/bench.hpp"
+#include "scenarios/command_line.hpp"
 #include "scenarios/files.hpp"
 #include "scenarios/input_error.hpp"
 #include "scenarios/runner.hpp"
@@ -24,17 +27,33 @@
 
 namespace {
 
-constexpr const char* kUsage =
-    "usage: fedrl run SCENARIO [--set key=value]... [--seed N] [--out DIR] [--quiet]\n"
-    "       fedrl sweep SWEEP [--jobs N] [--out DIR] [--quiet]\n"
-    "       fedrl report DIR... [--out REPORT_DIR]   the paper's figures and tables (report.md)\n"
-    "       fedrl explain [--markdown] print every scenario key with type, default, unit, meaning\n"
-    "       fedrl bench [--quick]    event-queue rate, the paper GridWorld run's wall time,\n"
-    "                                AutoNav environment and training steps/s\n";
+using fedrl::CommandLine;
+using fedrl::UsageError;
 
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
+// Each command's usage line and what it does: its --help and fedrl --help.
+struct CommandInfo {
+  const char* name;
+  const char* synopsis;
+  const char* about;
 };
+// `about` is one line of at most 72 characters.
+constexpr CommandInfo kRun = {
+    "run", "fedrl run SCENARIO [--set key=value]... [--seed N] [--out DIR] [--quiet]",
+    "run a scenario: DIR/summary.json, episodes.csv and a summary table"};
+constexpr CommandInfo kSweep = {
+    "sweep", "fedrl sweep SWEEP [--jobs N] [--out DIR] [--quiet]",
+    "run a sweep's configurations x seeds: DIR/results.csv and aggregate.csv"};
+constexpr CommandInfo kReport = {"report", "fedrl report DIR... [--out REPORT_DIR]",
+                                 "the paper's figures and tables from run and sweep directories"};
+constexpr CommandInfo kExplain = {
+    "explain", "fedrl explain [--markdown]",
+    "print every scenario key with type, default, unit, meaning, accepted values"};
+constexpr CommandInfo kBench = {
+    "bench", "fedrl bench [--quick]",
+    "event-queue rates, the paper GridWorld run's wall time, AutoNav steps/s"};
+constexpr CommandInfo kCommands[] = {kRun, kSweep, kReport, kExplain, kBench};
+
+CommandLine command_line(const CommandInfo& c) { return CommandLine(c.name, c.synopsis, c.about); }
 
 // Reports progress on stderr once a run has taken more than two seconds of wall time.
 class Progress {
@@ -47,8 +66,8 @@ class Progress {
     if (el < 2.0 || el - last_ < 1.0) return;
     last_ = el;
     const double left = f > 0 ? el * (1 - f) / f : 0.0;
-    std::fprintf(stderr, "fedrl: %5.1f%% done, %.0f s elapsed, about %.0f s left\n", 100 * f, el,
-                 left);
+    fmt::print(stderr, "fedrl: {:5.1f}% done, {:.0f} s elapsed, about {:.0f} s left\n", 100 * f, el,
+               left);
   }
 
  private:
@@ -57,40 +76,23 @@ class Progress {
   double last_ = 0;
 };
 
-// The one positional argument of run and sweep: an unknown option or a second file is an error.
-void take_file(const std::string& a, std::string& path, const char* what) {
-  if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a);
-  if (!path.empty())
-    throw UsageError("more than one " + std::string(what) + " given (" + path + ", " + a + ")");
-  path = a;
-}
-
 int cmd_run(const std::vector<std::string>& args) {
-  std::string path, out;
-  std::vector<std::string> overrides;
-  bool quiet = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto need = [&](const char* what) -> const std::string& {
-      if (i + 1 >= args.size()) throw UsageError(a + " needs " + what);
-      return args[++i];
-    };
-    if (a == "--set") {
-      overrides.push_back(need("key=value"));
-    } else if (a.rfind("--set=", 0) == 0) {
-      overrides.push_back(a.substr(6));
-    } else if (a == "--seed") {
-      const std::string& v = need("a seed");
-      overrides.push_back("run.seed=" + v);
-    } else if (a == "--out") {
-      out = need("a directory");
-    } else if (a == "--quiet") {
-      quiet = true;
-    } else {
-      take_file(a, path, "scenario");
-    }
-  }
-  if (path.empty()) throw UsageError("fedrl run needs a scenario file");
+  CommandLine cl = command_line(kRun);
+  cl.values("set", "key=value", "key=value",
+            "override a scenario key (the value in TOML syntax; a bare word is a string); "
+            "repeatable")
+      .value("seed", "N", "a seed", "set run.seed (after every --set)")
+      .value("out", "DIR", "a directory", "output directory (default: runs/<scenario name>)")
+      .flag("quiet", "no progress on stderr")
+      .positional("scenario", "a scenario file");
+  if (!cl.parse(args)) return 0;
+  const std::string path = cl.arguments().front();
+  std::vector<std::string> overrides = cl.all("set");
+  if (cl.has("seed"))
+    overrides.push_back(fmt::format(
+        "run.seed={}", cl.integer("seed", 0, std::numeric_limits<std::int64_t>::max())));
+  std::string out = cl.has("out") ? cl.get("out") : "";
+  const bool quiet = cl.has("quiet");
   const fedrl::Scenario s = fedrl::load_scenario(path, overrides);
   if (out.empty()) out = "runs/" + fedrl::file_stem(path);
   Progress progress(quiet);
@@ -98,81 +100,65 @@ int cmd_run(const std::vector<std::string>& args) {
   fedrl::write_outputs(out, s, r);
 
   int n_adv = static_cast<int>(s.adversaries.size());
-  std::printf("fedrl run %s (seed %llu)\n", path.c_str(), static_cast<unsigned long long>(s.seed));
-  std::printf("  %-20s %d (%d adversarial)\n", "agents", s.n_agents, n_adv);
-  std::printf("  %-20s %d\n", "episodes per agent", s.episodes);
+  fmt::print("fedrl run {} (seed {})\n", path, s.seed);
+  fmt::print("  {:<20} {} ({} adversarial)\n", "agents", s.n_agents, n_adv);
+  fmt::print("  {:<20} {}\n", "episodes per agent", s.episodes);
   if (!r.mean_safe_flight) {  // GridWorld: win ratios; AutoNav reports the safe flight below
-    std::printf("  %-20s %.4f\n", "win ratio", r.win_ratio);
-    std::printf("  %-20s %.4f\n", "train win ratio", r.train_win_ratio);
+    fmt::print("  {:<20} {:.4f}\n", "win ratio", r.win_ratio);
+    fmt::print("  {:<20} {:.4f}\n", "train win ratio", r.train_win_ratio);
     if (r.baseline_win_ratio)
-      std::printf("  %-20s %.4f\n", "baseline win ratio", *r.baseline_win_ratio);
+      fmt::print("  {:<20} {:.4f}\n", "baseline win ratio", *r.baseline_win_ratio);
   }
-  if (r.mean_safe_flight) std::printf("  %-20s %.2f m\n", "mean safe flight", *r.mean_safe_flight);
+  if (r.mean_safe_flight)
+    fmt::print("  {:<20} {:.2f} m\n", "mean safe flight", *r.mean_safe_flight);
   if (r.baseline_mean_safe_flight)
-    std::printf("  %-20s %.2f m\n", "baseline MSF", *r.baseline_mean_safe_flight);
-  if (r.p_sa) std::printf("  %-20s %.2f%%\n", "p_sa", 100 * *r.p_sa);
-  std::printf("  %-20s %.4f\n", "consensus std", r.consensus_std);
-  std::printf("  %-20s %.3f s\n", "simulated time", r.sim_time_seconds);
+    fmt::print("  {:<20} {:.2f} m\n", "baseline MSF", *r.baseline_mean_safe_flight);
+  if (r.p_sa) fmt::print("  {:<20} {:.2f}%\n", "p_sa", 100 * *r.p_sa);
+  fmt::print("  {:<20} {:.4f}\n", "consensus std", r.consensus_std);
+  fmt::print("  {:<20} {:.3f} s\n", "simulated time", r.sim_time_seconds);
   if (r.mean_round_period_seconds)
-    std::printf("  %-20s %.4f s\n", "mean round period", *r.mean_round_period_seconds);
+    fmt::print("  {:<20} {:.4f} s\n", "mean round period", *r.mean_round_period_seconds);
   if (r.time_to_target_seconds)
-    std::printf("  %-20s %.3f s (episode %d)\n", "time to target WR", *r.time_to_target_seconds,
-                *r.episode_at_target);
+    fmt::print("  {:<20} {:.3f} s (episode {})\n", "time to target WR", *r.time_to_target_seconds,
+               *r.episode_at_target);
   if (r.retransmissions > 0 || r.lost > 0)
-    std::printf("  %-20s %llu retransmissions, %llu lost\n", "network",
-                static_cast<unsigned long long>(r.retransmissions),
-                static_cast<unsigned long long>(r.lost));
+    fmt::print("  {:<20} {} retransmissions, {} lost\n", "network", r.retransmissions, r.lost);
   if (r.coma && !r.detection_adversaries.empty()) {
     for (const auto& d : r.detection_adversaries) {
       if (d.flagged_from_episode)
-        std::printf("  %-20s agent %d flagged from episode %d (latency %d episodes, %.3f s)\n",
-                    "detection", d.agent, *d.flagged_from_episode, *d.latency_episodes,
-                    *d.latency_seconds);
+        fmt::print("  {:<20} agent {} flagged from episode {} (latency {} episodes, {:.3f} s)\n",
+                   "detection", d.agent, *d.flagged_from_episode, *d.latency_episodes,
+                   *d.latency_seconds);
       else
-        std::printf("  %-20s agent %d not flagged at the end\n", "detection", d.agent);
+        fmt::print("  {:<20} agent {} not flagged at the end\n", "detection", d.agent);
     }
   }
   if (r.coma) {
     int at_end = 0;
     for (const auto& h : r.detection_honest) at_end += h.flagged_at_end ? 1 : 0;
-    std::printf("  %-20s %d honest agents flagged at the end\n", "false positives", at_end);
+    fmt::print("  {:<20} {} honest agents flagged at the end\n", "false positives", at_end);
   }
-  std::printf("  %-20s %.3f s\n", "wall time", r.wall_seconds);
-  std::printf("  %-20s %llu events, %llu messages, %llu bytes\n", "counts",
-              static_cast<unsigned long long>(r.events),
-              static_cast<unsigned long long>(r.messages),
-              static_cast<unsigned long long>(r.bytes));
-  std::printf("  %-20s %s\n", "fingerprint", r.fingerprint.c_str());
-  std::printf("  %-20s %s/summary.json, %s/episodes.csv\n", "outputs", out.c_str(), out.c_str());
+  fmt::print("  {:<20} {:.3f} s\n", "wall time", r.wall_seconds);
+  fmt::print("  {:<20} {} events, {} messages, {} bytes\n", "counts", r.events, r.messages,
+             r.bytes);
+  fmt::print("  {:<20} {}\n", "fingerprint", r.fingerprint);
+  fmt::print("  {:<20} {}/summary.json, {}/episodes.csv\n", "outputs", out, out);
   return 0;
 }
 
 int cmd_sweep(const std::vector<std::string>& args) {
-  std::string path;
+  CommandLine cl = command_line(kSweep);
+  cl.value("jobs", "N", "a number", "worker threads (default: the number of cores)")
+      .value("out", "DIR", "a directory", "output directory (default: runs/<sweep name>)")
+      .flag("quiet", "no progress on stderr and no table")
+      .positional("sweep file", "a sweep file");
+  if (!cl.parse(args)) return 0;
+  const std::string path = cl.arguments().front();
   fedrl::SweepOptions opt;
-  opt.jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto need = [&](const char* what) -> const std::string& {
-      if (i + 1 >= args.size()) throw UsageError(a + " needs " + what);
-      return args[++i];
-    };
-    if (a == "--jobs") {
-      const std::string& v = need("a number");
-      char* end = nullptr;
-      const long j = std::strtol(v.c_str(), &end, 10);
-      if (end == v.c_str() || *end != '\0' || j < 1 || j > 256)
-        throw UsageError("--jobs: expected an integer in [1, 256], found '" + v + "'");
-      opt.jobs = static_cast<int>(j);
-    } else if (a == "--out") {
-      opt.out = need("a directory");
-    } else if (a == "--quiet") {
-      opt.quiet = true;
-    } else {
-      take_file(a, path, "sweep file");
-    }
-  }
-  if (path.empty()) throw UsageError("fedrl sweep needs a sweep file");
+  opt.jobs = cl.has("jobs") ? static_cast<int>(cl.integer("jobs", 1, 256))
+                            : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (cl.has("out")) opt.out = cl.get("out");
+  opt.quiet = cl.has("quiet");
   const fedrl::SweepPlan plan = fedrl::load_sweep(path);
   if (opt.out.empty()) opt.out = "runs/" + fedrl::file_stem(path);
   fedrl::run_sweep(plan, opt);
@@ -182,19 +168,12 @@ int cmd_sweep(const std::vector<std::string>& args) {
 // Runs analysis/report.py with the system python (which has matplotlib and numpy) over run and
 // sweep directories; its exit code is ours.
 int cmd_report(const std::vector<std::string>& args) {
-  std::string out = "report";
-  std::vector<std::string> dirs;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--out") {
-      if (i + 1 >= args.size()) throw UsageError("--out needs a directory");
-      out = args[++i];
-    } else if (!args[i].empty() && args[i][0] == '-') {
-      throw UsageError("unknown option " + args[i]);
-    } else {
-      dirs.push_back(args[i]);
-    }
-  }
-  if (dirs.empty()) throw UsageError("fedrl report needs run or sweep directories");
+  CommandLine cl = command_line(kReport);
+  cl.value("out", "REPORT_DIR", "a directory", "report directory (default: report)")
+      .positional("directory", "run or sweep directories", true);
+  if (!cl.parse(args)) return 0;
+  const std::vector<std::string>& dirs = cl.arguments();
+  const std::string out = cl.has("out") ? cl.get("out") : "report";
   const std::string python = "/usr/bin/python3";
   const std::string script = fedrl::data_root() + "/analysis/report.py";
   if (access(script.c_str(), R_OK) != 0)
@@ -210,50 +189,88 @@ int cmd_report(const std::vector<std::string>& args) {
   if (pid < 0) throw std::runtime_error("fork failed");
   if (pid == 0) {
     execv(python.c_str(), argv_c.data());
-    std::fprintf(stderr, "fedrl: cannot run %s: %s\n", python.c_str(), std::strerror(errno));
+    fmt::print(stderr, "fedrl: cannot run {}: {}\n", python, std::strerror(errno));
     _exit(127);
   }
   int status = 0;
   if (waitpid(pid, &status, 0) < 0) throw std::runtime_error("waitpid failed");
   const int rc = WIFEXITED(status) ? WEXITSTATUS(status) : 1;
   if (rc == 0)
-    std::printf("fedrl report: %s/report.md\n", out.c_str());
+    fmt::print("fedrl report: {}/report.md\n", out);
   else
-    std::fprintf(stderr, "fedrl report: report.py failed (exit %d)\n", rc);
+    fmt::print(stderr, "fedrl report: report.py failed (exit {})\n", rc);
   return rc;
+}
+
+int cmd_explain(const std::vector<std::string>& args) {
+  CommandLine cl = command_line(kExplain);
+  cl.flag("markdown", "the reference as a Markdown table (the README's)");
+  if (!cl.parse(args)) return 0;
+  fmt::print("{}", cl.has("markdown") ? fedrl::explain_params_markdown() : fedrl::explain_params());
+  return 0;
+}
+
+int cmd_bench(const std::vector<std::string>& args) {
+  CommandLine cl = command_line(kBench);
+  cl.flag("quick", "a tenth of the work: quicker, noisier figures");
+  if (!cl.parse(args)) return 0;
+  return fedrl::run_bench(cl.has("quick"));
+}
+
+// fedrl itself: its usage lists the commands; its options are --help and --version.
+CommandLine fedrl_options() {
+  std::string about = "\ncommands:\n";
+  for (const auto& c : kCommands) about += fmt::format("  {}\n      {}\n", c.synopsis, c.about);
+  about += "'fedrl COMMAND --help' (or 'fedrl help COMMAND') lists a command's options.";
+  CommandLine cl("", "fedrl COMMAND [ARGUMENTS]", about);
+  cl.flag("version", "print the version");
+  return cl;
+}
+
+int run_command(const std::string& cmd, const std::vector<std::string>& args) {
+  if (cmd == "run") return cmd_run(args);
+  if (cmd == "sweep") return cmd_sweep(args);
+  if (cmd == "report") return cmd_report(args);
+  if (cmd == "explain") return cmd_explain(args);
+  if (cmd == "bench") return cmd_bench(args);
+  if (cmd == "worker") return fedrl::worker_main();  // started by fedrl itself (worker.hpp)
+  if (cmd == "help") {  // fedrl help [COMMAND]
+    if (args.empty()) return run_command("--help", {});
+    if (args.size() > 1) throw UsageError("", fmt::format("unexpected argument '{}'", args[1]));
+    if (args[0] == "help" || args[0][0] == '-')
+      throw UsageError("", fmt::format("unknown command '{}'", args[0]));
+    return run_command(args[0], {"--help"});
+  }
+  if (!cmd.empty() && cmd[0] == '-') {
+    std::vector<std::string> all = {cmd};
+    all.insert(all.end(), args.begin(), args.end());
+    CommandLine cl = fedrl_options();
+    if (cl.parse(all) && cl.has("version")) fmt::print("fedrl {}\n", FEDRL_VERSION);
+    return 0;
+  }
+  throw UsageError("", fmt::format("unknown command '{}'", cmd));
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
-  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
-    std::fputs(kUsage, args.empty() ? stderr : stdout);
-    return args.empty() ? 2 : 0;
+  if (args.empty()) {
+    fedrl_options().print_help(std::cerr);
+    return 2;
   }
   const std::string cmd = args[0];
   args.erase(args.begin());
   try {
-    if (cmd == "run") return cmd_run(args);
-    if (cmd == "sweep") return cmd_sweep(args);
-    if (cmd == "report") return cmd_report(args);
-    if (cmd == "explain") {
-      const bool md = !args.empty() && args[0] == "--markdown";
-      std::fputs(md ? fedrl::explain_params_markdown().c_str() : fedrl::explain_params().c_str(),
-                 stdout);
-      return 0;
-    }
-    if (cmd == "bench") return fedrl::run_bench(args);
-    if (cmd == "worker") return fedrl::worker_main();  // started by fedrl itself (worker.hpp)
-    throw UsageError("unknown command '" + cmd + "'");
+    return run_command(cmd, args);
   } catch (const UsageError& e) {
-    std::fprintf(stderr, "fedrl: %s\n%s", e.what(), kUsage);
+    fmt::print(stderr, "fedrl: {}\n{}\n", e.what(), fedrl::usage_hint(e.command()));
     return 2;
   } catch (const fedrl::InputError& e) {
-    std::fprintf(stderr, "fedrl: %s\n", e.what());
+    fmt::print(stderr, "fedrl: {}\n", e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "fedrl: error: %s\n", e.what());
+    fmt::print(stderr, "fedrl: error: {}\n", e.what());
     return 1;
   }
 }

@@ -84,6 +84,81 @@ printf '[federation]\nn_agents = 2\n[env]\nmazes = ["bad_maze.txt"]\n' >"$work/m
 expect_error bad-maze "bad_maze.txt:11: expected a cell character '.', 'X', 'S' or 'G' (column 10), found '?'" run "$work/maze.toml"
 expect_error bad-option "unknown option --frobnicate" run "$small" --frobnicate
 
+# The command line: one error style for every command (exit 2, "fedrl: MESSAGE", then a hint to
+# the command's --help, nothing on stdout, nothing written), --help everywhere, --version.
+expect_usage() {  # NAME MESSAGE HINT_COMMAND ARGS...
+  local name=$1 want=$2 hint=$3
+  shift 3
+  (cd "$work" && "$fedrl" "$@" >"$work/stdout" 2>"$work/stderr")
+  local rc=$?
+  local hint_line="Try 'fedrl ${hint:+$hint }--help' for more information."
+  if [[ $rc -ne 2 ]]; then bad "$name: exit $rc, expected 2"; cat "$work/stderr"; return; fi
+  if [[ $(sed -n 1p "$work/stderr") != "fedrl: $want" || $(sed -n 2p "$work/stderr") != "$hint_line" ||
+        $(wc -l <"$work/stderr") -ne 2 || -s $work/stdout ]]; then
+    bad "$name: expected 'fedrl: $want' and '$hint_line', got:"; cat "$work/stderr" "$work/stdout"; return
+  fi
+  if [[ -e $work/runs || -e $work/report ]]; then bad "$name: wrote output"; rm -rf "$work/runs" "$work/report"; return; fi
+  ok
+}
+sm=$src/$small
+sw=$src/tests/golden/sweep-small.toml
+expect_usage run-unknown-option "unknown option --frobnicate" run run "$sm" --frobnicate
+expect_usage run-missing-value "--out needs a directory" run run "$sm" --out
+expect_usage run-missing-set "--set needs key=value" run run "$sm" --set
+expect_usage run-bad-seed '--seed: expected an integer >= 0, found "12x"' run run "$sm" --seed 12x
+expect_usage run-negative-seed '--seed: expected an integer >= 0, found "-1"' run run "$sm" --seed=-1
+expect_usage run-no-file "run needs a scenario file" run run --quiet
+expect_usage run-two-files "more than one scenario given ($sm, $sm)" run run "$sm" "$sm"
+expect_usage run-flag-value "--quiet takes no value" run run "$sm" --quiet=yes
+expect_usage run-twice "--out given more than once" run run "$sm" --out a --out b
+expect_usage run-no-abbreviation "unknown option --qui" run run "$sm" --qui
+expect_usage sweep-unknown-option "unknown option --frobnicate" sweep sweep "$sw" --frobnicate
+expect_usage sweep-missing-value "--jobs needs a number" sweep sweep "$sw" --jobs
+expect_usage sweep-bad-jobs '--jobs: expected an integer in [1, 256], found "0"' sweep sweep "$sw" --jobs 0
+expect_usage sweep-jobs-word '--jobs: expected an integer in [1, 256], found "two"' sweep sweep "$sw" --jobs=two
+expect_usage sweep-no-file "sweep needs a sweep file" sweep sweep
+expect_usage sweep-two-files "more than one sweep file given ($sw, $sw)" sweep sweep "$sw" "$sw"
+expect_usage report-unknown-option "unknown option --frobnicate" report report "$work" --frobnicate
+expect_usage report-missing-value "--out needs a directory" report report "$work" --out
+expect_usage report-no-dir "report needs run or sweep directories" report report
+expect_usage explain-unknown-option "unknown option --frobnicate" explain explain --frobnicate
+expect_usage explain-argument "unexpected argument 'keys'" explain explain keys
+expect_usage bench-unknown-option "unknown option --frobnicate" bench bench --frobnicate
+expect_usage bench-argument "unexpected argument 'quick'" bench bench quick
+expect_usage unknown-command "unknown command 'frobnicate'" "" frobnicate
+expect_usage fedrl-unknown-option "unknown option --frobnicate" "" --frobnicate
+expect_usage help-unknown-command "unknown command 'frobnicate'" "" help frobnicate
+# --help: usage and every option, on stdout, exit 0, for fedrl and every command.
+"$fedrl" --help >"$work/stdout" 2>&1 && grep -q '^usage: fedrl COMMAND' "$work/stdout" &&
+  for c in run sweep report explain bench; do grep -q "^  fedrl $c" "$work/stdout" || exit 1; done &&
+  grep -q -- '--version' "$work/stdout" && ok || bad "fedrl --help"
+help_lists() {  # COMMAND OPTION...: fedrl COMMAND --help (and fedrl help COMMAND) list the options
+  local c=$1
+  shift
+  for form in "$c --help" "$c -h" "help $c"; do
+    # shellcheck disable=SC2086
+    "$fedrl" $form >"$work/stdout" 2>"$work/stderr" || { bad "fedrl $form: exit $?"; return; }
+    grep -q "^usage: fedrl $c" "$work/stdout" || { bad "fedrl $form: no usage line"; return; }
+    for o in "$@"; do grep -qw -- "$o" "$work/stdout" || { bad "fedrl $form lacks $o"; return; }; done
+  done
+  ok
+}
+help_lists run --set --seed --out --quiet --help
+help_lists sweep --jobs --out --quiet --help
+help_lists report --out --help
+help_lists explain --markdown --help
+help_lists bench --quick --help
+# --help wins over a missing argument; --version prints the CMake project version.
+"$fedrl" run --help >/dev/null 2>&1 && ok || bad "run --help without a scenario"
+want_version=$(sed -n 's/^project(fedrl VERSION \([0-9.]*\).*/\1/p' CMakeLists.txt)
+[[ -n $want_version && $("$fedrl" --version) == "fedrl $want_version" ]] && ok || bad "fedrl --version: $("$fedrl" --version)"
+grep -q "\"fedrl_version\": \"$want_version\"" "$work/good/summary.json" && ok || bad "summary.json fedrl_version"
+# --set key=value and --set=key=value, repeatable; --seed wins over --set run.seed.
+"$fedrl" run "$small" --set=run.episodes=4 --set run.eval_episodes=2 --set run.seed=5 --seed 7 \
+  --out "$work/sets" --quiet >/dev/null 2>&1
+grep -q '"episodes": 4,' "$work/sets/summary.json" && grep -q '"eval_episodes": 2,' "$work/sets/summary.json" &&
+  grep -q '"seed": 7,' "$work/sets/summary.json" && ok || bad "--set=key=value, --set key=value, --seed"
+
 # Sweeps: the same results for any --jobs; resumable; bad sweep input gives exit 2.
 sweep=tests/golden/sweep-small.toml
 "$fedrl" sweep "$sweep" --jobs 1 --out "$work/sw1" --quiet >/dev/null 2>&1 && ok || bad "sweep --jobs 1"
@@ -92,7 +167,7 @@ cmp -s "$work/sw1/results.csv" "$work/sw2/results.csv" && ok || bad "results.csv
 cmp -s "$work/sw1/aggregate.csv" "$work/sw2/aggregate.csv" && ok || bad "aggregate.csv differs between --jobs 1 and 2"
 [[ $(wc -l <"$work/sw1/results.csv") -eq 5 ]] && ok || bad "results.csv should have 4 runs"
 head -1 "$work/sw1/results.csv" | grep -q '^run,config,label,adversary.attack,seed,win_ratio,' && ok || bad "results.csv header"
-grep -q ',p_sa_mean,p_sa_std' "$work/sw1/aggregate.csv" && ok || bad "aggregate.csv lacks p_sa mean/std"
+grep -q ',p_sa_mean,p_sa_std,p_sa_n,p_sa_ci95' "$work/sw1/aggregate.csv" && ok || bad "aggregate.csv lacks p_sa mean/std/n/ci95"
 # Rerunning reuses every finished run; removing one run reruns only that one.
 "$fedrl" sweep "$sweep" --out "$work/sw1" 2>"$work/stderr" >/dev/null
 grep -q '0 to run, 4 reused' "$work/stderr" && ok || bad "rerun did not reuse finished runs"
@@ -111,6 +186,31 @@ if [[ -f $work/sw3/results.csv ]]; then
 else ok; fi
 "$fedrl" sweep "$sweep" --out "$work/sw3" --quiet >/dev/null 2>&1
 cmp -s "$work/sw3/results.csv" "$work/sw2/results.csv" && ok || bad "resumed sweep differs"
+# aggregate.csv counts, per metric, the seeds that gave a value: X_n is the number of results.csv
+# cells of the configuration that are not empty, X_ci95 is empty below 2. The paper's n = 4 Random
+# point: p_sa exists in 1 of 5 seeds (the other honest twins win nothing), and the table says so.
+printf 'scenario = "%s/scenarios/paper/gridworld-adaming.toml"\nseeds = 5\n[grid]\n"federation.n_agents" = [4]\n"adversary.attack" = ["random"]\n' "$src" >"$work/n4.toml"
+"$fedrl" sweep "$work/n4.toml" --jobs 2 --out "$work/n4" >"$work/stdout" 2>/dev/null || bad "n = 4 sweep failed"
+/usr/bin/python3 - "$work/n4" <<'PY' && ok || bad "aggregate.csv X_n / X_ci95 do not match results.csv"
+import csv, sys
+d = sys.argv[1]
+res = list(csv.DictReader(open(d + "/results.csv")))
+agg = list(csv.DictReader(open(d + "/aggregate.csv")))
+assert agg, "no rows"
+for a in agg:
+    rows = [r for r in res if r["config"] == a["config"]]
+    assert int(a["seeds"]) == len(rows) == 5, a["seeds"]
+    metrics = [k[:-5] for k in a if k.endswith("_mean")]
+    assert "p_sa" in metrics and "win_ratio" in metrics
+    for m in metrics:
+        n = sum(1 for r in rows if r[m] not in ("", "null"))
+        assert int(a[m + "_n"]) == n, (m, a[m + "_n"], n)
+        assert (a[m + "_ci95"] == "") == (n < 2), (m, a[m + "_ci95"], n)
+assert agg[0]["p_sa_n"] == "1", agg[0]["p_sa_n"]
+assert agg[0]["win_ratio_n"] == "5"
+PY
+grep -qE '^  attack=random n_agents=4 +5 .*100\.00% +1$' "$work/stdout" && grep -q '^  n: the seeds with a p_sa' "$work/stdout" && ok ||
+  { bad "sweep table lacks n for p_sa:"; cat "$work/stdout"; }
 printf 'scenario = "%s/tests/golden/small.toml"\n[grid]\n"adversary.lamda" = [1, 2]\n' "$src" >"$work/badsweep.toml"
 "$fedrl" sweep "$work/badsweep.toml" --out "$work/badsw" >/dev/null 2>"$work/stderr"
 rc=$?
