@@ -233,7 +233,8 @@ int run_command(const std::string& cmd, const std::vector<std::string>& args) {
   if (cmd == "report") return cmd_report(args);
   if (cmd == "explain") return cmd_explain(args);
   if (cmd == "bench") return cmd_bench(args);
-  if (cmd == "worker") return fedrl::worker_main();  // started by fedrl itself (worker.hpp)
+  // Started by fedrl itself for runs that need their own process (scenarios/worker.hpp).
+  if (cmd == "worker") return fedrl::worker_main();
   if (cmd == "help") {  // fedrl help [COMMAND]
     if (args.empty()) return run_command("--help", {});
     if (args.size() > 1) throw UsageError("", fmt::format("unexpected argument '{}'", args[1]));
