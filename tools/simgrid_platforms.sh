@@ -7,6 +7,7 @@
 set -u
 fedrl=./build/fedrl
 if [[ ${1:-} == --fedrl ]]; then fedrl=$2; shift 2; fi
+fedrl=$(cd "$(dirname "$fedrl")" && pwd)/$(basename "$fedrl")
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 total=0
@@ -44,7 +45,8 @@ platform = "$(cd "$(dirname "$f")" && pwd)/$(basename "$f")"
 server_host = "${hosts[0]}"
 hosts = ["${hosts[1]}", "${hosts[2]}"]
 TOML
-  timeout 60 "$fedrl" run "$work/s.toml" --out "$work/out" --quiet >/dev/null 2>"$work/err"
+  # From the scratch folder: a file's <config> may ask SimGrid to write traces in the working one.
+  (cd "$work" && timeout 60 "$fedrl" run "$work/s.toml" --out "$work/out" --quiet >/dev/null 2>"$work/err")
   rc=$?
   if [[ $rc -eq 0 ]]; then
     ran=$((ran + 1))
