@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <cstdio>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -293,10 +292,10 @@ struct SimgridNetwork::Impl {
       const std::string key = t.attr("id");
       for (const auto& [k, v] : kFixedConfig)
         if (key == k && t.attr("value") != v)
-          std::fprintf(stderr,
-                       "fedrl: warning: %s:%d: <config> %s = \"%s\" is overridden by the simgrid "
-                       "model's %s (network/README.md)\n",
-                       file.c_str(), t.line, key.c_str(), t.attr("value").c_str(), v);
+          fmt::print(stderr,
+                     "fedrl: warning: {}:{}: <config> {} = \"{}\" is overridden by the simgrid "
+                     "model's {} (network/README.md)\n",
+                     file, t.line, key, t.attr("value"), v);
     }
   }
 
