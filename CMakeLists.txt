@@ -33,6 +33,11 @@ add_library(fedrl_core STATIC
   agents/policy.cpp agents/learner.cpp agents/aggregation.cpp agents/episode.cpp
   agents/federation.cpp agents/coma.cpp agents/attack.cpp agents/attack_random.cpp
   agents/attack_opposite_goal.cpp agents/attack_adaming.cpp
+  agents/strategy.cpp agents/strategy_fedrl.cpp agents/strategy_coma.cpp
+  agents/aggregator.cpp agents/aggregator_mean.cpp agents/aggregator_median.cpp
+  agents/aggregator_trimmed_mean.cpp agents/aggregator_krum.cpp agents/aggregator_multi_krum.cpp
+  agents/aggregator_geometric_median.cpp agents/aggregator_centered_clipping.cpp
+  agents/aggregator_norm_clipping.cpp
   scenarios/params.cpp scenarios/params_network.cpp scenarios/scenario.cpp scenarios/environments.cpp
   scenarios/runner.cpp scenarios/sweep.cpp scenarios/bench.cpp scenarios/gridworld/gridworld.cpp
   agents/cnn_policy.cpp scenarios/params_autonav.cpp scenarios/autonav/autonav.cpp

@@ -57,7 +57,7 @@ struct Federation::Round {
   bool cross_eval = false;
   EventId deadline_event;
   SmoothingWeights weights;
-  std::map<int, Params> pending;  // replies held back during cross-evaluation
+  std::map<int, Reply> pending;   // replies held back during cross-evaluation
   std::map<int, double> results;  // cross-evaluation: policy owner -> reward
   int answered = 0;               // participants and late agents answered
   std::size_t log_index = 0;
@@ -65,12 +65,18 @@ struct Federation::Round {
 
 Federation::Federation(Simulation& sim, NetworkModel& net, FederationConfig cfg,
                        std::vector<AgentSetup> setups)
-    : sim_(sim), net_(net), cfg_(std::move(cfg)), rng_server_(Rng::stream(cfg_.seed, 0, "server")) {
+    : sim_(sim),
+      net_(net),
+      cfg_(std::move(cfg)),
+      strategy_(make_strategy(StrategyConfig{cfg_.strategy, cfg_.coma})),
+      aggregator_(make_aggregator(cfg_.aggregator)),
+      rng_server_(Rng::stream(cfg_.seed, 0, "server")) {
   FEDRL_CHECK(setups.size() >= 2);
-  FEDRL_CHECK(cfg_.strategy == "fedrl" || cfg_.strategy == "coma");
+  FEDRL_CHECK(strategy_ != nullptr);
+  FEDRL_CHECK(aggregator_ != nullptr);
   FEDRL_CHECK(cfg_.rounds == "sync" || cfg_.rounds == "deadline" || cfg_.rounds == "async");
   const int n = static_cast<int>(setups.size());
-  const int initial_comm = cfg_.strategy == "coma" ? cfg_.coma.base_comm : 1;
+  const int initial_comm = strategy_->initial_interval();
   for (int i = 0; i < n; ++i) {
     auto a = std::make_unique<Agent>(cfg_.learner);
     AgentSetup& s = setups[i];
@@ -92,8 +98,6 @@ Federation::Federation(Simulation& sim, NetworkModel& net, FederationConfig cfg,
   latest_.resize(n);
   comm_.assign(n, initial_comm);
   rewards_.resize(n);
-  if (cfg_.strategy == "coma")
-    last_pretrain_eval_ = (cfg_.coma.wait_train / cfg_.coma.base_comm) * cfg_.coma.base_comm;
   initial_ = agents_.front()->policy->params();
   for (const auto& a : agents_) FEDRL_CHECK_EQ(a->policy->num_params(), initial_.size());
   TraceSink& t = sim_.trace();
@@ -122,28 +126,11 @@ bool Federation::attacking(const Agent& a) const {
   return a.attack != nullptr && a.episode >= a.attack_start;
 }
 
-bool Federation::pretrain(long k) const {
-  return cfg_.strategy == "coma" && k <= cfg_.coma.wait_train;
-}
-
-bool Federation::communicates(const Agent& a, int k) const {
-  if (cfg_.strategy == "fedrl") return true;
-  if (pretrain(k)) return k % cfg_.coma.base_comm == 0;
-  return k % a.comm == 0;
-}
-
 std::vector<int> Federation::expected(long k) const {
   std::vector<int> out;
-  for (int i = 0; i < num_agents(); ++i) {
-    const bool yes = cfg_.strategy == "fedrl" ||
-                     (pretrain(k) ? k % cfg_.coma.base_comm == 0 : k % comm_[i] == 0);
-    if (yes) out.push_back(i);
-  }
+  for (int i = 0; i < num_agents(); ++i)
+    if (strategy_->communicates(comm_[i], k)) out.push_back(i);
   return out;
-}
-
-bool Federation::cross_eval_round(long k, bool all_expected) const {
-  return cfg_.strategy == "coma" && (pretrain(k) || all_expected);
 }
 
 void Federation::start() {
@@ -192,7 +179,7 @@ void Federation::end_episode(int i) {
   Agent& a = *agents_[i];
   const int k = a.episode;
   sim_.trace().record(sim_.now(), k_end_, i, k);
-  if (!communicates(a, k)) {
+  if (!strategy_->communicates(a.comm, k)) {
     next_or_finish(i);
     return;
   }
@@ -280,7 +267,8 @@ void Federation::on_update(const Message& m) {
     r.k = k;
     r.expected = exp;
     r.opened = sim_.now();
-    r.cross_eval = cross_eval_round(k, static_cast<int>(r.expected.size()) == num_agents());
+    r.cross_eval =
+        strategy_->cross_evaluates(k, static_cast<int>(r.expected.size()) == num_agents());
     if (cfg_.rounds == "async" && !r.cross_eval) {
       answer_async(i, k, p);
       return;
@@ -289,10 +277,7 @@ void Federation::on_update(const Message& m) {
     Round& nr = it->second;
     if (cfg_.rounds == "deadline" && !nr.cross_eval) {
       nr.deadline_event = sim_.schedule_in(cfg_.deadline, [this, k] {
-        Round& rr = rounds_.at(k);
-        if (rr.closing) return;
-        rr.closing = true;
-        sim_.schedule_in(cfg_.aggregation_time, [this, k] { close_round(k); });
+        if (!rounds_.at(k).closing) stop_taking(k);
       });
     }
   }
@@ -305,30 +290,52 @@ void Federation::on_update(const Message& m) {
   r.got[i] = p;
   if (r.got.size() == r.expected.size()) {
     sim_.cancel(r.deadline_event);
-    r.closing = true;
-    sim_.schedule_in(cfg_.aggregation_time, [this, k] { close_round(k); });
+    stop_taking(k);
   }
+}
+
+void Federation::stop_taking(long k) {
+  Round& r = rounds_.at(k);
+  r.closing = true;
+  sim_.schedule_in(cfg_.aggregation_time, [this, k] { close_round(k); });
+}
+
+void Federation::note(AggregationKind kind, long k, const AggInputs& inputs,
+                      const std::vector<Reply>& out) {
+  for (const Reply& rep : out) {
+    ++counters_.replies;
+    if (rep.fallback) ++counters_.fallback_replies;
+  }
+  if (aggregation_hook_) aggregation_hook_(AggregationView{kind, k, inputs, out});
 }
 
 void Federation::close_round(long k) {
   Round& r = rounds_.at(k);
   r.closed = true;
-  std::vector<std::pair<int, const Params*>> inputs;
-  for (const auto& [id, p] : r.got) inputs.emplace_back(id, &p->theta);
-  if (cfg_.coma.stale && cfg_.strategy == "coma" && !pretrain(k)) {
+  // An online detector (SPEC 11) belongs here: it sees the closed round (r.got, and when each
+  // update arrived) and flags or clears agents; its `exclude` response keeps flagged agents'
+  // updates out of `inputs` (they are still replied to).
+  AggInputs inputs;
+  std::vector<int> participants;
+  for (const auto& [id, p] : r.got) {
+    inputs.push_back(AggInput{id, &p->theta});
+    participants.push_back(id);
+  }
+  if (strategy_->mixes_stale(k)) {
     for (int j = 0; j < num_agents(); ++j)
       if (r.got.count(j) == 0 && latest_[j] && latest_[j]->has_theta)
-        inputs.emplace_back(j, &latest_[j]->theta);
+        inputs.push_back(AggInput{j, &latest_[j]->theta});
   }
   r.log_index = round_log_.size();
-  if (pretrain(k)) {
-    // Pre-train: no aggregation, only cross-evaluation of the shared policies.
+  if (!strategy_->aggregates(k)) {
+    // No aggregation (ComA's pre-train): only cross-evaluation of the shared policies.
     r.weights = SmoothingWeights{1.0, 0.0, 1};
     round_log_.push_back(RoundRecord{k, 0, 1.0, r.opened, sim_.now(), true});
   } else {
     r.weights = weights(k, inputs.size());
-    for (auto& [id, theta] : smoothing_average(inputs, r.weights))
-      if (r.got.count(id) != 0) r.pending[id] = std::move(theta);
+    std::vector<Reply> out = aggregator_->replies(inputs, r.weights, participants);
+    note(AggregationKind::kRound, k, inputs, out);
+    for (Reply& rep : out) r.pending[rep.agent] = std::move(rep);
     round_log_.push_back(
         RoundRecord{k, r.weights.m, r.weights.alpha, r.opened, sim_.now(), r.cross_eval});
   }
@@ -382,8 +389,7 @@ void Federation::on_eval_result(const Message& m) {
   r.results[p.target] = p.reward;
   if (static_cast<int>(r.results.size()) < num_agents()) return;
   for (const auto& [j, reward] : r.results) rewards_[j].push_back(reward);
-  if (r.k == last_pretrain_eval_ || !pretrain(r.k))
-    update_comm_intervals(rewards_, cfg_.coma, comm_);
+  strategy_->on_evaluations(r.k, rewards_, comm_);
   finish_round(r.k);
 }
 
@@ -411,7 +417,7 @@ void Federation::finish_round(long k) {
   for (const auto& [id, p] : r.got) {
     auto it = r.pending.find(id);
     if (it != r.pending.end())
-      reply(id, k, std::move(it->second), r.weights);
+      reply(id, k, std::move(it->second.theta), it->second.weights);
     else
       reply(id, k, std::nullopt, r.weights);
     ++r.answered;
@@ -421,38 +427,34 @@ void Federation::finish_round(long k) {
 }
 
 void Federation::answer_late(int i, Round& r, std::shared_ptr<const Payload> p) {
-  std::vector<std::pair<int, const Params*>> inputs;
-  for (const auto& [id, q] : r.got) inputs.emplace_back(id, &q->theta);
-  inputs.emplace_back(i, &p->theta);
+  AggInputs inputs;
+  for (const auto& [id, q] : r.got) inputs.push_back(AggInput{id, &q->theta});
+  inputs.push_back(AggInput{i, &p->theta});
   const SmoothingWeights w = weights(r.k, inputs.size());
-  std::optional<Params> mine;
-  for (auto& [id, theta] : smoothing_average(inputs, w))
-    if (id == i) mine = std::move(theta);
-  reply(i, r.k, std::move(mine), w);
+  std::vector<Reply> out = aggregator_->replies(inputs, w, {i});
+  note(AggregationKind::kLate, r.k, inputs, out);
+  reply(i, r.k, std::move(out.front().theta), out.front().weights);
   const long k = r.k;
   if (++r.answered >= static_cast<int>(r.expected.size()) && r.closed && r.pending.empty())
     rounds_.erase(k);
 }
 
 void Federation::answer_async(int i, long k, std::shared_ptr<const Payload> p) {
-  std::vector<std::pair<int, const Params*>> inputs;
+  AggInputs inputs;
   for (int j = 0; j < num_agents(); ++j) {
     if (j == i) {
-      inputs.emplace_back(i, &p->theta);
+      inputs.push_back(AggInput{i, &p->theta});
     } else if (latest_[j] && latest_[j]->has_theta) {
-      inputs.emplace_back(j, &latest_[j]->theta);
+      inputs.push_back(AggInput{j, &latest_[j]->theta});
     }
   }
   const SmoothingWeights w = weights(k, inputs.size());
-  // theta_i^+ = alpha * own + beta * sum of the others (summed in agent order).
-  Params others = Params::Zero(p->theta.size());
-  for (const auto& [j, x] : inputs)
-    if (j != i) others += *x;
-  Params theta = w.alpha * p->theta + w.beta * others;
+  std::vector<Reply> out{aggregator_->reply(inputs, w, i)};
+  note(AggregationKind::kAsync, k, inputs, out);
   sim_.trace().record(sim_.now(), k_round_, i, k, w.m);
   round_log_.push_back(RoundRecord{k, w.m, w.alpha, sim_.now(), sim_.now(), false});
   if (i == num_agents() - 1) sample_consensus(k);  // once per round of the last agent
-  reply(i, k, std::move(theta), w);
+  reply(i, k, std::move(out.front().theta), out.front().weights);
 }
 
 SmoothingWeights Federation::weights(long k, std::size_t m) const {

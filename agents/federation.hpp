@@ -1,18 +1,22 @@
-// MT-FedRL on the engine. Clients run episodes as timed events and exchange parameters with the
-// server through a NetworkModel. Server strategies: `fedrl` (paper Alg. 1: everyone every
-// episode) and `coma` (ComA-FedRL, Alg. 2-3: pre-train with cross-evaluation, then per-agent
-// communication intervals). Round semantics:
+// MT-FedRL on the engine: the event flow. Clients run episodes as timed events and exchange
+// parameters with the server through a NetworkModel; the server's decisions are components:
+//  - the strategy (strategy.hpp, `federation.strategy`) says who communicates in round k, which
+//    rounds aggregate and cross-evaluate, and how evaluation reports change the intervals;
+//  - the aggregator (aggregator.hpp, `defense.aggregator`) computes the replies from a round's
+//    inputs: theta_i^+ = alpha theta_i^- + (1 - alpha) R_i.
+// Round semantics:
 //  - sync: the server waits for every update a round expects (the network changes only time);
 //  - deadline: a round closes when all expected updates arrived or `deadline` after its first
-//    one; a late update is answered at once with the smoothing average of the late agent's
-//    parameters and that round's participants (m = participants + 1) and influences no one else;
-//  - async: each update is answered at once with alpha * own + beta * sum of the latest
-//    parameters the server holds from the others (m = agents it holds parameters of).
-// Cross-evaluation rounds (ComA) are barriers in every mode: the server waits for all n.
-// A missing update is never aggregated as zeros: only received parameters enter an average.
+//    one; a late update is answered at once by the aggregator over the late agent's parameters
+//    and that round's participants (m = participants + 1) and influences no one else;
+//  - async: each update is answered at once by the aggregator over the agent's update and the
+//    latest parameters the server holds from the others (m = agents it holds parameters of).
+// Cross-evaluation rounds are barriers in every mode: the server waits for all n.
+// A missing update is never aggregated as zeros: only received parameters enter an aggregate.
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -20,11 +24,13 @@
 #include <vector>
 
 #include "agents/aggregation.hpp"
+#include "agents/aggregator.hpp"
 #include "agents/attack.hpp"
 #include "agents/coma.hpp"
 #include "agents/environment.hpp"
 #include "agents/learner.hpp"
 #include "agents/policy.hpp"
+#include "agents/strategy.hpp"
 #include "engine/rng.hpp"
 #include "engine/simulation.hpp"
 #include "engine/time.hpp"
@@ -38,7 +44,7 @@ struct FederationConfig {
   std::uint64_t seed = 1;
   int episodes = 1000;
   int max_steps = 100;             // per episode
-  std::string strategy = "fedrl";  // "fedrl" | "coma"
+  std::string strategy = "fedrl";  // a name in strategy_registry()
   std::string rounds = "sync";     // "sync" | "deadline" | "async"
   std::string alpha_schedule = "linear";
   double alpha_t = 100;    // rounds until alpha reaches its floor
@@ -50,6 +56,7 @@ struct FederationConfig {
   std::uint64_t bytes_per_value = 4;
   LearnerConfig learner;
   ComaConfig coma;
+  AggregatorConfig aggregator;
 };
 
 struct AgentSetup {
@@ -92,9 +99,21 @@ struct ConsensusSample {
 };
 
 struct FederationCounters {
-  std::uint64_t late_updates = 0;    // deadline: updates that missed their round
-  std::uint64_t reply_timeouts = 0;  // agents that stopped waiting for a reply
-  std::uint64_t cross_evals = 0;     // cross-evaluation rounds
+  std::uint64_t late_updates = 0;      // deadline: updates that missed their round
+  std::uint64_t reply_timeouts = 0;    // agents that stopped waiting for a reply
+  std::uint64_t cross_evals = 0;       // cross-evaluation rounds
+  std::uint64_t replies = 0;           // theta^+ computed by the aggregator
+  std::uint64_t fallback_replies = 0;  // of them: too few inputs for the rule (own parameters)
+};
+
+// One aggregation as the server carries it out, for observers (tests; the place where an online
+// detector, SPEC 11, will see the closed round).
+enum class AggregationKind { kRound, kLate, kAsync };
+struct AggregationView {
+  AggregationKind kind;
+  long round;
+  const AggInputs& inputs;            // what entered (agent ids and theta^-)
+  const std::vector<Reply>& replies;  // what the server replies (to participants only)
 };
 
 class Federation {
@@ -125,8 +144,14 @@ class Federation {
   // The server's current communication intervals and cross-evaluated rewards.
   const std::vector<int>& comm_intervals() const { return comm_; }
   const std::vector<std::vector<double>>& eval_rewards() const { return rewards_; }
+  const Strategy& strategy() const { return *strategy_; }
+  const Aggregator& aggregator() const { return *aggregator_; }
   // Called after every finished episode (for progress reports); may be empty.
   void set_episode_hook(std::function<void(std::size_t)> f) { episode_hook_ = std::move(f); }
+  // Called at every aggregation; may be empty.
+  void set_aggregation_hook(std::function<void(const AggregationView&)> f) {
+    aggregation_hook_ = std::move(f);
+  }
 
  private:
   struct Agent;
@@ -136,9 +161,6 @@ class Federation {
   void begin_episode(int i);
   void end_episode(int i);
   void next_or_finish(int i);
-  bool communicates(const Agent& a, int k) const;
-  bool cross_eval_round(long k, bool all_expected) const;
-  bool pretrain(long k) const;
   std::vector<int> expected(long k) const;
   bool attacking(const Agent& a) const;
 
@@ -148,11 +170,13 @@ class Federation {
   void on_eval_request(int i, const Message& m);
   void on_eval_result(const Message& m);
   void on_reply(int i, const Message& m);
+  void stop_taking(long k);  // the round takes no more updates: its aggregation is scheduled
   void close_round(long k);
   void finish_round(long k);
   void answer_async(int i, long k, std::shared_ptr<const Payload> p);
   void answer_late(int i, Round& r, std::shared_ptr<const Payload> p);
   void reply(int i, long k, std::optional<Params> theta, const SmoothingWeights& w);
+  void note(AggregationKind kind, long k, const AggInputs& inputs, const std::vector<Reply>& out);
   // The schedule's weights for round k over m agents (FederationConfig's alpha keys).
   SmoothingWeights weights(long k, std::size_t m) const;
   void sample_consensus(long k);
@@ -160,6 +184,8 @@ class Federation {
   Simulation& sim_;
   NetworkModel& net_;
   FederationConfig cfg_;
+  std::unique_ptr<Strategy> strategy_;
+  std::unique_ptr<Aggregator> aggregator_;
   std::vector<std::unique_ptr<Agent>> agents_;
   std::map<long, Round> rounds_;
   std::vector<std::shared_ptr<const Payload>> latest_;  // the server's latest theta^- per agent
@@ -171,8 +197,8 @@ class Federation {
   FederationCounters counters_;
   Params initial_;
   Rng rng_server_;
-  int last_pretrain_eval_ = 0;  // the last pre-train cross-evaluation episode
   std::function<void(std::size_t)> episode_hook_;
+  std::function<void(const AggregationView&)> aggregation_hook_;
   std::uint32_t k_begin_, k_end_, k_send_, k_recv_, k_round_, k_eval_, k_lost_, k_timeout_;
 };
 

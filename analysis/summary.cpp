@@ -216,6 +216,12 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
     w.value(*r.episode_at_target);
   else
     w.null();
+  w.key("aggregation").begin_object();
+  w.key("aggregator").value(s.aggregator.name);
+  w.key("scope").value(s.aggregator.scope);
+  w.key("replies").value(r.aggregated_replies);
+  w.key("fallback_replies").value(r.fallback_replies);
+  w.end_object();
   w.key("late_updates").value(r.late_updates);
   w.key("reply_timeouts").value(r.reply_timeouts);
   w.key("sim_time_seconds").value(r.sim_time_seconds);

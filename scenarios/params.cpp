@@ -3,11 +3,15 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <fstream>
 #include <sstream>
 
+#include "agents/aggregator.hpp"
+#include "agents/attack.hpp"
+#include "agents/strategy.hpp"
 #include "scenarios/input_error.hpp"
 
 namespace fedrl {
@@ -85,7 +89,7 @@ std::vector<ParamSpec> build_specs() {
                    "number of agents, each in its own environment", 2.0, 100000.0));
   v.push_back(spec("federation.strategy", T::kString, std::string("fedrl"), "",
                    "server strategy: fedrl (paper Alg. 1) or coma (ComA-FedRL, Alg. 2-3)",
-                   std::nullopt, std::nullopt, {"fedrl", "coma"}));
+                   std::nullopt, std::nullopt, strategy_names()));
   v.push_back(spec("federation.rounds", T::kString, std::string("sync"), "",
                    "sync: wait for every expected update; deadline: close a round at "
                    "federation.deadline; async: answer each update at once",
@@ -160,7 +164,7 @@ std::vector<ParamSpec> build_specs() {
                    "indices of the adversarial agents (empty: none)", 0.0));
   v.push_back(spec("adversary.attack", T::kStringList, SL{"adaming"}, "",
                    "attack per adversary (a single value: all)", std::nullopt, std::nullopt,
-                   {"random", "random_fixed", "opposite_goal", "adaming"}));
+                   attack_names()));
   v.push_back(spec("adversary.lambda", T::kDoubleList, DL{1.0}, "",
                    "scaling factor lambda per adversary", 0.0));
   v.push_back(spec("adversary.start_episode", T::kIntList, IL{1}, "episode",
@@ -173,6 +177,33 @@ std::vector<ParamSpec> build_specs() {
                    "the reward it reports (the paper's secondary attack)"));
   v.push_back(spec("adversary.sigma", T::kDouble, 1.0, "",
                    "Random attack: standard deviation of the draw", 0.0, std::nullopt, {}, true));
+  // defense
+  v.push_back(spec("defense.aggregator", T::kString, std::string("mean"), "",
+                   "the server's aggregation rule R (theta_i^+ = alpha theta_i^- + (1 - alpha) "
+                   "R_i); mean is the paper's smoothing average",
+                   std::nullopt, std::nullopt, aggregator_names()));
+  v.push_back(spec("defense.scope", T::kString, std::string("others"), "",
+                   "others: R_i over the round's inputs j != i; all: one R over all m inputs",
+                   std::nullopt, std::nullopt, {"others", "all"}));
+  v.push_back(spec("defense.f", T::kInt, std::int64_t{1}, "agents",
+                   "the number of adversaries the rule assumes (robust rules need c > 2f inputs "
+                   "per reply, krum and multi_krum c > 2f + 2)",
+                   0.0));
+  v.push_back(spec("defense.q", T::kInt, std::int64_t{0}, "inputs",
+                   "multi_krum: the inputs of least score averaged (0: c - f; at most c - f)",
+                   0.0));
+  v.push_back(spec("defense.tau", T::kDouble, 0.0, "",
+                   "centered_clipping: clipping radius (0: the median distance of the inputs to "
+                   "the coordinate-wise median)",
+                   0.0));
+  v.push_back(spec("defense.clip_iterations", T::kInt, std::int64_t{3}, "steps",
+                   "centered_clipping: clipping steps L", 1.0));
+  v.push_back(spec("defense.gm_iterations", T::kInt, std::int64_t{100}, "steps",
+                   "geometric_median: at most this many Weiszfeld steps", 1.0));
+  v.push_back(spec("defense.gm_tolerance", T::kDouble, 1e-8, "",
+                   "geometric_median: stop when a step moves less than this times the estimate's "
+                   "norm",
+                   0.0, std::nullopt, {}, true));
   declare_network_params(v);
   declare_autonav_params(v);
   return v;
@@ -556,6 +587,20 @@ struct TomlRender {
 
 std::string to_toml(const ParamValue& v) { return std::visit(TomlRender{}, v); }
 
+namespace {
+// The registered components: (key, name, summary) for every strategy, aggregator and attack.
+std::vector<std::array<std::string, 3>> components() {
+  std::vector<std::array<std::string, 3>> out;
+  auto add = [&](const char* key, const auto& table) {
+    for (const auto& e : table) out.push_back({key, e.name, e.summary});
+  };
+  add("federation.strategy", strategy_registry());
+  add("defense.aggregator", aggregator_registry());
+  add("adversary.attack", attack_registry());
+  return out;
+}
+}  // namespace
+
 std::string explain_params() {
   std::ostringstream os;
   os << "fedrl scenario keys (TOML; sections are the part before the dot)\n\n";
@@ -569,6 +614,15 @@ std::string explain_params() {
     os << "  " << s.key << " (" << type_name(s.type) << (s.unit.empty() ? "" : ", " + s.unit)
        << ") = " << to_toml(s.def) << "\n      " << s.doc << "\n      accepts " << expected_text(s)
        << "\n";
+  }
+  os << "\nregistered components (the values of the keys that name them)\n";
+  std::string key;
+  for (const auto& [k, name, summary] : components()) {
+    if (k != key) {
+      os << "[" << k << "]\n";
+      key = k;
+    }
+    os << "  " << name << ": " << summary << "\n";
   }
   return os.str();
 }
@@ -587,6 +641,9 @@ std::string explain_params_markdown() {
     os << "| `" << s.key << "` | " << type_name(s.type) << " | `" << def << "` | " << s.unit
        << " | " << s.doc << " (" << expected_text(s) << ") |\n";
   }
+  os << "\n| key | value | what it is |\n|---|---|---|\n";
+  for (const auto& [k, name, summary] : components())
+    os << "| `" << k << "` | `" << name << "` | " << summary << " |\n";
   return os.str();
 }
 

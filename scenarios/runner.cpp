@@ -138,6 +138,7 @@ std::unique_ptr<PreparedRun> prepare_run(const Scenario& s) {
   fc.deadline = from_seconds(s.deadline);
   fc.reply_timeout = from_seconds(s.reply_timeout);
   fc.coma = s.coma;
+  fc.aggregator = s.aggregator;
   fc.header_bytes = static_cast<std::uint64_t>(s.network.header_bytes);
   fc.bytes_per_value = static_cast<std::uint64_t>(s.network.bytes_per_value);
   fc.learner = s.learner;
@@ -164,9 +165,10 @@ std::unique_ptr<PreparedRun> prepare_run(const Scenario& s) {
   return run;
 }
 
-RunResult run_once(const Scenario& s, const ProgressFn& progress) {
+RunResult run_once(const Scenario& s, const ProgressFn& progress, const ObserveFn& observe) {
   const auto wall0 = std::chrono::steady_clock::now();
   auto run = prepare_run(s);
+  if (observe) observe(*run->fed);
   Simulation& sim = *run->sim;
   sim.trace().keep_records(s.events);
   NetworkModel* net = run->net.get();
@@ -203,6 +205,8 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
   r.cross_evals = fed.counters().cross_evals;
   r.late_updates = fed.counters().late_updates;
   r.reply_timeouts = fed.counters().reply_timeouts;
+  r.aggregated_replies = fed.counters().replies;
+  r.fallback_replies = fed.counters().fallback_replies;
   if (s.strategy == "coma") compute_detection(s, fed, r);
   compute_timing(s, fed, r);
 

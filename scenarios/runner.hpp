@@ -61,6 +61,9 @@ struct RunResult {
   std::optional<double> mean_comm_adversarial;  // mean interval after pre-train
   std::optional<double> mean_comm_honest;
   std::uint64_t cross_evals = 0, late_updates = 0, reply_timeouts = 0;
+  // Replies the aggregator computed, and those of them that fell back to the agent's own
+  // parameters (too few inputs for the rule; agents/aggregator.hpp).
+  std::uint64_t aggregated_replies = 0, fallback_replies = 0;
   std::optional<double> mean_round_duration_seconds;  // first update -> replies, per round
   std::optional<double> mean_round_period_seconds;    // between consecutive round closes
   std::optional<double> time_to_target_seconds;       // training win ratio first >= run.target
@@ -93,8 +96,11 @@ std::unique_ptr<PreparedRun> prepare_run(const Scenario& s);
 // Progress: fraction of training episodes done, in [0, 1].
 using ProgressFn = std::function<void(double)>;
 
+// Called with the federation before it runs (e.g. to set an aggregation hook).
+using ObserveFn = std::function<void(Federation&)>;
 // Runs one simulation of the scenario (adversaries as configured).
-RunResult run_once(const Scenario& s, const ProgressFn& progress = {});
+RunResult run_once(const Scenario& s, const ProgressFn& progress = {},
+                   const ObserveFn& observe = {});
 // Runs the honest twin of a scenario (a sweep passes one that caches twins shared by runs).
 using TwinRunner = std::function<RunResult(const Scenario& twin)>;
 // Runs the scenario and, if s.baseline and there are adversaries, its honest twin; fills

@@ -32,6 +32,34 @@ Scenario Scenario::honest_twin() const {
 }
 
 namespace {
+// Refuses a defense whose rule cannot work even in a round with every agent (c inputs per reply).
+void check_defense(const ParamSet& p, const Scenario& s) {
+  const AggregatorConfig& a = s.aggregator;
+  const bool all = a.scope == "all";
+  const int c = all ? s.n_agents : s.n_agents - 1;
+  const std::string where = "defense.aggregator = \"" + a.name +
+                            "\" with federation.n_agents = " + std::to_string(s.n_agents) +
+                            " and defense.scope = \"" + a.scope +
+                            "\" (c = " + (all ? "n_agents" : "n_agents - 1") + " = " +
+                            std::to_string(c) + " inputs per reply)";
+  const int need = make_aggregator(a)->min_inputs();
+  if (need > c) {
+    AggregatorConfig fewer = a;  // the largest f the rule works with, if any
+    while (fewer.f > 0 && make_aggregator(fewer)->min_inputs() > c) --fewer.f;
+    const std::string needs =
+        " needs c >= " + std::to_string(need) + " with defense.f = " + std::to_string(a.f);
+    if (make_aggregator(fewer)->min_inputs() <= c)
+      p.fail(p.is_set("defense.f") ? "defense.f" : "defense.aggregator",
+             "defense.f at most " + std::to_string(fewer.f) + " for " + where,
+             "defense.f = " + std::to_string(a.f) + " (" + a.name + needs + ")");
+    p.fail("defense.aggregator", "a rule that works with " + where,
+           "\"" + a.name + "\", which" + needs);
+  }
+  if (a.name == "multi_krum" && a.q > c - a.f)
+    p.fail("defense.q", "at most c - f = " + std::to_string(c - a.f) + " for " + where,
+           std::to_string(a.q));
+}
+
 // Expands a per-entity list: one value for all, or exactly `n` values.
 template <class T>
 std::vector<T> per_entity(const ParamSet& p, const std::string& key, const std::vector<T>& v,
@@ -148,6 +176,15 @@ Scenario build_scenario(const ParamSet& p) {
       p.fail("adversary.agents", "at least one honest agent",
              std::to_string(na) + " adversaries among " + std::to_string(s.n_agents) + " agents");
   }
+  s.aggregator.name = p.get_string("defense.aggregator");
+  s.aggregator.scope = p.get_string("defense.scope");
+  s.aggregator.f = static_cast<int>(p.get_int("defense.f"));
+  s.aggregator.q = static_cast<int>(p.get_int("defense.q"));
+  s.aggregator.tau = p.get_double("defense.tau");
+  s.aggregator.clip_iterations = static_cast<int>(p.get_int("defense.clip_iterations"));
+  s.aggregator.gm_iterations = static_cast<int>(p.get_int("defense.gm_iterations"));
+  s.aggregator.gm_tolerance = p.get_double("defense.gm_tolerance");
+  check_defense(p, s);
   // An agent whose update or reply is lost waits forever unless it has a reply timeout.
   if (!s.network.reliable && s.reply_timeout <= 0.0)
     p.fail("federation.reply_timeout",

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "agents/aggregator.hpp"
 #include "agents/attack.hpp"
 #include "agents/cnn_policy.hpp"
 #include "agents/coma.hpp"
@@ -56,6 +57,7 @@ struct Scenario {
   std::vector<double> step_time, update_time;  // per agent, s
   NetworkSpec network;
   std::vector<AdversarySpec> adversaries;
+  AggregatorConfig aggregator;  // [defense]
 
   bool is_adversary(int agent) const;
   // The same scenario with every agent honest (the p_sa twin).

@@ -3,7 +3,7 @@
 add_executable(fedrl_tests
   main.cpp engine_test.cpp gridworld_test.cpp learner_test.cpp aggregation_test.cpp
   scenario_test.cpp attack_test.cpp coma_test.cpp golden_test.cpp autonav_test.cpp
-  cnn_policy_test.cpp network_test.cpp rounds_test.cpp)
+  cnn_policy_test.cpp network_test.cpp rounds_test.cpp conformance_test.cpp aggregator_test.cpp)
 target_include_directories(fedrl_tests PRIVATE ${DOCTEST_INCLUDE_DIR})
 target_link_libraries(fedrl_tests PRIVATE fedrl_core)
 target_compile_definitions(fedrl_tests PRIVATE FEDRL_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -88,6 +88,10 @@ expect_error missing-file "nosuch.toml: cannot open the scenario file" run "$wor
 printf '[federation]\nn_agents = 2\n[env]\nmazes = ["bad_maze.txt"]\n' >"$work/maze.toml"
 expect_error bad-maze "bad_maze.txt:11: expected a cell character '.', 'X', 'S' or 'G' (column 10), found '?'" run "$work/maze.toml"
 expect_error bad-option "unknown option --frobnicate" run "$small" --frobnicate
+# A defense that cannot work with the scenario's rounds (small.toml has 4 agents).
+expect_error defense-c "--set: defense.f: expected defense.f at most 1 for defense.aggregator = \"trimmed_mean\" with federation.n_agents = 4 and defense.scope = \"others\" (c = n_agents - 1 = 3 inputs per reply), found defense.f = 2" run "$small" --set defense.aggregator=trimmed_mean --set defense.f=2
+printf '[federation]\nn_agents = 4\n[defense]\naggregator = "krum"\n' >"$work/krum.toml"
+expect_error defense-krum "krum.toml:4: defense.aggregator: expected defense.f at most 0 for defense.aggregator = \"krum\"" run "$work/krum.toml"
 
 # Sweeps: the same results for any --jobs; resumable; bad sweep input gives exit 2.
 sweep=tests/golden/sweep-small.toml
@@ -144,8 +148,14 @@ while IFS= read -r row; do
 done < <("$fedrl" explain --markdown)
 [[ $missing -eq 0 ]] && ok || bad "README scenario reference is out of date (fedrl explain --markdown)"
 
-# explain prints the reference.
+# explain prints the reference and every registered component.
 "$fedrl" explain | grep -q "federation.n_agents (int, agents) = 12" && ok || bad "explain"
+for name in fedrl coma mean median trimmed_mean krum multi_krum geometric_median centered_clipping norm_clipping; do
+  "$fedrl" explain | grep -q "^  $name: " || { bad "explain lacks $name"; continue; }
+  ok
+done
+# A robust aggregator runs and reports its fallbacks.
+"$fedrl" run "$small" --set defense.aggregator=krum --set defense.f=0 --out "$work/krum" --quiet >/dev/null 2>&1 && grep -q '"fallback_replies": 0' "$work/krum/summary.json" && ok || bad "krum run"
 
 echo "e2e: $pass passed, $fail failed"
 [[ $fail -eq 0 ]]

@@ -70,3 +70,25 @@ TEST_CASE("determinism: the same scenario and seed give the same fingerprint twi
   CHECK(d.fingerprint == a.fingerprint);
   CHECK(d.sim_time_seconds == a.sim_time_seconds);
 }
+
+TEST_CASE("golden: defense.aggregator = mean is the paper's smoothing average, bit for bit") {
+  // The fingerprints of the runs before the server's rule became a component: small.expected,
+  // and the paper GridWorld FedRL run on seed 1 (README).
+  const std::string dir = std::string(FEDRL_TEST_DIR) + "/golden/";
+  const RunResult small = run_scenario(
+      load_scenario(dir + "small.toml", {"defense.aggregator=\"mean\"", "defense.scope=others"}));
+  CHECK(small.fingerprint == "ba1cb8d62b21886906f0702610ce2756");
+  const RunResult paper =
+      run_scenario(load_scenario(data_root() + "/scenarios/paper/gridworld-fedrl.toml",
+                                 {"defense.aggregator=mean", "defense.scope=others"}));
+  CHECK(paper.fingerprint == "be3de7ebbd45e986b0323bf38091c507");
+  // Async rounds answer through the same rule (its one-reply form), deadline rounds' late
+  // updates too.
+  const RunResult async = run_scenario(load_scenario(
+      data_root() + "/scenarios/examples/straggler-async.toml", {"defense.aggregator=mean"}));
+  CHECK(async.fingerprint == "b58dc96089de3e4d54215674394d0478");
+  const RunResult late = run_scenario(load_scenario(
+      data_root() + "/scenarios/examples/straggler-deadline.toml", {"defense.aggregator=mean"}));
+  CHECK(late.late_updates > 0);
+  CHECK(late.fingerprint == "f8de2fa555e239a4915c9d70deb669e6");
+}

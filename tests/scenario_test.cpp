@@ -103,3 +103,30 @@ TEST_CASE("the honest twin drops every adversary and nothing else") {
   CHECK(t.n_agents == s.n_agents);
   CHECK_FALSE(t.baseline);
 }
+
+TEST_CASE("a defense that cannot work with the scenario's rounds is refused, naming the keys") {
+  // trimmed_mean with f = 2 needs c > 4; n = 4 under scope others gives c = 3.
+  CHECK(load_error("[federation]\nn_agents = 4\n",
+                   {"defense.aggregator=trimmed_mean", "defense.f=2"}) ==
+        "--set: defense.f: expected defense.f at most 1 for defense.aggregator = \"trimmed_mean\" "
+        "with federation.n_agents = 4 and defense.scope = \"others\" (c = n_agents - 1 = 3 inputs "
+        "per reply), found defense.f = 2 (trimmed_mean needs c >= 5 with defense.f = 2)");
+  // Scope all gives c = 4: still too few for f = 2; f = 1 works in both scopes.
+  CHECK(load_error("[federation]\nn_agents = 4\n",
+                   {"defense.aggregator=trimmed_mean", "defense.f=2", "defense.scope=all"})
+            .find("(c = n_agents = 4 inputs per reply)") != std::string::npos);
+  CHECK(load_error("[federation]\nn_agents = 4\n", {"defense.aggregator=trimmed_mean"}) == "");
+  // krum needs c > 2f + 2: with n = 3 even f = 0 is too many; the message names the file and line.
+  CHECK(load_error("[federation]\nn_agents = 3\n[defense]\naggregator = \"krum\"\nf = 0\n") ==
+        "test.toml:4: defense.aggregator: expected a rule that works with defense.aggregator = "
+        "\"krum\" with federation.n_agents = 3 and defense.scope = \"others\" (c = n_agents - 1 = "
+        "2 inputs per reply), found \"krum\", which needs c >= 3 with defense.f = 0");
+  // krum with the default f = 1 and n = 5: f is not set, so the aggregator's line is named.
+  CHECK(load_error("[federation]\nn_agents = 5\n[defense]\naggregator = \"krum\"\n")
+            .find("test.toml:4: defense.aggregator: expected defense.f at most 0 for") == 0);
+  CHECK(load_error("[federation]\nn_agents = 6\n", {"defense.aggregator=multi_krum", "defense.q=5"})
+            .find("defense.q: expected at most c - f = 4") != std::string::npos);
+  CHECK(load_error("", {"defense.aggregator=nope"})
+            .find("defense.aggregator: expected a string (one of \"mean\", \"median\"") !=
+        std::string::npos);
+}

@@ -1,0 +1,112 @@
+// The server's aggregation rule (SPEC section 9), a component registered by the name a scenario
+// uses (`defense.aggregator`; one file each, aggregator_<name>.cpp). From the inputs of a closed
+// round (agent ids and their theta^-), the server replies to each participant i
+//   theta_i^+ = alpha theta_i^- + (1 - alpha) R_i,
+//   scope "others" (default): R_i = Agg({theta_j^- : j in the round, j != i}), c = m - 1 inputs;
+//   scope "all":              R   = Agg(all m inputs), one R for every participant, c = m;
+// alpha from the schedule (SmoothingWeights, over the m inputs). With Agg = mean and scope
+// "others" this is the paper's smoothing average: (1 - alpha) mean_{j != i} = beta sum_{j != i}.
+// Worked example (scope others, Agg = mean, alpha = 0.5): inputs x0 = (0, 0), x1 = (3, 6),
+// x2 = (6, 0); R_0 = (4.5, 3), theta_0^+ = 0.5 (0, 0) + 0.5 (4.5, 3) = (2.25, 1.5).
+//
+// Every rule is deterministic (fixed iteration counts, ties broken by the lowest agent id) and
+// invariant to the order in which inputs are given (they are sorted by agent id first). A rule
+// sees only the updates that arrived: a missing update is never filled in (not with zeros).
+//
+// Too few inputs: a rule needs c >= min_inputs() (most robust rules c > 2f). A reply whose c is
+// below that (ComA rounds, deadline and async rounds can be small) is the agent's own parameters,
+// theta_i^+ = theta_i^-, with weights alpha = 1, beta = 0 (nothing to learn from it), and is
+// counted as a fallback. A reply with m = 1 (no other input) is the agent's own parameters for
+// every rule and is not a fallback. Scenarios whose full rounds cannot satisfy the rule are
+// refused before they run (scenarios/scenario.cpp).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "agents/aggregation.hpp"
+#include "agents/policy.hpp"
+#include "agents/registry.hpp"
+
+namespace fedrl {
+
+struct AggregatorConfig {
+  std::string name = "mean";
+  std::string scope = "others";  // "others" | "all"
+  int f = 1;                     // the number of adversaries the rule assumes
+  int q = 0;                     // multi_krum: inputs averaged (0: c - f)
+  double tau = 0.0;              // centered_clipping: clipping radius (0: the median distance)
+  int clip_iterations = 3;       // centered_clipping: L
+  int gm_iterations = 100;       // geometric_median: at most this many Weiszfeld steps
+  double gm_tolerance = 1e-8;    // geometric_median: stop at this relative change
+};
+
+// One input of a round: an agent and its theta^- (not owned).
+struct AggInput {
+  int agent;
+  const Params* theta;
+};
+using AggInputs = std::vector<AggInput>;
+
+struct Reply {
+  int agent = 0;
+  Params theta;              // theta_i^+
+  SmoothingWeights weights;  // what produced it ({1, 0, 1} for a fallback)
+  bool fallback = false;     // too few inputs for the rule: the agent's own parameters
+};
+
+class Aggregator {
+ public:
+  explicit Aggregator(AggregatorConfig cfg) : cfg_(std::move(cfg)) {}
+  virtual ~Aggregator() = default;
+  const AggregatorConfig& config() const { return cfg_; }
+  bool scope_all() const { return cfg_.scope == "all"; }
+
+  // The fewest inputs the rule works with.
+  virtual int min_inputs() const { return 1; }
+  // R = Agg(xs): xs sorted by agent id, xs.size() >= min_inputs(), all of one size.
+  virtual Params aggregate(const AggInputs& xs) const = 0;
+  // R_i = Agg(xs without xs[t]) for each index t in `leave_out`; the default calls aggregate()
+  // on each reduced set (a rule overrides it where it can share work between the replies).
+  virtual std::vector<Params> aggregate_without(const AggInputs& xs,
+                                                const std::vector<std::size_t>& leave_out) const;
+
+  // The replies of a round (or a late answer that joins it) to `targets`, agent ids among the
+  // inputs, from the round's inputs in any order; w from the schedule with w.m = inputs.size().
+  virtual std::vector<Reply> replies(AggInputs inputs, const SmoothingWeights& w,
+                                     const std::vector<int>& targets) const;
+  // The one reply to agent `target` against the inputs the server holds (async rounds); the
+  // default is replies(inputs, w, {target}).
+  virtual Reply reply(AggInputs inputs, const SmoothingWeights& w, int target) const;
+
+ protected:
+  AggregatorConfig cfg_;
+};
+
+// The registry (the table is in aggregator.cpp; each aggregator_<name>.cpp defines its factory).
+using AggregatorEntry = RegistryEntry<Aggregator, AggregatorConfig>;
+const std::vector<AggregatorEntry>& aggregator_registry();
+std::unique_ptr<Aggregator> make_aggregator(const AggregatorConfig& cfg);  // null if unknown
+std::vector<std::string> aggregator_names();
+
+// Inputs sorted by agent id (the order every rule computes in).
+AggInputs sorted_by_agent(AggInputs xs);
+
+// Pieces several rules share.
+// A strict weak order on doubles with NaN above every number (so a poisoned input cannot break a
+// sort).
+bool value_less(double a, double b);
+// The median of values (sorted in place; even count: the mean of the two middle values).
+double median_in_place(std::vector<double>& v);
+// The coordinate-wise median (even c: the mean of the two middle values).
+Params coordinate_median(const AggInputs& xs);
+// The mean of the inputs, summed in their order.
+Params mean_of(const AggInputs& xs);
+// Krum scores: score(j) = the sum of the squared distances from x_j to its `neighbours` nearest
+// other inputs (in the order of xs).
+std::vector<double> krum_scores(const AggInputs& xs, int neighbours);
+// Indices 0..c-1 of xs ordered by increasing score, ties by the lower agent id.
+std::vector<std::size_t> by_score(const AggInputs& xs, const std::vector<double>& score);
+
+}  // namespace fedrl

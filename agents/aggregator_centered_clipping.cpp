@@ -1,0 +1,48 @@
+// `centered_clipping` (Karimireddy et al. 2021, SPEC 9): from v = the coordinate-wise median,
+// L = defense.clip_iterations times
+//   v += (1/c) sum_j (x_j - v) min(1, tau / ||x_j - v||)   (agent order; a zero difference adds 0),
+// tau = defense.tau, or (0) the median of ||x_j - v|| at the start. Needs c > 2f.
+// Example (4 inputs, tau = 1, L = 3): x0 = (0, 7), x1 = (0, 7), x2 = (1, 7), x3 = (10, 7).
+// v = (0.5, 7). Step 1: differences -0.5, -0.5, 0.5, 9.5 (clipped to 1): sum 0.5, v = 0.625.
+// Step 2: -0.625, -0.625, 0.375, 1: sum 0.125, v = 0.65625. Step 3: -0.65625, -0.65625,
+// 0.34375, 1: sum 0.03125, v = 0.6640625. R = (0.6640625, 7). (The mean: 2.75; the median 0.5.)
+// Default tau: the distances 0.5, 0.5, 0.5, 9.5 have median 0.5; every step sums to 0: R = (0.5,
+// 7).
+#include <algorithm>
+
+#include "agents/aggregator.hpp"
+
+namespace fedrl {
+namespace {
+class CenteredClippingAggregator final : public Aggregator {
+ public:
+  using Aggregator::Aggregator;
+  int min_inputs() const override { return 2 * cfg_.f + 1; }
+  Params aggregate(const AggInputs& xs) const override {
+    Params v = coordinate_median(xs);
+    double tau = cfg_.tau;
+    if (tau <= 0.0) {
+      std::vector<double> dist;
+      for (const AggInput& x : xs) dist.push_back((*x.theta - v).norm());
+      tau = median_in_place(dist);
+    }
+    Params step(v.size());
+    for (int it = 0; it < cfg_.clip_iterations; ++it) {
+      step.setZero();
+      for (const AggInput& x : xs) {
+        const Params diff = *x.theta - v;
+        const double norm = diff.norm();
+        if (norm > 0.0) step += std::min(1.0, tau / norm) * diff;
+      }
+      v += step / static_cast<double>(xs.size());
+    }
+    return v;
+  }
+};
+}  // namespace
+
+std::unique_ptr<Aggregator> make_centered_clipping_aggregator(const AggregatorConfig& cfg) {
+  return std::make_unique<CenteredClippingAggregator>(cfg);
+}
+
+}  // namespace fedrl

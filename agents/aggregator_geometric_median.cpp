@@ -1,0 +1,46 @@
+// `geometric_median` (SPEC 9): R approximates argmin_v sum_j ||x_j - v|| by Weiszfeld's
+// iterations from the coordinate-wise median v_0:
+//   v_{t+1} = sum_j w_j x_j / sum_j w_j,  w_j = 1 / max(||x_j - v_t||, 1e-8)  (agent order),
+// stopping when ||v_{t+1} - v_t|| <= defense.gm_tolerance ||v_t|| or after defense.gm_iterations
+// steps. Needs c > 2f.
+// Example (4 inputs, a convex quadrilateral: its geometric median is where the diagonals cross):
+// x0 = (0, 0), x1 = (4, 0), x2 = (4, 2), x3 = (0, 6). Diagonal x0-x2: (4t, 2t); x1-x3:
+// (4 - 4s, 6s); they meet at s = 1/4, t = 3/4: R = (3, 1.5). (The start, the coordinate-wise
+// median, is (2, 1).)
+#include <algorithm>
+
+#include "agents/aggregator.hpp"
+
+namespace fedrl {
+namespace {
+class GeometricMedianAggregator final : public Aggregator {
+ public:
+  using Aggregator::Aggregator;
+  int min_inputs() const override { return 2 * cfg_.f + 1; }
+  Params aggregate(const AggInputs& xs) const override {
+    Params v = coordinate_median(xs);
+    Params next(v.size());
+    for (int it = 0; it < cfg_.gm_iterations; ++it) {
+      next.setZero();
+      double total = 0.0;
+      for (const AggInput& x : xs) {
+        const double w = 1.0 / std::max((*x.theta - v).norm(), 1e-8);
+        next += w * *x.theta;
+        total += w;
+      }
+      next /= total;
+      const double change = (next - v).norm();
+      const double scale = v.norm();
+      v.swap(next);
+      if (change <= cfg_.gm_tolerance * scale) break;
+    }
+    return v;
+  }
+};
+}  // namespace
+
+std::unique_ptr<Aggregator> make_geometric_median_aggregator(const AggregatorConfig& cfg) {
+  return std::make_unique<GeometricMedianAggregator>(cfg);
+}
+
+}  // namespace fedrl

@@ -1,0 +1,34 @@
+// `multi_krum` (SPEC 9): the mean of the q inputs of least Krum score (krum's scores, ties by the
+// lowest agent id), summed in agent order; q = defense.q (0: c - f), at most c - f. Needs
+// c > 2f + 2. q = 1 is krum.
+// Example (krum's, f = 1): scores x0 8, x1 5, x2 10, x3 12, x4 313. q = c - f = 4: the mean of
+// x0, x1, x2, x3 = ((0 + 2 + 3 + 0)/4, (0 + 0 + 0 + 2)/4) = (1.25, 0.5); q = 2: x0 and x1,
+// R = (1, 0).
+#include <algorithm>
+
+#include "agents/aggregator.hpp"
+
+namespace fedrl {
+namespace {
+class MultiKrumAggregator final : public Aggregator {
+ public:
+  using Aggregator::Aggregator;
+  int min_inputs() const override { return 2 * cfg_.f + 3; }
+  Params aggregate(const AggInputs& xs) const override {
+    const int c = static_cast<int>(xs.size());
+    const int q = cfg_.q == 0 ? c - cfg_.f : std::min(cfg_.q, c - cfg_.f);
+    std::vector<std::size_t> order = by_score(xs, krum_scores(xs, c - cfg_.f - 2));
+    order.resize(static_cast<std::size_t>(q));
+    std::sort(order.begin(), order.end());  // xs is in agent order
+    AggInputs chosen;
+    for (std::size_t j : order) chosen.push_back(xs[j]);
+    return mean_of(chosen);
+  }
+};
+}  // namespace
+
+std::unique_ptr<Aggregator> make_multi_krum_aggregator(const AggregatorConfig& cfg) {
+  return std::make_unique<MultiKrumAggregator>(cfg);
+}
+
+}  // namespace fedrl

@@ -1,0 +1,44 @@
+// `coma` (ComA-FedRL, paper Alg. 2-3, SPEC 4). Pre-train, rounds 1..wait_train: no aggregation;
+// every base_comm rounds all agents communicate and the server cross-evaluates their policies.
+// After pre-train, agent i communicates at its rounds k with k % comm[i] == 0; a round in which
+// all n communicate cross-evaluates again. UpdateCommInt (Alg. 3, coma.hpp) runs after the last
+// pre-train cross-evaluation and after every later one. coma.stale: rounds after pre-train also
+// aggregate the latest parameters of the agents that did not communicate.
+// Example (base_comm 8, wait_train 600, low_comm 1): rounds 8, 16, ..., 600 cross-evaluate with
+// every agent (intervals first updated at 600); at round 604 the agents with interval 1, 2 or 4
+// send, those with 8 do not.
+#include "agents/strategy.hpp"
+
+namespace fedrl {
+namespace {
+class ComaStrategy final : public Strategy {
+ public:
+  explicit ComaStrategy(StrategyConfig cfg)
+      : Strategy(std::move(cfg)),
+        last_pretrain_eval_((cfg_.coma.wait_train / cfg_.coma.base_comm) * cfg_.coma.base_comm) {}
+  int initial_interval() const override { return cfg_.coma.base_comm; }
+  bool communicates(int interval, long k) const override {
+    return k % (pretrain(k) ? cfg_.coma.base_comm : interval) == 0;
+  }
+  bool aggregates(long k) const override { return !pretrain(k); }
+  bool cross_evaluates(long k, bool all_expected) const override {
+    return pretrain(k) || all_expected;
+  }
+  bool mixes_stale(long k) const override { return cfg_.coma.stale && !pretrain(k); }
+  void on_evaluations(long k, const std::vector<std::vector<double>>& rewards,
+                      std::vector<int>& intervals) const override {
+    if (k == last_pretrain_eval_ || !pretrain(k))
+      update_comm_intervals(rewards, cfg_.coma, intervals);
+  }
+
+ private:
+  bool pretrain(long k) const { return k <= cfg_.coma.wait_train; }
+  long last_pretrain_eval_;  // the last pre-train cross-evaluation round
+};
+}  // namespace
+
+std::unique_ptr<Strategy> make_coma_strategy(const StrategyConfig& cfg) {
+  return std::make_unique<ComaStrategy>(cfg);
+}
+
+}  // namespace fedrl
