@@ -33,6 +33,9 @@ add_library(fedrl_core STATIC
   agents/policy.cpp agents/learner.cpp agents/aggregation.cpp agents/episode.cpp
   agents/federation.cpp agents/coma.cpp agents/attack.cpp agents/attack_random.cpp
   agents/attack_opposite_goal.cpp agents/attack_adaming.cpp
+  agents/attack_ipm.cpp agents/attack_alie.cpp agents/attack_min_max.cpp agents/attack_min_sum.cpp
+  agents/attack_sign_flip.cpp agents/attack_noise.cpp agents/attack_random_action.cpp
+  agents/attack_reward_flip.cpp
   agents/strategy.cpp agents/strategy_fedrl.cpp agents/strategy_coma.cpp
   agents/aggregator.cpp agents/aggregator_mean.cpp agents/aggregator_median.cpp
   agents/aggregator_trimmed_mean.cpp agents/aggregator_krum.cpp agents/aggregator_multi_krum.cpp

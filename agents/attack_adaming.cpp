@@ -1,7 +1,7 @@
 // AdAMInG (paper Sec. V-C, as SPEC section 3 corrects Eq. adaming_adv):
 //   theta_l^{(k+1)-} = -lambda * mu_k, mu_k the others' mean recovered from the last exchange.
 // lambda = n - 1 cancels the others' previous parameters. Before its first exchange (or if
-// beta = 0) it sends the initial parameters.
+// beta = 0) it sends the initial parameters. It is `ipm` with own knowledge.
 #include "agents/attack.hpp"
 
 namespace fedrl {
@@ -10,9 +10,7 @@ class AdamingAttack final : public Attack {
  public:
   using Attack::Attack;
   Params share(const AttackInput& in) override {
-    Params mu;
-    if (!recover_mean(in, mu)) return in.initial;
-    return -cfg_.lambda * mu;
+    return inner_product_manipulation(in, cfg_.lambda);
   }
 };
 }  // namespace

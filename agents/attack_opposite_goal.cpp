@@ -10,6 +10,7 @@ class OppositeGoalAttack final : public Attack {
   using Attack::Attack;
   bool trains() const override { return true; }
   Objective objective() const override { return Objective::kOpposite; }
+  bool keeps_own() const override { return true; }
   Params share(const AttackInput& in) override { return scaled(in, in.own); }
 };
 }  // namespace

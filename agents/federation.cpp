@@ -16,6 +16,7 @@ enum MessageKind : int { kUpdate = 1, kReply = 2, kEvalRequest = 3, kEvalResult 
 // What travels in a message. Its simulated size is computed from what it carries.
 struct Federation::Payload {
   bool has_theta = false;
+  bool deferred = false;  // an omniscient adversary's update: theta is filled when it is used
   Params theta;
   SmoothingWeights weights;  // replies: the weights that produced theta
   int comm = 1;              // replies: the agent's communication interval from now on
@@ -145,11 +146,14 @@ void Federation::begin_episode(int i) {
   a.env->set_objective(atk && a.attack->trains() ? a.attack->objective() : Objective::kNormal);
   EpisodeRecord rec{k, i, 0.0, 0, false, 0.0, 0, a.comm};
   Time duration = a.update_time;
-  // An attacking adversary that does not train runs no episode; everyone else trains.
+  // An attacking adversary that does not train runs no episode; everyone else trains (an
+  // attacking adversary with the policy it acts with and on the experience as it rewrites it).
   if (!atk || a.attack->trains()) {
     Trajectory traj;
-    const EpisodeOutcome out =
-        run_episode(*a.env, *a.policy, a.rng_train, false, cfg_.max_steps, &traj);
+    const Policy* actor = atk ? a.attack->actor(*a.env) : nullptr;
+    const EpisodeOutcome out = run_episode(*a.env, actor != nullptr ? *actor : *a.policy,
+                                           a.rng_train, false, cfg_.max_steps, &traj);
+    if (atk) a.attack->rewrite(traj);
     a.learner.update(*a.policy, traj);
     rec.total_reward = out.total_reward;
     rec.steps = out.steps;
@@ -185,14 +189,17 @@ void Federation::end_episode(int i) {
   }
   auto payload = std::make_shared<Payload>();
   payload->has_theta = true;
-  if (attacking(a)) {
+  if (attacking(a) && a.attack->omniscient()) {
+    payload->deferred = true;  // filled when the server uses it (fill)
+  } else if (attacking(a)) {
     AttackInput in{initial_,        a.policy->params(), a.exchanged, a.last_sent,
                    a.last_received, a.last_weights,     a.rng_attack};
     payload->theta = a.attack->share(in);
+    a.last_sent = payload->theta;
   } else {
     payload->theta = a.policy->params();
+    a.last_sent = payload->theta;
   }
-  a.last_sent = payload->theta;
   a.waiting = true;
   a.wait_round = k;
   if (cfg_.reply_timeout > 0) {
@@ -215,9 +222,10 @@ void Federation::send(int src, int dst, int kind, long round,
   m.dst = dst;
   m.kind = kind;
   m.round = round;
-  const std::uint64_t values = payload->has_theta
-                                   ? static_cast<std::uint64_t>(payload->theta.size())
-                                   : (kind == kEvalResult ? 1 : 0);
+  const std::uint64_t values =
+      payload->has_theta
+          ? static_cast<std::uint64_t>(payload->deferred ? initial_.size() : payload->theta.size())
+          : (kind == kEvalResult ? 1 : 0);
   m.wire_bytes = values * cfg_.bytes_per_value + cfg_.header_bytes;
   m.payload = std::move(payload);
   sim_.trace().record(sim_.now(), k_send_, src, dst, static_cast<std::int64_t>(m.wire_bytes));
@@ -252,14 +260,17 @@ void Federation::on_update(const Message& m) {
   const int i = m.src;
   const long k = m.round;
   auto p = std::static_pointer_cast<const Payload>(m.payload);
-  latest_[i] = p;
+  if (!p->deferred) latest_[i] = p;
   auto it = rounds_.find(k);
   const std::vector<int> exp = it == rounds_.end() ? expected(k) : it->second.expected;
   if (std::find(exp.begin(), exp.end(), i) == exp.end()) {
     // Possible only after a lost reply left the agent with a stale interval (lossy transport):
     // answer with its own parameters and its current interval, so it resynchronises.
     ++counters_.late_updates;
-    reply(i, k, p->theta, SmoothingWeights{1.0, 0.0, 1});
+    std::vector<const Params*> held;
+    for (int j = 0; j < num_agents(); ++j)
+      if (j != i && !is_adversary(j) && latest_[j]) held.push_back(&latest_[j]->theta);
+    reply(i, k, fill(i, p, held)->theta, SmoothingWeights{1.0, 0.0, 1});
     return;
   }
   if (it == rounds_.end()) {
@@ -294,9 +305,35 @@ void Federation::on_update(const Message& m) {
   }
 }
 
+std::vector<const Params*> Federation::honest_updates(
+    const std::map<int, std::shared_ptr<const Payload>>& got) const {
+  std::vector<const Params*> out;
+  for (const auto& [id, p] : got)
+    if (!is_adversary(id)) out.push_back(&p->theta);
+  return out;
+}
+
+std::shared_ptr<const Federation::Payload> Federation::fill(
+    int i, std::shared_ptr<const Payload> p, const std::vector<const Params*>& honest) {
+  if (!p->deferred) return p;
+  Agent& a = *agents_[i];
+  std::optional<HonestView> view;
+  if (!honest.empty()) view = honest_view(honest);
+  const AttackInput in{initial_,        a.policy->params(), a.exchanged,  a.last_sent,
+                       a.last_received, a.last_weights,     a.rng_attack, view ? &*view : nullptr};
+  auto q = std::make_shared<Payload>(*p);
+  q->deferred = false;
+  q->theta = a.attack->share(in);
+  a.last_sent = q->theta;
+  latest_[i] = q;
+  return q;
+}
+
 void Federation::stop_taking(long k) {
   Round& r = rounds_.at(k);
   r.closing = true;
+  const std::vector<const Params*> honest = honest_updates(r.got);
+  for (auto& [id, p] : r.got) p = fill(id, p, honest);
   sim_.schedule_in(cfg_.aggregation_time, [this, k] { close_round(k); });
 }
 
@@ -427,6 +464,7 @@ void Federation::finish_round(long k) {
 }
 
 void Federation::answer_late(int i, Round& r, std::shared_ptr<const Payload> p) {
+  p = fill(i, std::move(p), honest_updates(r.got));
   AggInputs inputs;
   for (const auto& [id, q] : r.got) inputs.push_back(AggInput{id, &q->theta});
   inputs.push_back(AggInput{i, &p->theta});
@@ -440,6 +478,11 @@ void Federation::answer_late(int i, Round& r, std::shared_ptr<const Payload> p) 
 }
 
 void Federation::answer_async(int i, long k, std::shared_ptr<const Payload> p) {
+  std::vector<const Params*> held;  // the latest honest parameters the server holds
+  for (int j = 0; j < num_agents(); ++j)
+    if (j != i && !is_adversary(j) && latest_[j] && latest_[j]->has_theta)
+      held.push_back(&latest_[j]->theta);
+  p = fill(i, std::move(p), held);
   AggInputs inputs;
   for (int j = 0; j < num_agents(); ++j) {
     if (j == i) {
@@ -484,7 +527,7 @@ void Federation::on_reply(int i, const Message& m) {
     // Everyone continues from theta^+, except an OppositeGoal-like adversary that is (about
     // to be) attacking: it keeps training its own parameters.
     const bool keeps_own =
-        a.attack != nullptr && a.attack->trains() && a.episode + 1 >= a.attack_start;
+        a.attack != nullptr && a.attack->keeps_own() && a.episode + 1 >= a.attack_start;
     if (!keeps_own) a.policy->params() = p.theta;
   }
   a.comm = p.comm;

@@ -13,6 +13,11 @@
 //    latest parameters the server holds from the others (m = agents it holds parameters of).
 // Cross-evaluation rounds are barriers in every mode: the server waits for all n.
 // A missing update is never aggregated as zeros: only received parameters enter an aggregate.
+// Omniscient adversaries (adversary.knowledge = "omniscient"): the adversary's message leaves at
+// its episode end like any update (same simulated size); its content is computed when the server
+// uses it, from the honest updates it then sees: those of the round when the round stops taking
+// updates (or, for a late update, of the round it missed), under async the latest honest
+// parameters the server holds.
 #pragma once
 
 #include <cstdint>
@@ -176,6 +181,13 @@ class Federation {
   void answer_async(int i, long k, std::shared_ptr<const Payload> p);
   void answer_late(int i, Round& r, std::shared_ptr<const Payload> p);
   void reply(int i, long k, std::optional<Params> theta, const SmoothingWeights& w);
+  // An omniscient adversary's update with its content computed from the honest updates `honest`
+  // (agent order); any other update unchanged.
+  std::shared_ptr<const Payload> fill(int i, std::shared_ptr<const Payload> p,
+                                      const std::vector<const Params*>& honest);
+  // The honest updates among a round's (agent order).
+  std::vector<const Params*> honest_updates(
+      const std::map<int, std::shared_ptr<const Payload>>& got) const;
   void note(AggregationKind kind, long k, const AggInputs& inputs, const std::vector<Reply>& out);
   // The schedule's weights for round k over m agents (FederationConfig's alpha keys).
   SmoothingWeights weights(long k, std::size_t m) const;

@@ -165,6 +165,10 @@ std::vector<ParamSpec> build_specs() {
   v.push_back(spec("adversary.attack", T::kStringList, SL{"adaming"}, "",
                    "attack per adversary (a single value: all)", std::nullopt, std::nullopt,
                    attack_names()));
+  v.push_back(spec("adversary.knowledge", T::kStringList, SL{"own"}, "",
+                   "per adversary: own (what it infers from its last exchange) or omniscient (it "
+                   "sees the honest updates of the round: ipm, alie, min_max, min_sum)",
+                   std::nullopt, std::nullopt, {"own", "omniscient"}));
   v.push_back(spec("adversary.lambda", T::kDoubleList, DL{1.0}, "",
                    "scaling factor lambda per adversary", 0.0));
   v.push_back(spec("adversary.start_episode", T::kIntList, IL{1}, "episode",
@@ -176,7 +180,11 @@ std::vector<ParamSpec> build_specs() {
   v.push_back(spec("adversary.fake_eval_reward", T::kDouble, -1.0, "reward",
                    "the reward it reports (the paper's secondary attack)"));
   v.push_back(spec("adversary.sigma", T::kDouble, 1.0, "",
-                   "Random attack: standard deviation of the draw", 0.0, std::nullopt, {}, true));
+                   "random: standard deviation of the draw; noise: of the noise added", 0.0,
+                   std::nullopt, {}, true));
+  v.push_back(spec("adversary.alie_z", T::kDouble, -1.0, "",
+                   "alie: z in mu_t - z sigma_t (negative: z_max = Phi^-1((n - s)/n), "
+                   "s = floor(n/2 + 1) - f, f the number of adversaries)"));
   // defense
   v.push_back(spec("defense.aggregator", T::kString, std::string("mean"), "",
                    "the server's aggregation rule R (theta_i^+ = alpha theta_i^- + (1 - alpha) "

@@ -1,5 +1,6 @@
 #include "scenarios/scenario.hpp"
 
+#include <cmath>
 #include <cstdlib>
 #include <set>
 
@@ -58,6 +59,30 @@ void check_defense(const ParamSet& p, const Scenario& s) {
   if (a.name == "multi_krum" && a.q > c - a.f)
     p.fail("defense.q", "at most c - f = " + std::to_string(c - a.f) + " for " + where,
            std::to_string(a.q));
+}
+
+// Refuses knowledge an attack cannot use, and ALIE's z_max where it is infinite.
+void check_knowledge(const ParamSet& p, const AttackConfig& c) {
+  const KnowledgeUse use = make_attack(c)->knowledge_use();
+  const std::string attack = "adversary.attack = \"" + c.name + "\"";
+  // Name the key the user set (the knowledge, else the attack).
+  const std::string key =
+      p.is_set("adversary.knowledge") ? "adversary.knowledge" : "adversary.attack";
+  if (use == KnowledgeUse::kOwn && c.knowledge != "own")
+    p.fail(key,
+           "adversary.knowledge = \"own\" with " + attack + " (it uses only what it knows itself)",
+           "adversary.knowledge = \"" + c.knowledge + "\"");
+  if (use == KnowledgeUse::kOmniscient && c.knowledge != "omniscient")
+    p.fail(key,
+           "adversary.knowledge = \"omniscient\" with " + attack +
+               " (it needs the honest updates of the round)",
+           "adversary.knowledge = \"" + c.knowledge + "\"");
+  if (c.name == "alie" && c.alie_z < 0.0 && std::isinf(alie_z_max(c.n_agents, c.n_adversaries)))
+    p.fail("adversary.alie_z",
+           "a z >= 0: z_max = Phi^-1((n - s)/n) is infinite for n = " + std::to_string(c.n_agents) +
+               " agents and f = " + std::to_string(c.n_adversaries) +
+               " adversaries (s = floor(n/2 + 1) - f <= 0)",
+           "a negative value (z_max)");
 }
 
 // Expands a per-entity list: one value for all, or exactly `n` values.
@@ -154,6 +179,8 @@ Scenario build_scenario(const ParamSet& p) {
         per_entity(p, "adversary.lambda", p.get_double_list("adversary.lambda"), na, "adversary");
     const auto starts = per_entity(p, "adversary.start_episode",
                                    p.get_int_list("adversary.start_episode"), na, "adversary");
+    const auto knowledge = per_entity(p, "adversary.knowledge",
+                                      p.get_string_list("adversary.knowledge"), na, "adversary");
     std::set<std::int64_t> seen;
     for (std::size_t j = 0; j < na; ++j) {
       if (advs[j] >= s.n_agents)
@@ -167,6 +194,11 @@ Scenario build_scenario(const ParamSet& p) {
       a.attack.lambda = lambdas[j];
       a.attack.norm_match = p.get_bool("adversary.norm_match");
       a.attack.sigma = p.get_double("adversary.sigma");
+      a.attack.knowledge = knowledge[j];
+      a.attack.alie_z = p.get_double("adversary.alie_z");
+      a.attack.n_agents = s.n_agents;
+      a.attack.n_adversaries = static_cast<int>(na);
+      check_knowledge(p, a.attack);
       a.start_episode = static_cast<int>(starts[j]);
       a.fake_eval = p.get_bool("adversary.fake_eval");
       a.fake_eval_reward = p.get_double("adversary.fake_eval_reward");

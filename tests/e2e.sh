@@ -92,6 +92,8 @@ expect_error bad-option "unknown option --frobnicate" run "$small" --frobnicate
 expect_error defense-c "--set: defense.f: expected defense.f at most 1 for defense.aggregator = \"trimmed_mean\" with federation.n_agents = 4 and defense.scope = \"others\" (c = n_agents - 1 = 3 inputs per reply), found defense.f = 2" run "$small" --set defense.aggregator=trimmed_mean --set defense.f=2
 printf '[federation]\nn_agents = 4\n[defense]\naggregator = "krum"\n' >"$work/krum.toml"
 expect_error defense-krum "krum.toml:4: defense.aggregator: expected defense.f at most 0 for defense.aggregator = \"krum\"" run "$work/krum.toml"
+# An attack that needs the honest updates of the round, without that knowledge.
+expect_error alie-own "--set: adversary.attack: expected adversary.knowledge = \"omniscient\" with adversary.attack = \"alie\"" run "$small" --set adversary.attack=alie
 
 # Sweeps: the same results for any --jobs; resumable; bad sweep input gives exit 2.
 sweep=tests/golden/sweep-small.toml
@@ -150,12 +152,12 @@ done < <("$fedrl" explain --markdown)
 
 # explain prints the reference and every registered component.
 "$fedrl" explain | grep -q "federation.n_agents (int, agents) = 12" && ok || bad "explain"
-for name in fedrl coma mean median trimmed_mean krum multi_krum geometric_median centered_clipping norm_clipping; do
+for name in fedrl coma mean median trimmed_mean krum multi_krum geometric_median centered_clipping norm_clipping ipm alie min_max min_sum sign_flip noise random_action reward_flip; do
   "$fedrl" explain | grep -q "^  $name: " || { bad "explain lacks $name"; continue; }
   ok
 done
-# A robust aggregator runs and reports its fallbacks.
-"$fedrl" run "$small" --set defense.aggregator=krum --set defense.f=0 --out "$work/krum" --quiet >/dev/null 2>&1 && grep -q '"fallback_replies": 0' "$work/krum/summary.json" && ok || bad "krum run"
+# A robust aggregator runs and reports its fallbacks; an omniscient attack runs.
+"$fedrl" run "$small" --set defense.aggregator=krum --set defense.f=0 --set adversary.attack=alie --set adversary.knowledge=omniscient --out "$work/krum" --quiet >/dev/null 2>&1 && grep -q '"fallback_replies": 0' "$work/krum/summary.json" && ok || bad "krum + alie run"
 
 echo "e2e: $pass passed, $fail failed"
 [[ $fail -eq 0 ]]
