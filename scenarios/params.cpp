@@ -528,6 +528,14 @@ void ParamSet::set(const std::string& key, ParamValue v, ParamOrigin origin) {
   set_[key] = true;
 }
 
+void ParamSet::reset(const std::string& key) {
+  const ParamSpec* s = find_spec(key);
+  if (s == nullptr) throw std::logic_error("undeclared parameter " + key);
+  values_[key] = s->def;
+  origins_[key] = ParamOrigin{"default", 0};
+  set_[key] = false;
+}
+
 const ParamValue& ParamSet::value(const std::string& k) const {
   auto it = values_.find(k);
   if (it == values_.end()) throw std::logic_error("undeclared parameter " + k);

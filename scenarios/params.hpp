@@ -62,6 +62,8 @@ class ParamSet {
   // Applies "key=value" (value in TOML syntax; a bare word is a string); throws InputError.
   void apply_override(const std::string& assignment);
   void set(const std::string& key, ParamValue v, ParamOrigin origin);
+  // Back to the declared default, as if never set.
+  void reset(const std::string& key);
 
   bool get_bool(const std::string& k) const;
   std::int64_t get_int(const std::string& k) const;

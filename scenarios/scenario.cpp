@@ -27,7 +27,8 @@ Scenario Scenario::honest_twin() const {
   Scenario s = *this;
   s.adversaries.clear();
   s.baseline = false;
-  s.params.set("adversary.agents", std::vector<std::int64_t>{}, ParamOrigin{"twin", 0});
+  for (const ParamSpec& spec : param_specs())
+    if (spec.key.rfind("adversary.", 0) == 0) s.params.reset(spec.key);
   s.params.set("run.baseline", false, ParamOrigin{"twin", 0});
   return s;
 }

@@ -60,7 +60,9 @@ struct Scenario {
   AggregatorConfig aggregator;  // [defense]
 
   bool is_adversary(int agent) const;
-  // The same scenario with every agent honest (the p_sa twin).
+  // The same scenario with every agent honest (the p_sa twin): no adversary, and every
+  // adversary.* key at its default, so that twins of scenarios that differ only in their
+  // adversaries are the same configuration (a sweep computes them once).
   Scenario honest_twin() const;
 };
 

@@ -2,7 +2,9 @@
 
 #include <doctest/doctest.h>
 
+#include "analysis/summary.hpp"
 #include "scenarios/params.hpp"
+#include "scenarios/runner.hpp"
 #include "test_util.hpp"
 
 using namespace fedrl;
@@ -102,6 +104,31 @@ TEST_CASE("the honest twin drops every adversary and nothing else") {
   CHECK(t.seed == s.seed);
   CHECK(t.n_agents == s.n_agents);
   CHECK_FALSE(t.baseline);
+}
+
+TEST_CASE("twins of scenarios that differ only in their adversaries are one configuration") {
+  const std::string base =
+      "[run]\nepisodes = 20\neval_episodes = 5\nbaseline = true\n[federation]\nn_agents = 4\n";
+  const Scenario a = scenario_from(base, {"adversary.agents=[0]", "adversary.attack=adaming"});
+  const Scenario b =
+      scenario_from(base, {"adversary.agents=[1, 2]", "adversary.attack=[\"alie\", \"ipm\"]",
+                           "adversary.knowledge=omniscient", "adversary.lambda=[11, 2]",
+                           "adversary.start_episode=5", "adversary.sigma=3", "adversary.alie_z=2"});
+  const Scenario ta = a.honest_twin(), tb = b.honest_twin();
+  CHECK(config_json(ta.params) == config_json(tb.params));
+  for (const auto& spec : param_specs())
+    if (spec.key.rfind("adversary.", 0) == 0) CHECK_FALSE(tb.params.is_set(spec.key));
+  // The twin runs as before: the same as the scenario with its adversary list emptied (which
+  // keeps the other adversary.* keys), and the same for both.
+  const RunResult ra = run_once(ta), rb = run_once(tb);
+  const RunResult plain = run_once(scenario_from(
+      base, {"adversary.agents=[]", "adversary.attack=random", "run.baseline=false"}));
+  CHECK(ra.fingerprint == rb.fingerprint);
+  CHECK(ra.fingerprint == plain.fingerprint);
+  // What the twin keeps: the defense, the seed.
+  const Scenario c = scenario_from(base, {"adversary.agents=[0]", "defense.aggregator=median"});
+  CHECK(c.honest_twin().aggregator.name == "median");
+  CHECK(config_json(c.honest_twin().params) != config_json(ta.params));
 }
 
 TEST_CASE("a defense that cannot work with the scenario's rounds is refused, naming the keys") {
