@@ -59,9 +59,20 @@ bool value_less(double a, double b) {
 
 double median_in_place(std::vector<double>& v) {
   FEDRL_CHECK(!v.empty());
-  std::sort(v.begin(), v.end(), value_less);
+  const auto less = [](double a, double b) { return value_less(a, b); };
   const std::size_t c = v.size();
-  return c % 2 == 1 ? v[c / 2] : (v[c / 2 - 1] + v[c / 2]) / 2;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(c / 2);
+  std::nth_element(v.begin(), mid, v.end(), less);
+  if (c % 2 == 1) return *mid;
+  return (*std::max_element(v.begin(), mid, less) + *mid) / 2;
+}
+
+AggInputs without(const AggInputs& xs, std::size_t t) {
+  AggInputs rest;
+  rest.reserve(xs.size());
+  for (std::size_t u = 0; u < xs.size(); ++u)
+    if (u != t) rest.push_back(xs[u]);
+  return rest;
 }
 
 Params mean_of(const AggInputs& xs) {
@@ -75,14 +86,7 @@ std::vector<Params> Aggregator::aggregate_without(const AggInputs& xs,
                                                   const std::vector<std::size_t>& leave_out) const {
   std::vector<Params> out;
   out.reserve(leave_out.size());
-  AggInputs rest;
-  rest.reserve(xs.size());
-  for (std::size_t t : leave_out) {
-    rest.clear();
-    for (std::size_t u = 0; u < xs.size(); ++u)
-      if (u != t) rest.push_back(xs[u]);
-    out.push_back(aggregate(rest));
-  }
+  for (std::size_t t : leave_out) out.push_back(aggregate(without(xs, t)));
   return out;
 }
 
@@ -107,14 +111,97 @@ std::vector<Reply> Aggregator::replies(AggInputs inputs, const SmoothingWeights&
                           m == 1 ? w : SmoothingWeights{1.0, 0.0, 1}, m > 1});
     return out;
   }
-  std::vector<Params> r;
-  if (scope_all())
-    r.assign(at.size(), aggregate(inputs));
-  else
-    r = aggregate_without(inputs, at);
+  const std::vector<Params> r =
+      scope_all() ? std::vector<Params>{aggregate(inputs)} : aggregate_without(inputs, at);
   for (std::size_t k = 0; k < at.size(); ++k) {
     const AggInput& x = inputs[at[k]];
-    out.push_back(Reply{x.agent, w.alpha * *x.theta + (1.0 - w.alpha) * r[k], w, false});
+    out.push_back(
+        Reply{x.agent, w.alpha * *x.theta + (1.0 - w.alpha) * r[scope_all() ? 0 : k], w, false});
+  }
+  return out;
+}
+
+namespace {
+constexpr std::size_t kNone = static_cast<std::size_t>(-1);
+
+// The inputs on the coordinates `live`, one column per input.
+Eigen::MatrixXd gather(const AggInputs& xs, const std::vector<Eigen::Index>& live) {
+  Eigen::MatrixXd x(static_cast<Eigen::Index>(live.size()), static_cast<Eigen::Index>(xs.size()));
+  for (std::size_t k = 0; k < live.size(); ++k)
+    for (std::size_t j = 0; j < xs.size(); ++j)
+      x(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(j)) = (*xs[j].theta)[live[k]];
+  return x;
+}
+
+// Per coordinate, which inputs disagree there: kNone if none (all agree), u if all but input u
+// agree, kNone - 1 if more (or if m = 2 and they differ: then either is the odd one).
+std::vector<std::size_t> odd_one_out(const AggInputs& xs) {
+  const Eigen::Index d = xs.front().theta->size();
+  const std::size_t m = xs.size();
+  std::vector<std::size_t> out(static_cast<std::size_t>(d), kNone - 1);
+  for (Eigen::Index i = 0; i < d; ++i) {
+    const double a = (*xs[0].theta)[i];
+    std::size_t differ = 0, first = kNone;
+    for (std::size_t j = 1; j < m && differ < 2; ++j)
+      if (!((*xs[j].theta)[i] == a) && differ++ == 0) first = j;
+    if (differ == 0) {
+      out[static_cast<std::size_t>(i)] = kNone;
+    } else if (differ == 1 && m > 2) {
+      out[static_cast<std::size_t>(i)] = first;  // only input `first` differs from the others
+    } else if (m > 2) {
+      // Input 0 is the odd one if all the others agree (with input 1, which differs from it).
+      const double b = (*xs[1].theta)[i];
+      bool rest_agree = true;
+      for (std::size_t j = 2; j < m && rest_agree; ++j) rest_agree = (*xs[j].theta)[i] == b;
+      if (rest_agree) out[static_cast<std::size_t>(i)] = 0;
+    }
+  }
+  return out;
+}
+}  // namespace
+
+Params FromMedian::run(const Eigen::MatrixXd& x, const std::vector<Eigen::Index>& live,
+                       Eigen::Index skip, Params v) const {
+  double fixed_sq = 0.0;  // v's squared norm off `live`, summed in coordinate order
+  for (Eigen::Index i = 0, k = 0; i < v.size(); ++i) {
+    if (k < static_cast<Eigen::Index>(live.size()) && live[static_cast<std::size_t>(k)] == i)
+      ++k;
+    else
+      fixed_sq += v[i] * v[i];
+  }
+  Eigen::VectorXd u(static_cast<Eigen::Index>(live.size()));
+  for (std::size_t k = 0; k < live.size(); ++k) u[static_cast<Eigen::Index>(k)] = v[live[k]];
+  refine(x, skip, u, fixed_sq);
+  for (std::size_t k = 0; k < live.size(); ++k) v[live[k]] = u[static_cast<Eigen::Index>(k)];
+  return v;
+}
+
+Params FromMedian::from(const AggInputs& xs, Params v) const {
+  std::vector<Eigen::Index> live;  // the coordinates on which the inputs differ
+  const std::vector<std::size_t> odd = odd_one_out(xs);
+  for (std::size_t i = 0; i < odd.size(); ++i)
+    if (odd[i] != kNone) live.push_back(static_cast<Eigen::Index>(i));
+  return run(gather(xs, live), live, -1, std::move(v));
+}
+
+Params FromMedian::aggregate(const AggInputs& xs) const { return from(xs, coordinate_median(xs)); }
+
+std::vector<Params> FromMedian::aggregate_without(const AggInputs& xs,
+                                                  const std::vector<std::size_t>& leave_out) const {
+  // One gathered matrix serves every reduced set whose differing coordinates are those of all the
+  // inputs, i.e. unless t is the one input that differs on some coordinate.
+  const std::vector<std::size_t> odd = odd_one_out(xs);
+  std::vector<Eigen::Index> live;
+  for (std::size_t i = 0; i < odd.size(); ++i)
+    if (odd[i] != kNone) live.push_back(static_cast<Eigen::Index>(i));
+  const Eigen::MatrixXd x = gather(xs, live);
+  std::vector<Params> out = coordinate_median_without(xs, leave_out);
+  for (std::size_t k = 0; k < leave_out.size(); ++k) {
+    const std::size_t t = leave_out[k];
+    if (xs.size() <= 2 || std::find(odd.begin(), odd.end(), t) != odd.end())
+      out[k] = from(without(xs, t), std::move(out[k]));
+    else
+      out[k] = run(x, live, static_cast<Eigen::Index>(t), std::move(out[k]));
   }
   return out;
 }

@@ -21,6 +21,7 @@
 // refused before they run (scenarios/scenario.cpp).
 #pragma once
 
+#include <Eigen/Core>
 #include <memory>
 #include <string>
 #include <vector>
@@ -84,6 +85,29 @@ class Aggregator {
   AggregatorConfig cfg_;
 };
 
+// A rule that iterates from the coordinate-wise median v (geometric_median, centered_clipping).
+// On a coordinate where every input agrees, v and every iterate keep that value (each step moves v
+// along the x_j - v, zero there), so the iterations run on the other coordinates only: `x` holds
+// the inputs restricted to them (one column per input, agent order; column `skip` is not an
+// input, -1: none), `v` the start there, and `fixed_sq_norm` the squared norm of v on the agreeing
+// coordinates (||v||^2 = it + ||v_x||^2).
+class FromMedian : public Aggregator {
+ public:
+  using Aggregator::Aggregator;
+  Params aggregate(const AggInputs& xs) const override;
+  std::vector<Params> aggregate_without(const AggInputs& xs,
+                                        const std::vector<std::size_t>& leave_out) const override;
+
+ protected:
+  virtual void refine(const Eigen::MatrixXd& x, Eigen::Index skip, Eigen::VectorXd& v,
+                      double fixed_sq_norm) const = 0;
+
+ private:
+  Params from(const AggInputs& xs, Params v) const;
+  Params run(const Eigen::MatrixXd& x, const std::vector<Eigen::Index>& live, Eigen::Index skip,
+             Params v) const;
+};
+
 // The registry (the table is in aggregator.cpp; each aggregator_<name>.cpp defines its factory).
 using AggregatorEntry = RegistryEntry<Aggregator, AggregatorConfig>;
 const std::vector<AggregatorEntry>& aggregator_registry();
@@ -97,16 +121,27 @@ AggInputs sorted_by_agent(AggInputs xs);
 // A strict weak order on doubles with NaN above every number (so a poisoned input cannot break a
 // sort).
 bool value_less(double a, double b);
-// The median of values (sorted in place; even count: the mean of the two middle values).
+// The median of values (reordered in place; even count: the mean of the two middle values).
 double median_in_place(std::vector<double>& v);
+// xs without its entry t.
+AggInputs without(const AggInputs& xs, std::size_t t);
 // The coordinate-wise median (even c: the mean of the two middle values).
 Params coordinate_median(const AggInputs& xs);
+// coordinate_median(without(xs, t)) for each t in leave_out, the same values, from one sort of
+// each coordinate.
+std::vector<Params> coordinate_median_without(const AggInputs& xs,
+                                              const std::vector<std::size_t>& leave_out);
 // The mean of the inputs, summed in their order.
 Params mean_of(const AggInputs& xs);
 // Krum scores: score(j) = the sum of the squared distances from x_j to its `neighbours` nearest
 // other inputs (in the order of xs).
 std::vector<double> krum_scores(const AggInputs& xs, int neighbours);
-// Indices 0..c-1 of xs ordered by increasing score, ties by the lower agent id.
-std::vector<std::size_t> by_score(const AggInputs& xs, const std::vector<double>& score);
+// krum_scores(without(xs, t), neighbours) for each t in leave_out, indexed like xs (entry t
+// unused), from one distance matrix and one sorted row per input.
+std::vector<std::vector<double>> krum_scores_without(const AggInputs& xs, int neighbours,
+                                                     const std::vector<std::size_t>& leave_out);
+// Indices of xs (but `skip`) ordered by increasing score, ties by the lower agent id.
+std::vector<std::size_t> by_score(const AggInputs& xs, const std::vector<double>& score,
+                                  std::size_t skip = static_cast<std::size_t>(-1));
 
 }  // namespace fedrl

@@ -14,29 +14,33 @@
 
 namespace fedrl {
 namespace {
-class CenteredClippingAggregator final : public Aggregator {
+class CenteredClippingAggregator final : public FromMedian {
  public:
-  using Aggregator::Aggregator;
+  using FromMedian::FromMedian;
   int min_inputs() const override { return 2 * cfg_.f + 1; }
-  Params aggregate(const AggInputs& xs) const override {
-    Params v = coordinate_median(xs);
+
+ protected:
+  void refine(const Eigen::MatrixXd& x, Eigen::Index skip, Eigen::VectorXd& v,
+              double) const override {
+    const double c = static_cast<double>(x.cols() - (skip >= 0 ? 1 : 0));
     double tau = cfg_.tau;
     if (tau <= 0.0) {
       std::vector<double> dist;
-      for (const AggInput& x : xs) dist.push_back((*x.theta - v).norm());
+      for (Eigen::Index j = 0; j < x.cols(); ++j)
+        if (j != skip) dist.push_back((x.col(j) - v).norm());
       tau = median_in_place(dist);
     }
-    Params step(v.size());
+    Eigen::VectorXd step(v.size()), diff(v.size());
     for (int it = 0; it < cfg_.clip_iterations; ++it) {
       step.setZero();
-      for (const AggInput& x : xs) {
-        const Params diff = *x.theta - v;
+      for (Eigen::Index j = 0; j < x.cols(); ++j) {
+        if (j == skip) continue;
+        diff = x.col(j) - v;
         const double norm = diff.norm();
         if (norm > 0.0) step += std::min(1.0, tau / norm) * diff;
       }
-      v += step / static_cast<double>(xs.size());
+      v += step / c;
     }
-    return v;
   }
 };
 }  // namespace

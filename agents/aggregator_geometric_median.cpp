@@ -8,33 +8,36 @@
 // (4 - 4s, 6s); they meet at s = 1/4, t = 3/4: R = (3, 1.5). (The start, the coordinate-wise
 // median, is (2, 1).)
 #include <algorithm>
+#include <cmath>
 
 #include "agents/aggregator.hpp"
 
 namespace fedrl {
 namespace {
-class GeometricMedianAggregator final : public Aggregator {
+class GeometricMedianAggregator final : public FromMedian {
  public:
-  using Aggregator::Aggregator;
+  using FromMedian::FromMedian;
   int min_inputs() const override { return 2 * cfg_.f + 1; }
-  Params aggregate(const AggInputs& xs) const override {
-    Params v = coordinate_median(xs);
-    Params next(v.size());
+
+ protected:
+  void refine(const Eigen::MatrixXd& x, Eigen::Index skip, Eigen::VectorXd& v,
+              double fixed_sq_norm) const override {
+    Eigen::VectorXd next(v.size());
     for (int it = 0; it < cfg_.gm_iterations; ++it) {
       next.setZero();
       double total = 0.0;
-      for (const AggInput& x : xs) {
-        const double w = 1.0 / std::max((*x.theta - v).norm(), 1e-8);
-        next += w * *x.theta;
+      for (Eigen::Index j = 0; j < x.cols(); ++j) {
+        if (j == skip) continue;
+        const double w = 1.0 / std::max((x.col(j) - v).norm(), 1e-8);
+        next += w * x.col(j);
         total += w;
       }
       next /= total;
       const double change = (next - v).norm();
-      const double scale = v.norm();
+      const double scale = std::sqrt(fixed_sq_norm + v.squaredNorm());  // ||v_t||
       v.swap(next);
       if (change <= cfg_.gm_tolerance * scale) break;
     }
-    return v;
   }
 };
 }  // namespace

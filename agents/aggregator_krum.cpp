@@ -31,9 +31,58 @@ std::vector<double> krum_scores(const AggInputs& xs, int neighbours) {
   return score;
 }
 
-std::vector<std::size_t> by_score(const AggInputs& xs, const std::vector<double>& score) {
-  std::vector<std::size_t> order(xs.size());
-  std::iota(order.begin(), order.end(), 0);
+std::vector<std::vector<double>> krum_scores_without(const AggInputs& xs, int neighbours,
+                                                     const std::vector<std::size_t>& leave_out) {
+  const std::size_t m = xs.size(), k_near = static_cast<std::size_t>(neighbours);
+  FEDRL_CHECK(neighbours >= 1 && k_near + 1 < m);
+  std::vector<double> dist(m * m, 0.0);
+  for (std::size_t j = 0; j < m; ++j)
+    for (std::size_t k = j + 1; k < m; ++k)
+      dist[j * m + k] = dist[k * m + j] = (*xs[j].theta - *xs[k].theta).squaredNorm();
+  // Row j: the distances to the others, increasing (ties: lower index); rank[j][k] is k's place,
+  // prefix[j][r] the sum of the first r of them (summed in order, as krum_scores sums).
+  std::vector<std::vector<std::size_t>> rank(m, std::vector<std::size_t>(m, 0));
+  std::vector<std::vector<double>> row(m), prefix(m);
+  std::vector<std::size_t> order;
+  for (std::size_t j = 0; j < m; ++j) {
+    order.clear();
+    for (std::size_t k = 0; k < m; ++k)
+      if (k != j) order.push_back(k);
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      if (value_less(dist[j * m + a], dist[j * m + b])) return true;
+      if (value_less(dist[j * m + b], dist[j * m + a])) return false;
+      return a < b;
+    });
+    prefix[j].assign(1, 0.0);
+    for (std::size_t r = 0; r < order.size(); ++r) {
+      rank[j][order[r]] = r;
+      row[j].push_back(dist[j * m + order[r]]);
+      if (r <= k_near) prefix[j].push_back(prefix[j].back() + row[j].back());
+    }
+  }
+  std::vector<std::vector<double>> out(leave_out.size(), std::vector<double>(m, 0.0));
+  for (std::size_t q = 0; q < leave_out.size(); ++q) {
+    const std::size_t t = leave_out[q];
+    for (std::size_t j = 0; j < m; ++j) {
+      if (j == t) continue;
+      const std::size_t r = rank[j][t];
+      if (r >= k_near) {
+        out[q][j] = prefix[j][k_near];
+        continue;
+      }
+      double sum = prefix[j][r];  // then the next ones after t, in order
+      for (std::size_t u = r + 1; u <= k_near; ++u) sum += row[j][u];
+      out[q][j] = sum;
+    }
+  }
+  return out;
+}
+
+std::vector<std::size_t> by_score(const AggInputs& xs, const std::vector<double>& score,
+                                  std::size_t skip) {
+  std::vector<std::size_t> order;
+  for (std::size_t j = 0; j < xs.size(); ++j)
+    if (j != skip) order.push_back(j);
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     if (value_less(score[a], score[b])) return true;
     if (value_less(score[b], score[a])) return false;
@@ -50,6 +99,15 @@ class KrumAggregator final : public Aggregator {
   Params aggregate(const AggInputs& xs) const override {
     const int c = static_cast<int>(xs.size());
     return *xs[by_score(xs, krum_scores(xs, c - cfg_.f - 2)).front()].theta;
+  }
+  std::vector<Params> aggregate_without(const AggInputs& xs,
+                                        const std::vector<std::size_t>& leave_out) const override {
+    const int c = static_cast<int>(xs.size()) - 1;
+    const auto scores = krum_scores_without(xs, c - cfg_.f - 2, leave_out);
+    std::vector<Params> out;
+    for (std::size_t q = 0; q < leave_out.size(); ++q)
+      out.push_back(*xs[by_score(xs, scores[q], leave_out[q]).front()].theta);
+    return out;
   }
 };
 }  // namespace

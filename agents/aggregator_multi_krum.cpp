@@ -16,8 +16,24 @@ class MultiKrumAggregator final : public Aggregator {
   int min_inputs() const override { return 2 * cfg_.f + 3; }
   Params aggregate(const AggInputs& xs) const override {
     const int c = static_cast<int>(xs.size());
+    return mean_of_best(xs, krum_scores(xs, c - cfg_.f - 2), c, static_cast<std::size_t>(-1));
+  }
+  std::vector<Params> aggregate_without(const AggInputs& xs,
+                                        const std::vector<std::size_t>& leave_out) const override {
+    const int c = static_cast<int>(xs.size()) - 1;
+    const auto scores = krum_scores_without(xs, c - cfg_.f - 2, leave_out);
+    std::vector<Params> out;
+    for (std::size_t k = 0; k < leave_out.size(); ++k)
+      out.push_back(mean_of_best(xs, scores[k], c, leave_out[k]));
+    return out;
+  }
+
+ private:
+  // The mean of the q inputs of least score among the c inputs of xs but `skip`.
+  Params mean_of_best(const AggInputs& xs, const std::vector<double>& score, int c,
+                      std::size_t skip) const {
     const int q = cfg_.q == 0 ? c - cfg_.f : std::min(cfg_.q, c - cfg_.f);
-    std::vector<std::size_t> order = by_score(xs, krum_scores(xs, c - cfg_.f - 2));
+    std::vector<std::size_t> order = by_score(xs, score, skip);
     order.resize(static_cast<std::size_t>(q));
     std::sort(order.begin(), order.end());  // xs is in agent order
     AggInputs chosen;

@@ -14,16 +14,39 @@ class TrimmedMeanAggregator final : public Aggregator {
   using Aggregator::Aggregator;
   int min_inputs() const override { return 2 * cfg_.f + 1; }
   Params aggregate(const AggInputs& xs) const override {
-    const std::size_t c = xs.size(), f = static_cast<std::size_t>(cfg_.f);
+    return trimmed(xs, {static_cast<std::size_t>(-1)}).front();
+  }
+  std::vector<Params> aggregate_without(const AggInputs& xs,
+                                        const std::vector<std::size_t>& leave_out) const override {
+    return trimmed(xs, leave_out);
+  }
+
+ private:
+  // The trimmed mean of xs without xs[t] for each t (none: t out of range), from one sort of
+  // each coordinate; the kept values are summed in increasing order.
+  std::vector<Params> trimmed(const AggInputs& xs,
+                              const std::vector<std::size_t>& leave_out) const {
+    const std::size_t m = xs.size(), f = static_cast<std::size_t>(cfg_.f);
     const Eigen::Index d = xs.front().theta->size();
-    Params out(d);
-    std::vector<double> col(c);
+    std::vector<Params> out(leave_out.size(), Params(d));
+    std::vector<std::pair<double, std::size_t>> col(m);
     for (Eigen::Index i = 0; i < d; ++i) {
-      for (std::size_t j = 0; j < c; ++j) col[j] = (*xs[j].theta)[i];
-      std::sort(col.begin(), col.end(), value_less);
-      double sum = 0.0;
-      for (std::size_t j = f; j < c - f; ++j) sum += col[j];
-      out[i] = sum / static_cast<double>(c - 2 * f);
+      for (std::size_t j = 0; j < m; ++j) col[j] = {(*xs[j].theta)[i], j};
+      std::sort(col.begin(), col.end(), [](const auto& a, const auto& b) {
+        if (value_less(a.first, b.first)) return true;
+        if (value_less(b.first, a.first)) return false;
+        return a.second < b.second;
+      });
+      for (std::size_t k = 0; k < leave_out.size(); ++k) {
+        const std::size_t c = leave_out[k] < m ? m - 1 : m;
+        double sum = 0.0;
+        for (std::size_t j = 0, kept = 0; j < m; ++j) {
+          if (col[j].second == leave_out[k]) continue;
+          if (kept >= f && kept < c - f) sum += col[j].first;
+          ++kept;
+        }
+        out[k][i] = sum / static_cast<double>(c - 2 * f);
+      }
     }
     return out;
   }

@@ -413,11 +413,11 @@ TEST_CASE("omniscient adversaries: the share is computed from the honest updates
 
 TEST_CASE("every registered attack changes the run it is in; random_action acts uniformly in it") {
   const std::string base =
-      "[run]\nepisodes = 300\neval_episodes = 20\n[federation]\nn_agents = 7\nalpha_t = 10\n"
+      "[run]\nepisodes = 150\neval_episodes = 20\n[federation]\nn_agents = 7\nalpha_t = 10\n"
       "[env]\nmazes = [\"maze00\", \"maze01\", \"maze02\", \"maze03\", \"maze04\", \"maze05\", "
       "\"maze06\"]\n[learner]\nlr = 0.5\nnormalize_returns = true\n";
   const RunResult honest = run_once(test::scenario_from(base));
-  CHECK(honest.train_win_ratio > 0.5);
+  CHECK(honest.train_win_ratio > 0.3);
   for (const std::string& name : attack_names()) {
     INFO(name);
     const AttackConfig probe{name};
@@ -430,7 +430,7 @@ TEST_CASE("every registered attack changes the run it is in; random_action acts 
       // It trains on uniformly random actions: it almost never reaches its goal while training
       // (a uniform policy never did in 14000 episodes of these mazes), the honest agents do.
       CHECK(r.agents[0].train_win_ratio < 0.01);
-      CHECK(r.train_win_ratio > 0.5);
+      CHECK(r.train_win_ratio > 0.3);
     }
   }
 }

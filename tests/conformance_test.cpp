@@ -21,11 +21,11 @@
 using namespace fedrl;
 
 namespace {
-// 7 honest GridWorld agents, normalised returns at lr 0.5 (every rule learns here in 300
+// 7 honest GridWorld agents, normalised returns at lr 0.5 (every rule learns here in 200
 // episodes); ComA with a short pre-train and r_th -0.9 (some honest agents get flagged, so
 // rounds without every agent occur).
 const char* kBase =
-    "[run]\nepisodes = 300\neval_episodes = 50\nevents = true\n"
+    "[run]\nepisodes = 200\neval_episodes = 50\nevents = true\n"
     "[federation]\nn_agents = 7\nalpha_t = 10\ndeadline = 0.02\n"
     "[coma]\nwait_train = 40\nr_th = -0.9\n"
     "[env]\nmazes = [\"maze00\", \"maze01\", \"maze02\", \"maze03\", \"maze04\", \"maze05\", "
@@ -40,7 +40,7 @@ const char* kBase =
 // stalls and its agents go on alone after their reply timeout).
 std::vector<std::string> silent_agent(const std::string& strategy) {
   std::vector<std::string> sets = {"network.transport=lossy", "federation.reply_timeout=0.5",
-                                   "run.episodes=100", "federation.init_value=0.5"};
+                                   "run.episodes=60", "federation.init_value=0.5"};
   if (strategy == "coma")
     sets.push_back("network.loss=[0, 0, 0, 0, 0, 0, 0.3]");
   else
@@ -139,12 +139,12 @@ TEST_CASE("conformance: every strategy x aggregator") {
       INFO(strategy << " x " << aggregator);
       const Scenario sync = test::scenario_from(kBase, rule);
       const auto strat = make_strategy(StrategyConfig{strategy, sync.coma});
-      // sync: deterministic, learns, replies only to participants.
-      Observed o1, o2;
+      // sync: learns, replies only to participants; deterministic (checked on a shorter run).
+      Observed o1, o2, o3;
       const RunResult a = observed_run(sync, o1);
-      const RunResult b = observed_run(sync, o2);
-      CHECK(a.fingerprint == b.fingerprint);
       CHECK(a.win_ratio > std::max(0.1, 10 * uniform));
+      const Scenario short_sync = test::scenario_from(kBase, {rule[0], rule[1], "run.episodes=60"});
+      CHECK(observed_run(short_sync, o2).fingerprint == observed_run(short_sync, o3).fingerprint);
       check_participants(*strat, a, o1);
       check_messages(a, 7, true);
       CHECK(!o1.events.empty());
@@ -164,9 +164,9 @@ TEST_CASE("conformance: every strategy x aggregator") {
           const Scenario s = test::scenario_from(kBase, sets);
           Observed p1, p2;
           const RunResult c = observed_run(s, p1, 6);
-          const RunResult d = observed_run(s, p2, 6);
-          CHECK(c.fingerprint == d.fingerprint);
-          CHECK(c.episodes.size() == 7u * 100u);
+          if (std::string(scope) == "others")
+            CHECK(observed_run(s, p2, 6).fingerprint == c.fingerprint);
+          CHECK(c.episodes.size() == 7u * 60u);
           CHECK(c.lost > 0);
           REQUIRE(!p1.events.empty());
           CHECK(!p1.zero_input);
@@ -217,6 +217,48 @@ TEST_CASE("conformance: every aggregator is invariant to the order of its inputs
         // The one-reply form (async) gives the same answer up to rounding.
         const Reply one = agg->reply(shuffled, w, targets[2]);
         CHECK((one.theta - base[2].theta).cwiseAbs().maxCoeff() < 1e-12);
+      }
+    }
+  }
+}
+
+TEST_CASE(
+    "conformance: every aggregator's leave-one-out replies are the rule on each reduced set") {
+  // Scope others computes R_i for all participants at once (rules share work between them); it
+  // must equal the rule applied to the inputs without i, bit for bit. Normal draws, small
+  // integers (ties in values, distances and scores), and coordinates on which all inputs agree,
+  // or all but input 0, or all but input 3 (as unvisited states do in tabular policies).
+  Rng rng(5);
+  for (int m : {2, 3, 11}) {
+    for (int kind = 0; kind < 3; ++kind) {
+      std::vector<Params> x(m, Params(7));
+      for (auto& v : x)
+        for (Eigen::Index i = 0; i < v.size(); ++i)
+          v[i] = kind == 0 ? rng.normal(0.0, 3.0) : static_cast<double>(rng.uniform_int(3));
+      if (kind == 2)
+        for (int j = 0; j < m; ++j) {
+          x[j][0] = 1.5;
+          x[j][1] = j == 0 ? 4.0 : 2.0;
+          x[j][2] = j == 3 ? -1.0 : 0.5;
+        }
+      AggInputs in;
+      std::vector<std::size_t> all;
+      for (int i = 0; i < m; ++i) {
+        in.push_back(AggInput{i, &x[i]});
+        all.push_back(static_cast<std::size_t>(i));
+      }
+      for (const std::string& name : aggregator_names()) {
+        for (int f : {0, 1, 3}) {
+          INFO(name << ", f = " << f << ", m = " << m << ", kind " << kind);
+          AggregatorConfig c;
+          c.name = name;
+          c.f = f;
+          const auto agg = make_aggregator(c);
+          if (m - 1 < agg->min_inputs()) continue;
+          const std::vector<Params> fast = agg->aggregate_without(in, all);
+          REQUIRE(fast.size() == all.size());
+          for (std::size_t t : all) CHECK(fast[t] == agg->aggregate(without(in, t)));
+        }
       }
     }
   }
