@@ -1,9 +1,13 @@
 #include "scenarios/bench.hpp"
 
+#include <fmt/core.h>
+#include <malloc.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 
+#include "agents/aggregator.hpp"
 #include "agents/episode.hpp"
 #include "agents/learner.hpp"
 #include "engine/event_queue.hpp"
@@ -17,6 +21,84 @@ namespace fedrl {
 namespace {
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// The best wall time of `reps` runs of sc; r: the last run's result.
+double best_run_seconds(const Scenario& sc, int reps, RunResult& r) {
+  double best = 1e300;
+  for (int rep = 0; rep < reps; ++rep) {
+    const auto t0 = std::chrono::steady_clock::now();
+    r = run_scenario(sc);
+    best = std::min(best, seconds_since(t0));
+  }
+  return best;
+}
+
+// Each aggregator's time per round (the replies to all n participants) at n = 12, 100 and 1000
+// on GridWorld's 324 parameters (normal draws), scope others and all; then the paper GridWorld
+// run's wall time with each rule against the mean's.
+void bench_aggregators(bool quick) {
+  const std::vector<int> sizes = {12, 100, 1000};
+  const double min_time = quick ? 0.02 : 0.2;  // repeat a round until this much time has passed
+  Rng rng(11);
+  fmt::print("aggregator time per round (all n replies, 324 parameters), ms:\n{:<18}", "rule");
+  for (int n : sizes) fmt::print(" {:>12} {:>10}", fmt::format("n={} others", n), "all");
+  fmt::print("\n");
+  // A round allocates its n replies and the loop frees them: glibc would hand the freed top of
+  // the heap back to the system after each round and fault it in again (at n = 1000 that costs
+  // more than the mean itself). Keep up to 64 MB while this section runs, then the default again.
+  mallopt(M_TRIM_THRESHOLD, 64 << 20);
+  std::vector<Params> x(sizes.back(), Params(324));
+  for (auto& v : x)
+    for (Eigen::Index i = 0; i < v.size(); ++i) v[i] = rng.normal();
+  for (const std::string& name : aggregator_names()) {
+    fmt::print("{:<18}", name);
+    for (int n : sizes) {
+      AggInputs in;
+      std::vector<int> targets;
+      for (int i = 0; i < n; ++i) {
+        in.push_back(AggInput{i, &x[static_cast<std::size_t>(i)]});
+        targets.push_back(i);
+      }
+      const SmoothingWeights w = smoothing_weights("linear", 1000, 100, n);
+      for (const char* scope : {"others", "all"}) {
+        AggregatorConfig c;
+        c.name = name;
+        c.scope = scope;
+        const auto agg = make_aggregator(c);
+        // The previous round's replies live until the next are computed (as replies in flight
+        // do), so the allocator reuses their memory instead of returning it to the system.
+        std::vector<Reply> held;
+        const auto t0 = std::chrono::steady_clock::now();
+        int rounds = 0;
+        double s = 0.0;
+        do {
+          std::vector<Reply> r = agg->replies(in, w, targets);
+          held.swap(r);
+          ++rounds;
+          s = seconds_since(t0);
+        } while (s < min_time);
+        fmt::print(" {:>{}.3f}", 1e3 * s / rounds, scope[0] == 'o' ? 12 : 10);
+        std::fflush(stdout);
+      }
+    }
+    fmt::print("\n");
+  }
+  mallopt(M_TRIM_THRESHOLD, 128 << 10);
+  const std::string path = data_root() + "/scenarios/paper/gridworld-fedrl.toml";
+  fmt::print("paper GridWorld FedRL run with each rule (best of {}; win ratio):\n", quick ? 1 : 3);
+  double mean_time = 0.0;
+  for (const std::string& name : aggregator_names()) {
+    for (const char* scope : {"others", "all"}) {
+      const Scenario sc = load_scenario(
+          path, {"defense.aggregator=" + name, std::string("defense.scope=") + scope});
+      RunResult r;
+      const double best = best_run_seconds(sc, quick ? 1 : 3, r);
+      if (name == "mean" && scope[0] == 'o') mean_time = best;
+      fmt::print("  {:<18} {:<6} {:.3f} s ({:.2f}x mean's), win ratio {:.3f}\n", name, scope, best,
+                 best / mean_time, r.win_ratio);
+    }
+  }
 }
 }  // namespace
 
@@ -77,19 +159,15 @@ int run_bench(const std::vector<std::string>& args) {
   {  // The paper's GridWorld FedRL run (12 agents x 1000 episodes), best of 3.
     const std::string path = data_root() + "/scenarios/paper/gridworld-fedrl.toml";
     const Scenario sc = load_scenario(path, {});
-    double best = 1e300;
     RunResult r;
-    for (int rep = 0; rep < (quick ? 1 : 3); ++rep) {
-      const auto t0 = std::chrono::steady_clock::now();
-      r = run_scenario(sc);
-      best = std::min(best, seconds_since(t0));
-    }
+    const double best = best_run_seconds(sc, quick ? 1 : 3, r);
     std::printf(
         "paper GridWorld FedRL run (%d agents x %d episodes, %llu events): %.3f s "
         "(best of %d), win ratio %.3f\n",
         sc.n_agents, sc.episodes, static_cast<unsigned long long>(r.events), best, quick ? 1 : 3,
         r.win_ratio);
   }
+  bench_aggregators(quick);
   {  // AutoNav-lite: environment steps (random actions) and training steps (sampled episodes
      // with the CNN policy plus their REINFORCE/Adam update), agent 0 of the shipped scenario.
     const std::string path = data_root() + "/scenarios/paper/autonav-fedrl-none.toml";
