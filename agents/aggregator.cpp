@@ -51,12 +51,6 @@ AggInputs sorted_by_agent(AggInputs xs) {
   return xs;
 }
 
-bool value_less(double a, double b) {
-  if (std::isnan(b)) return !std::isnan(a);
-  if (std::isnan(a)) return false;
-  return a < b;
-}
-
 double median_in_place(std::vector<double>& v) {
   FEDRL_CHECK(!v.empty());
   const auto less = [](double a, double b) { return value_less(a, b); };

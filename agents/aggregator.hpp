@@ -22,6 +22,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -120,7 +121,11 @@ AggInputs sorted_by_agent(AggInputs xs);
 // Pieces several rules share.
 // A strict weak order on doubles with NaN above every number (so a poisoned input cannot break a
 // sort).
-bool value_less(double a, double b);
+inline bool value_less(double a, double b) {
+  if (std::isnan(b)) return !std::isnan(a);
+  if (std::isnan(a)) return false;
+  return a < b;
+}
 // The median of values (reordered in place; even count: the mean of the two middle values).
 double median_in_place(std::vector<double>& v);
 // xs without its entry t.
