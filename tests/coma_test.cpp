@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <set>
 
+#include "agents/strategy.hpp"
 #include "engine/rng.hpp"
 #include "scenarios/runner.hpp"
 #include "test_util.hpp"
@@ -223,4 +224,49 @@ TEST_CASE("ComA over a lossy network: lost replies never hang or abort a run") {
       CHECK(r.episodes.size() == 4 * 120);
     }
   }
+}
+
+TEST_CASE("strategies: the examples in their headers (strategy_fedrl.cpp, strategy_coma.cpp)") {
+  ComaConfig c;  // base_comm 8, wait_train 600, low_comm 1
+  const auto fedrl = make_strategy(StrategyConfig{"fedrl", c});
+  const auto coma = make_strategy(StrategyConfig{"coma", c});
+  REQUIRE(fedrl);
+  REQUIRE(coma);
+  CHECK(make_strategy(StrategyConfig{"nope", c}) == nullptr);
+  // fedrl: intervals stay 1, every agent communicates and every round aggregates.
+  CHECK(fedrl->initial_interval() == 1);
+  for (long k : {1L, 7L, 600L, 604L}) {
+    CHECK(fedrl->communicates(1, k));
+    CHECK(fedrl->aggregates(k));
+    CHECK_FALSE(fedrl->cross_evaluates(k, true));
+  }
+  // coma: rounds 8, 16, ..., 600 cross-evaluate with every agent and do not aggregate; round 12
+  // has no one.
+  CHECK(coma->initial_interval() == 8);
+  for (long k : {8L, 16L, 600L}) {
+    CHECK(coma->communicates(1, k));
+    CHECK(coma->communicates(16, k));
+    CHECK(coma->cross_evaluates(k, false));
+    CHECK_FALSE(coma->aggregates(k));
+  }
+  CHECK_FALSE(coma->communicates(1, 12));
+  // At round 604 the agents with interval 1, 2 or 4 send, those with 8 do not; the round
+  // aggregates and cross-evaluates only if all n communicate.
+  for (int interval : {1, 2, 4}) CHECK(coma->communicates(interval, 604));
+  CHECK_FALSE(coma->communicates(8, 604));
+  CHECK(coma->aggregates(604));
+  CHECK_FALSE(coma->cross_evaluates(604, false));
+  CHECK(coma->cross_evaluates(604, true));
+  // Intervals are first updated at the last pre-train cross-evaluation (600), then after every
+  // cross-evaluation; not before.
+  std::vector<std::vector<double>> rewards = {{-1.0}, {0.5}};
+  std::vector<int> comm = {8, 8};
+  c.r_th = 0.0;
+  const auto coma0 = make_strategy(StrategyConfig{"coma", c});
+  coma0->on_evaluations(592, rewards, comm);
+  CHECK(comm == std::vector<int>{8, 8});
+  coma0->on_evaluations(600, rewards, comm);
+  CHECK(comm == std::vector<int>{16, 1});
+  coma0->on_evaluations(700, rewards, comm);
+  CHECK(comm == std::vector<int>{32, 1});
 }

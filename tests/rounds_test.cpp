@@ -104,3 +104,22 @@ TEST_CASE("federation.alpha_min: every round's alpha stops at the floor") {
   plain->sim->run();
   CHECK(plain->fed->rounds().back().alpha == doctest::Approx(0.25));
 }
+
+TEST_CASE("a robust rule in rounds too small for it answers with own parameters, counted") {
+  // trimmed_mean with f = 1 needs c >= 3: full rounds of 4 give c = 3 under scope others; deadline
+  // rounds without the straggler give m = 3, c = 2: those replies fall back.
+  const RunResult d = run_scenario(test::scenario_from(
+      kStraggler, {"federation.rounds=deadline", "defense.aggregator=trimmed_mean"}));
+  CHECK(d.late_updates > 0);
+  CHECK(d.fallback_replies > 0);
+  CHECK(d.fallback_replies < d.aggregated_replies);
+  // Under sync every round is full: no fallback; the mean never falls back.
+  CHECK(run_scenario(test::scenario_from(kStraggler, {"defense.aggregator=trimmed_mean"}))
+            .fallback_replies == 0);
+  const RunResult mean =
+      run_scenario(test::scenario_from(kStraggler, {"federation.rounds=deadline"}));
+  CHECK(mean.fallback_replies == 0);
+  // Either way every update gets one reply from the aggregator: 4 agents x 60 episodes.
+  CHECK(mean.aggregated_replies == 240);
+  CHECK(d.aggregated_replies == 240);
+}
