@@ -165,6 +165,12 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
   j["target_win_ratio"] = s.target_win_ratio;
   j["time_to_target_seconds"] = optional_json(r.time_to_target_seconds);
   j["episode_at_target"] = optional_json(r.episode_at_target);
+  Json agg;
+  agg["aggregator"] = s.aggregator.name;
+  agg["scope"] = s.aggregator.scope;
+  agg["replies"] = r.aggregated_replies;
+  agg["fallback_replies"] = r.fallback_replies;
+  j["aggregation"] = std::move(agg);
   j["late_updates"] = r.late_updates;
   j["reply_timeouts"] = r.reply_timeouts;
   j["sim_time_seconds"] = r.sim_time_seconds;

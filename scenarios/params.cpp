@@ -4,9 +4,13 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <iterator>
 
+#include "agents/aggregator.hpp"
+#include "agents/attack.hpp"
+#include "agents/strategy.hpp"
 #include "scenarios/files.hpp"
 #include "scenarios/input_error.hpp"
 
@@ -85,7 +89,7 @@ std::vector<ParamSpec> build_specs() {
                    "number of agents, each in its own environment", 2.0, 100000.0));
   v.push_back(spec("federation.strategy", T::kString, std::string("fedrl"), "",
                    "server strategy: fedrl (paper Alg. 1) or coma (ComA-FedRL, Alg. 2-3)",
-                   std::nullopt, std::nullopt, {"fedrl", "coma"}));
+                   std::nullopt, std::nullopt, strategy_names()));
   v.push_back(spec("federation.rounds", T::kString, std::string("sync"), "",
                    "sync: wait for every expected update; deadline: close a round at "
                    "federation.deadline; async: answer each update at once",
@@ -160,7 +164,11 @@ std::vector<ParamSpec> build_specs() {
                    "indices of the adversarial agents (empty: none)", 0.0));
   v.push_back(spec("adversary.attack", T::kStringList, SL{"adaming"}, "",
                    "attack per adversary (a single value: all)", std::nullopt, std::nullopt,
-                   {"random", "random_fixed", "opposite_goal", "adaming"}));
+                   attack_names()));
+  v.push_back(spec("adversary.knowledge", T::kStringList, SL{"own"}, "",
+                   "per adversary: own (what it infers from its last exchange) or omniscient (it "
+                   "sees the honest updates of the round: ipm, alie, min_max, min_sum)",
+                   std::nullopt, std::nullopt, {"own", "omniscient"}));
   v.push_back(spec("adversary.lambda", T::kDoubleList, DL{1.0}, "",
                    "scaling factor lambda per adversary", 0.0));
   v.push_back(spec("adversary.start_episode", T::kIntList, IL{1}, "episode",
@@ -172,7 +180,38 @@ std::vector<ParamSpec> build_specs() {
   v.push_back(spec("adversary.fake_eval_reward", T::kDouble, -1.0, "reward",
                    "the reward it reports (the paper's secondary attack)"));
   v.push_back(spec("adversary.sigma", T::kDouble, 1.0, "",
-                   "Random attack: standard deviation of the draw", 0.0, std::nullopt, {}, true));
+                   "random: standard deviation of the draw; noise: of the noise added", 0.0,
+                   std::nullopt, {}, true));
+  v.push_back(spec("adversary.alie_z", T::kDouble, -1.0, "",
+                   "alie: z in mu_t - z sigma_t (negative: z_max = Phi^-1((n - s)/n), "
+                   "s = floor(n/2 + 1) - f, f the number of adversaries)"));
+  // defense
+  v.push_back(spec("defense.aggregator", T::kString, std::string("mean"), "",
+                   "the server's aggregation rule R (theta_i^+ = alpha theta_i^- + (1 - alpha) "
+                   "R_i); mean is the paper's smoothing average",
+                   std::nullopt, std::nullopt, aggregator_names()));
+  v.push_back(spec("defense.scope", T::kString, std::string("others"), "",
+                   "others: R_i over the round's inputs j != i; all: one R over all m inputs",
+                   std::nullopt, std::nullopt, {"others", "all"}));
+  v.push_back(spec("defense.f", T::kInt, std::int64_t{1}, "agents",
+                   "the number of adversaries the rule assumes (robust rules need c > 2f inputs "
+                   "per reply, krum and multi_krum c > 2f + 2)",
+                   0.0));
+  v.push_back(spec("defense.q", T::kInt, std::int64_t{0}, "inputs",
+                   "multi_krum: the inputs of least score averaged (0: c - f; at most c - f)",
+                   0.0));
+  v.push_back(spec("defense.tau", T::kDouble, 0.0, "",
+                   "centered_clipping: clipping radius (0: the median distance of the inputs to "
+                   "the coordinate-wise median)",
+                   0.0));
+  v.push_back(spec("defense.clip_iterations", T::kInt, std::int64_t{3}, "steps",
+                   "centered_clipping: clipping steps L", 1.0));
+  v.push_back(spec("defense.gm_iterations", T::kInt, std::int64_t{100}, "steps",
+                   "geometric_median: at most this many Weiszfeld steps", 1.0));
+  v.push_back(spec("defense.gm_tolerance", T::kDouble, 1e-8, "",
+                   "geometric_median: stop when a step moves less than this times the estimate's "
+                   "norm",
+                   0.0, std::nullopt, {}, true));
   declare_network_params(v);
   declare_autonav_params(v);
   return v;
@@ -482,6 +521,14 @@ void ParamSet::set(const std::string& key, ParamValue v, ParamOrigin origin) {
   set_[key] = true;
 }
 
+void ParamSet::reset(const std::string& key) {
+  const ParamSpec* s = find_spec(key);
+  if (s == nullptr) throw std::logic_error("undeclared parameter " + key);
+  values_[key] = s->def;
+  origins_[key] = ParamOrigin{"default", 0};
+  set_[key] = false;
+}
+
 const ParamValue& ParamSet::value(const std::string& k) const {
   auto it = values_.find(k);
   if (it == values_.end()) throw std::logic_error("undeclared parameter " + k);
@@ -549,6 +596,20 @@ struct TomlRender {
 
 std::string to_toml(const ParamValue& v) { return std::visit(TomlRender{}, v); }
 
+namespace {
+// The registered components: (key, name, summary) for every strategy, aggregator and attack.
+std::vector<std::array<std::string, 3>> components() {
+  std::vector<std::array<std::string, 3>> out;
+  auto add = [&](const char* key, const auto& table) {
+    for (const auto& e : table) out.push_back({key, e.name, e.summary});
+  };
+  add("federation.strategy", strategy_registry());
+  add("defense.aggregator", aggregator_registry());
+  add("adversary.attack", attack_registry());
+  return out;
+}
+}  // namespace
+
 std::string explain_params() {
   std::string out = "fedrl scenario keys (TOML; sections are the part before the dot)\n\n";
   std::string section;
@@ -561,6 +622,15 @@ std::string explain_params() {
     fmt::format_to(std::back_inserter(out), "  {} ({}{}) = {}\n      {}\n      accepts {}\n", s.key,
                    type_name(s.type), s.unit.empty() ? "" : ", " + s.unit, to_toml(s.def), s.doc,
                    expected_text(s));
+  }
+  out += "\nregistered components (the values of the keys that name them)\n";
+  std::string key;
+  for (const auto& [k, name, summary] : components()) {
+    if (k != key) {
+      fmt::format_to(std::back_inserter(out), "[{}]\n", k);
+      key = k;
+    }
+    fmt::format_to(std::back_inserter(out), "  {}: {}\n", name, summary);
   }
   return out;
 }
@@ -578,6 +648,9 @@ std::string explain_params_markdown() {
     fmt::format_to(std::back_inserter(out), "| `{}` | {} | `{}` | {} | {} ({}) |\n", s.key,
                    type_name(s.type), def, s.unit, s.doc, expected_text(s));
   }
+  out += "\n| key | value | what it is |\n|---|---|---|\n";
+  for (const auto& [k, name, summary] : components())
+    fmt::format_to(std::back_inserter(out), "| `{}` | `{}` | {} |\n", k, name, summary);
   return out;
 }
 

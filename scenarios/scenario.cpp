@@ -2,6 +2,7 @@
 
 #include <fmt/core.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <set>
@@ -37,12 +38,65 @@ Scenario Scenario::honest_twin() const {
   Scenario s = *this;
   s.adversaries.clear();
   s.baseline = false;
-  s.params.set("adversary.agents", std::vector<std::int64_t>{}, ParamOrigin{"twin", 0});
+  for (const ParamSpec& spec : param_specs())
+    if (spec.key.rfind("adversary.", 0) == 0) s.params.reset(spec.key);
   s.params.set("run.baseline", false, ParamOrigin{"twin", 0});
   return s;
 }
 
 namespace {
+// Refuses a defense whose rule cannot work even in a round with every agent (c inputs per reply).
+void check_defense(const ParamSet& p, const Scenario& s) {
+  const AggregatorConfig& a = s.aggregator;
+  const bool all = a.scope == "all";
+  const int c = all ? s.n_agents : s.n_agents - 1;
+  const std::string where = "defense.aggregator = \"" + a.name +
+                            "\" with federation.n_agents = " + std::to_string(s.n_agents) +
+                            " and defense.scope = \"" + a.scope +
+                            "\" (c = " + (all ? "n_agents" : "n_agents - 1") + " = " +
+                            std::to_string(c) + " inputs per reply)";
+  const int need = make_aggregator(a)->min_inputs();
+  if (need > c) {
+    AggregatorConfig fewer = a;  // the largest f the rule works with, if any
+    while (fewer.f > 0 && make_aggregator(fewer)->min_inputs() > c) --fewer.f;
+    const std::string needs =
+        " needs c >= " + std::to_string(need) + " with defense.f = " + std::to_string(a.f);
+    if (make_aggregator(fewer)->min_inputs() <= c)
+      p.fail(p.is_set("defense.f") ? "defense.f" : "defense.aggregator",
+             "defense.f at most " + std::to_string(fewer.f) + " for " + where,
+             "defense.f = " + std::to_string(a.f) + " (" + a.name + needs + ")");
+    p.fail("defense.aggregator", "a rule that works with " + where,
+           "\"" + a.name + "\", which" + needs);
+  }
+  if (a.name == "multi_krum" && a.q > c - a.f)
+    p.fail("defense.q", "at most c - f = " + std::to_string(c - a.f) + " for " + where,
+           std::to_string(a.q));
+}
+
+// Refuses knowledge an attack cannot use, and ALIE's z_max where it is infinite.
+void check_knowledge(const ParamSet& p, const AttackConfig& c) {
+  const KnowledgeUse use = make_attack(c)->knowledge_use();
+  const std::string attack = "adversary.attack = \"" + c.name + "\"";
+  // Name the key the user set (the knowledge, else the attack).
+  const std::string key =
+      p.is_set("adversary.knowledge") ? "adversary.knowledge" : "adversary.attack";
+  if (use == KnowledgeUse::kOwn && c.knowledge != "own")
+    p.fail(key,
+           "adversary.knowledge = \"own\" with " + attack + " (it uses only what it knows itself)",
+           "adversary.knowledge = \"" + c.knowledge + "\"");
+  if (use == KnowledgeUse::kOmniscient && c.knowledge != "omniscient")
+    p.fail(key,
+           "adversary.knowledge = \"omniscient\" with " + attack +
+               " (it needs the honest updates of the round)",
+           "adversary.knowledge = \"" + c.knowledge + "\"");
+  if (c.name == "alie" && c.alie_z < 0.0 && std::isinf(alie_z_max(c.n_agents, c.n_adversaries)))
+    p.fail("adversary.alie_z",
+           "a z >= 0: z_max = Phi^-1((n - s)/n) is infinite for n = " + std::to_string(c.n_agents) +
+               " agents and f = " + std::to_string(c.n_adversaries) +
+               " adversaries (s = floor(n/2 + 1) - f <= 0)",
+           "a negative value (z_max)");
+}
+
 // Expands a per-entity list: one value for all, or exactly `n` values.
 template <class T>
 std::vector<T> per_entity(const ParamSet& p, const std::string& key, const std::vector<T>& v,
@@ -136,6 +190,8 @@ Scenario build_scenario(const ParamSet& p) {
         per_entity(p, "adversary.lambda", p.get_double_list("adversary.lambda"), na, "adversary");
     const auto starts = per_entity(p, "adversary.start_episode",
                                    p.get_int_list("adversary.start_episode"), na, "adversary");
+    const auto knowledge = per_entity(p, "adversary.knowledge",
+                                      p.get_string_list("adversary.knowledge"), na, "adversary");
     std::set<std::int64_t> seen;
     for (std::size_t j = 0; j < na; ++j) {
       if (advs[j] >= s.n_agents)
@@ -149,6 +205,11 @@ Scenario build_scenario(const ParamSet& p) {
       a.attack.lambda = lambdas[j];
       a.attack.norm_match = p.get_bool("adversary.norm_match");
       a.attack.sigma = p.get_double("adversary.sigma");
+      a.attack.knowledge = knowledge[j];
+      a.attack.alie_z = p.get_double("adversary.alie_z");
+      a.attack.n_agents = s.n_agents;
+      a.attack.n_adversaries = static_cast<int>(na);
+      check_knowledge(p, a.attack);
       a.start_episode = static_cast<int>(starts[j]);
       a.fake_eval = p.get_bool("adversary.fake_eval");
       a.fake_eval_reward = p.get_double("adversary.fake_eval_reward");
@@ -158,6 +219,15 @@ Scenario build_scenario(const ParamSet& p) {
       p.fail("adversary.agents", "at least one honest agent",
              fmt::format("{} adversaries among {} agents", na, s.n_agents));
   }
+  s.aggregator.name = p.get_string("defense.aggregator");
+  s.aggregator.scope = p.get_string("defense.scope");
+  s.aggregator.f = static_cast<int>(p.get_int("defense.f"));
+  s.aggregator.q = static_cast<int>(p.get_int("defense.q"));
+  s.aggregator.tau = p.get_double("defense.tau");
+  s.aggregator.clip_iterations = static_cast<int>(p.get_int("defense.clip_iterations"));
+  s.aggregator.gm_iterations = static_cast<int>(p.get_int("defense.gm_iterations"));
+  s.aggregator.gm_tolerance = p.get_double("defense.gm_tolerance");
+  check_defense(p, s);
   // An agent whose update or reply is lost waits forever unless it has a reply timeout.
   if (!s.network.reliable && s.reply_timeout <= 0.0)
     p.fail("federation.reply_timeout",

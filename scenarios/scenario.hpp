@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "agents/aggregator.hpp"
 #include "agents/attack.hpp"
 #include "agents/cnn_policy.hpp"
 #include "agents/coma.hpp"
@@ -56,9 +57,12 @@ struct Scenario {
   std::vector<double> step_time, update_time;  // per agent, s
   NetworkSpec network;
   std::vector<AdversarySpec> adversaries;
+  AggregatorConfig aggregator;  // [defense]
 
   bool is_adversary(int agent) const;
-  // The same scenario with every agent honest (the p_sa twin).
+  // The same scenario with every agent honest (the p_sa twin): no adversary, and every
+  // adversary.* key at its default, so that twins of scenarios that differ only in their
+  // adversaries are the same configuration (a sweep computes them once).
   Scenario honest_twin() const;
 };
 
