@@ -3,6 +3,7 @@
 #include <fmt/core.h>
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -161,24 +162,53 @@ SweepPlan load_sweep(const std::string& path) {
     std::string label;
     std::vector<Assign> sets;
   };
-  std::vector<Case> cases;
+  // Cases grouped by their `axis` (in order of first appearance): the cases of one axis are
+  // alternatives, the axes are crossed with each other and with the grid.
+  struct Axis {
+    std::string name;
+    std::vector<Case> cases;
+  };
+  std::vector<Axis> axes;
   if (const toml::node* cn = t.get("case")) {
     if (!cn->is_array_of_tables())
       sweep_error(path, *cn, "case", "an array of tables ([[case]])", node_text(*cn));
     for (std::size_t i = 0; i < cn->as_array()->size(); ++i) {
       Case c;
+      std::string axis;
       for (auto&& [k, v] : *cn->as_array()->get(i)->as_table()) {
         if (k.str() == "label") {
           c.label = v.is_string() ? v.as_string()->get() : node_text(v);
           continue;
         }
+        if (k.str() == "axis") {
+          if (!v.is_string() || v.as_string()->get().empty())
+            sweep_error(path, v, "case.axis", "a non-empty string naming the case's axis",
+                        node_text(v));
+          axis = v.as_string()->get();
+          continue;
+        }
         c.sets.push_back({std::string(k.str()), node_text(v), &v});
       }
       if (c.label.empty()) c.label = fmt::format("case{}", i);
-      cases.push_back(std::move(c));
+      auto ax =
+          std::find_if(axes.begin(), axes.end(), [&](const Axis& a) { return a.name == axis; });
+      if (ax == axes.end()) ax = axes.insert(axes.end(), Axis{axis, {}});
+      ax->cases.push_back(std::move(c));
     }
   }
-  if (cases.empty()) cases.push_back(Case{});
+  // A key set by the cases of two axes would be set twice in one run, the later silently winning.
+  for (std::size_t a = 0; a < axes.size(); ++a)
+    for (const auto& c : axes[a].cases)
+      for (const auto& s : c.sets)
+        for (std::size_t b = 0; b < a; ++b)
+          for (const auto& d : axes[b].cases)
+            for (const auto& o : d.sets)
+              if (o.key == s.key)
+                sweep_error(
+                    path, *s.node, s.key,
+                    fmt::format("a key of one case axis (it is set by axis \"{}\")", axes[b].name),
+                    fmt::format("it set by axis \"{}\" too", axes[a].name));
+  if (axes.empty()) axes.push_back(Axis{"", {Case{}}});
   std::vector<std::pair<std::string, std::vector<Assign>>> grid;
   if (const toml::node* gn = t.get("grid")) {
     if (!gn->is_table()) sweep_error(path, *gn, "grid", "a table", node_text(*gn));
@@ -192,10 +222,12 @@ SweepPlan load_sweep(const std::string& path) {
       grid.emplace_back(key, std::move(vals));
     }
   }
-  for (const auto& c : cases)
-    for (const auto& a : c.sets)
-      if (std::find(plan.swept_keys.begin(), plan.swept_keys.end(), a.key) == plan.swept_keys.end())
-        plan.swept_keys.push_back(a.key);
+  for (const auto& ax : axes)
+    for (const auto& c : ax.cases)
+      for (const auto& a : c.sets)
+        if (std::find(plan.swept_keys.begin(), plan.swept_keys.end(), a.key) ==
+            plan.swept_keys.end())
+          plan.swept_keys.push_back(a.key);
   for (const auto& [k, vals] : grid)
     if (std::find(plan.swept_keys.begin(), plan.swept_keys.end(), k) == plan.swept_keys.end())
       plan.swept_keys.push_back(k);
@@ -214,16 +246,24 @@ SweepPlan load_sweep(const std::string& path) {
     }
   };
   for (const auto& a : base) check(a);
-  for (const auto& c : cases)
-    for (const auto& a : c.sets) check(a);
+  for (const auto& ax : axes)
+    for (const auto& c : ax.cases)
+      for (const auto& a : c.sets) check(a);
   for (const auto& [k, vals] : grid)
     for (const auto& a : vals) check(a);
 
-  // Expand: case x grid (odometer order, last key fastest) x seeds.
-  std::size_t points = 1;
+  // Expand: case axes (odometer order, the first axis slowest) x grid (last key fastest) x seeds.
+  std::size_t combos = 1, points = 1;
+  for (const auto& ax : axes) combos *= ax.cases.size();
   for (const auto& [k, vals] : grid) points *= vals.size();
   int index = 0, config = 0;
-  for (const auto& c : cases) {
+  for (std::size_t cc = 0; cc < combos; ++cc) {
+    std::vector<const Case*> picked(axes.size());
+    std::size_t crem = cc;
+    for (std::size_t a = axes.size(); a-- > 0;) {
+      picked[a] = &axes[a].cases[crem % axes[a].cases.size()];
+      crem /= axes[a].cases.size();
+    }
     for (std::size_t pt = 0; pt < points; ++pt) {
       std::vector<const Assign*> chosen;
       std::size_t rem = pt;
@@ -231,14 +271,17 @@ SweepPlan load_sweep(const std::string& path) {
         chosen.insert(chosen.begin(), &grid[g].second[rem % grid[g].second.size()]);
         rem /= grid[g].second.size();
       }
-      std::string label = cases.size() > 1 ? c.label : "";
+      std::string label;
+      for (std::size_t a = 0; a < axes.size(); ++a)
+        if (axes[a].cases.size() > 1) label += (label.empty() ? "" : " ") + picked[a]->label;
       std::vector<std::pair<std::string, std::string>> swept;
       std::vector<std::string> ov;
       for (const auto& a : base) ov.push_back(a.key + "=" + a.text);
-      for (const auto& a : c.sets) {
-        ov.push_back(a.key + "=" + a.text);
-        swept.emplace_back(a.key, a.text);
-      }
+      for (const Case* c : picked)
+        for (const auto& a : c->sets) {
+          ov.push_back(a.key + "=" + a.text);
+          swept.emplace_back(a.key, a.text);
+        }
       for (const Assign* a : chosen) {
         ov.push_back(a->key + "=" + a->text);
         swept.emplace_back(a->key, a->text);

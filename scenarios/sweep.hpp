@@ -16,6 +16,10 @@
 //   [[case]]                                # optional: linked overrides, crossed with the grid
 //   label = "n8-l1"
 //   "federation.n_agents" = 8
+// A case may name an axis (`axis = "defense"`): the cases of one axis are alternatives, the axes
+// (in order of first appearance, the first varying slowest) are crossed with each other and with
+// the grid; cases without one form one unnamed axis. A key may be set by one axis only. A
+// configuration's label joins the labels of its cases (of axes with 2+ cases) and the grid values.
 #pragma once
 
 #include <string>

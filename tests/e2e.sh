@@ -224,6 +224,56 @@ rc=$?
 printf 'scenario = "%s/tests/golden/small.toml"\n[grid]\n"federation.n_agents" = [1, 2]\n' "$src" >"$work/badsweep2.toml"
 "$fedrl" sweep "$work/badsweep2.toml" --out "$work/badsw" >/dev/null 2>"$work/stderr"
 [[ $? -eq 2 ]] && grep -q "badsweep2.toml:3: federation.n_agents: expected an integer in \[2, 100000\], found 1" "$work/stderr" && ok || { bad "bad sweep value"; cat "$work/stderr"; }
+# Case axes: the cases of one axis are alternatives, two axes (2 x 3 cases) and a grid of 2 make
+# 12 configurations, the first axis varying slowest, each with its cases' keys applied.
+cat >"$work/axes.toml" <<TOML
+scenario = "$src/tests/golden/small.toml"
+[set]
+"run.episodes" = 2
+[grid]
+"run.eval_episodes" = [1, 2]
+[[case]]
+axis = "x"
+label = "a"
+"federation.alpha_t" = 5.0
+[[case]]
+axis = "y"
+label = "p"
+"adversary.lambda" = 1.0
+[[case]]
+axis = "y"
+label = "q"
+"adversary.lambda" = 2.0
+[[case]]
+axis = "x"
+label = "b"
+"federation.alpha_t" = 20.0
+[[case]]
+axis = "y"
+label = "r"
+"adversary.lambda" = 3.0
+TOML
+"$fedrl" sweep "$work/axes.toml" --jobs 2 --out "$work/axes" --quiet >/dev/null 2>"$work/stderr" || { bad "case axes sweep failed"; cat "$work/stderr"; }
+/usr/bin/python3 - "$work/axes" <<'PY' && ok || bad "case axes: wrong configurations"
+import csv, json, sys
+d = sys.argv[1]
+agg = list(csv.DictReader(open(d + "/aggregate.csv")))
+want = [f"{x} {y} eval_episodes={e}" for x in "ab" for y in "pqr" for e in (1, 2)]
+assert [a["label"] for a in agg] == want, [a["label"] for a in agg]
+for i, (x, y, e) in enumerate((x, y, e) for x in "ab" for y in "pqr" for e in (1, 2)):
+    c = json.load(open(f"{d}/runs/c{i:03d}/seed-1/summary.json"))["config"]
+    got = (c["federation"]["alpha_t"], c["adversary"]["lambda"], c["run"]["eval_episodes"])
+    assert got == ({"a": 5.0, "b": 20.0}[x], [{"p": 1.0, "q": 2.0, "r": 3.0}[y]], e), (i, got)
+PY
+# A key set by the cases of two axes, or an axis that is not a string: exit 2 naming the line.
+printf 'scenario = "%s/tests/golden/small.toml"\n[[case]]\naxis = "x"\n"adversary.lambda" = 1.0\n[[case]]\naxis = "y"\n"adversary.lambda" = 2.0\n' "$src" >"$work/badaxes.toml"
+"$fedrl" sweep "$work/badaxes.toml" --out "$work/badax" >/dev/null 2>"$work/stderr"
+rc=$?
+[[ $rc -eq 2 ]] && grep -qF 'badaxes.toml:7: adversary.lambda: expected a key of one case axis (it is set by axis "x"), found it set by axis "y" too' "$work/stderr" && [[ ! -e $work/badax ]] && ok || { bad "key in two case axes: exit $rc"; cat "$work/stderr"; }
+printf 'scenario = "%s/tests/golden/small.toml"\n[[case]]\naxis = 3\n"adversary.lambda" = 1.0\n' "$src" >"$work/badaxes2.toml"
+"$fedrl" sweep "$work/badaxes2.toml" --out "$work/badax" >/dev/null 2>"$work/stderr"
+rc=$?
+[[ $rc -eq 2 ]] && grep -qF 'badaxes2.toml:3: case.axis: expected a non-empty string naming the case'"'"'s axis, found 3' "$work/stderr" && ok || { bad "case axis not a string: exit $rc"; cat "$work/stderr"; }
 
 # Under sync rounds the three network models give the same learning (params_fingerprint) and
 # different clocks. (The simgrid model runs in its own process: one SimGrid engine each.)
