@@ -82,7 +82,7 @@ install(TARGETS fedrl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS fedrl_simgrid LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/fedrl)
 install(DIRECTORY scenarios/gridworld/mazes DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/scenarios/gridworld)
 install(DIRECTORY scenarios/autonav/floorplans DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/scenarios/autonav)
-install(DIRECTORY scenarios/paper scenarios/examples DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/scenarios)
+install(DIRECTORY scenarios/paper scenarios/examples scenarios/defenses DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/scenarios)
 install(FILES analysis/report.py analysis/gfunc.py DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/analysis)
 
 enable_testing()
