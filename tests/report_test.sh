@@ -91,5 +91,162 @@ printf 'scenario = "%s/scenarios/paper/gridworld-adaming.toml"\nseeds = 5\n[grid
 grep -E '^\| attack=random n_agents=4 \|.*\| 5 \| 100\.00% \(n = 1\) \|' "$work/report-n4/report.md" >/dev/null ||
   { bad "report.md does not say n = 1 of 5 seeds for the n = 4 Random p_sa:"; grep 'n_agents=4' "$work/report-n4/report.md"; }
 
+# The attack x defense grid. (1) Hand-made sweep outputs whose answers are worked out by hand
+# (p_sa; win ratio under attack; the honest twin's win ratio):
+#   mean (FedRL): AdAMInG 0.90, 0.08; alie* 0.10, 0.72; twin 0.80
+#   median:       AdAMInG 0.20, 0.32; alie* 0.30, 0.28; twin 0.40
+#   krum:         AdAMInG 0.40, 0.54; alie* 0.05, 0.85; twin 0.90
+# Worst-case p_sa: 90.0% (AdAMInG), 30.0% (alie*), 40.0% (AdAMInG): lowest the median's. Worst-case
+# win ratio: 0.080, 0.280, 0.540, so krum ranks 1, median 2, mean 3 (the p_sa order would put the
+# median first). Cost: 1.000, 0.40 / 0.80 = 0.500, 0.90 / 0.80 = 1.125. Only the median holds
+# AdAMInG to <= 25%.
+hand=$work/hand
+"$py" - "$hand" <<'PY' || bad "could not write the hand-made grid"
+import json, os, sys
+out = sys.argv[1]
+cells = [("mean", "adaming", "own", 0.90, 0.08, 0.80), ("mean", "alie", "omniscient", 0.10, 0.72, 0.80),
+         ("median", "adaming", "own", 0.20, 0.32, 0.40), ("median", "alie", "omniscient", 0.30, 0.28, 0.40),
+         ("krum", "adaming", "own", 0.40, 0.54, 0.90), ("krum", "alie", "omniscient", 0.05, 0.85, 0.90)]
+stats = ["p_sa", "win_ratio", "baseline_win_ratio"]
+agg = ["config,label,defense.aggregator,adversary.attack,seeds," +
+       ",".join(f"{m}_mean,{m}_std,{m}_n,{m}_ci95" for m in stats)]
+res = ["run,config,label,defense.aggregator,adversary.attack,seed," + ",".join(stats)]
+for i, (d, a, k, psa, wr, twin) in enumerate(cells):
+    agg.append(f"{i},{d} {a},{d},{a},1," + ",".join(f"{v},0,1," for v in (psa, wr, twin)))
+    res.append(f"{i},{i},{d} {a},{d},{a},1,{psa},{wr},{twin}")
+    run = os.path.join(out, "runs", "c%03d" % i, "seed-1")
+    os.makedirs(run)
+    cfg = {"federation": {"strategy": "fedrl", "n_agents": 12}, "env": {"kind": "gridworld"},
+           "learner": {"lr": 1.25}, "defense": {"aggregator": d},
+           "adversary": {"agents": [0], "attack": [a], "knowledge": [k], "lambda": [1.0]}}
+    json.dump({"config": cfg, "p_sa": psa, "win_ratio": wr, "baseline_win_ratio": twin},
+              open(os.path.join(run, "summary.json"), "w"))
+open(os.path.join(out, "aggregate.csv"), "w").write("\n".join(agg) + "\n")
+open(os.path.join(out, "results.csv"), "w").write("\n".join(res) + "\n")
+PY
+"$fedrl" report "$hand" --out "$work/report-hand" >/dev/null 2>"$work/stderr" ||
+  { bad "fedrl report on the hand-made grid"; cat "$work/stderr"; }
+hmd=$work/report-hand/report.md
+for want in '| mean (FedRL) | 90.0% | 10.0% | 90.0% (AdAMInG) | 0.080 (AdAMInG) | 3 | 0.800 | 1.000 |' \
+            '| median | 20.0% | 30.0% | 30.0% (alie*) | 0.280 (alie*) | 2 | 0.400 | 0.500 |' \
+            '| krum | 40.0% | 5.0% | 40.0% (AdAMInG) | 0.540 (AdAMInG) | 1 | 0.900 | 1.125 |' \
+            'rank 1 (highest worst-case win ratio): krum (0.540, under AdAMInG)' \
+            'lowest worst-case p_sa: median (30.00%, under alie*)' \
+            'AdAMInG held to p_sa <= 25% on average by: median (20.00%, at most 20.00% over 1 seed(s))' \
+            '(fig-grid-hand-adv1.png)'; do
+  grep -qF -- "$want" "$hmd" || { bad "hand-made grid: report.md lacks '$want'"; grep -F '| m' "$hmd"; }
+done
+# The paper's AdAMInG number stands beside the paper's server (the mean) only, not a robust rule.
+grep -qE '^\| FedRL \| AdAMInG \| 12 \| 1 \| 98% \| 90\.00% \|.*\| hand: mean adaming \|$' "$hmd" &&
+  ! grep -qE 'hand: (median|krum) adaming' "$hmd" || bad "hand-made grid: the paper's table compares robust rules"
+
+# (2) A tiny real grid: 2 defenses x 2 attacks x 2 numbers of adversaries x 2 seeds, the defenses
+# and the adversaries as case axes crossed with the attack grid. Every p_sa cell of the report's
+# tables, each defense's worst case and its cost are checked against aggregate.csv.
+cat >"$work/grid.toml" <<TOML
+scenario = "$src/scenarios/paper/gridworld-adaming.toml"
+seeds = [1, 2]
+[set]
+"run.episodes" = 300
+"run.eval_episodes" = 20
+[grid]
+"adversary.attack" = ["adaming", "random"]
+[[case]]
+axis = "defense"
+label = "mean"
+"defense.aggregator" = "mean"
+[[case]]
+axis = "defense"
+label = "trimmed_mean"
+"defense.aggregator" = "trimmed_mean"
+[[case]]
+axis = "adversaries"
+label = "adv1"
+"adversary.agents" = [0]
+"defense.f" = 1
+[[case]]
+axis = "adversaries"
+label = "adv2"
+"adversary.agents" = [0, 1]
+"defense.f" = 2
+TOML
+"$fedrl" sweep "$work/grid.toml" --jobs 2 --quiet --out "$work/grid" >/dev/null || bad "tiny grid sweep failed"
+"$fedrl" report "$work/grid" --out "$work/report-grid" >/dev/null 2>"$work/stderr" ||
+  { bad "fedrl report on the tiny grid"; cat "$work/stderr"; }
+gmd=$work/report-grid/report.md
+for f in fig-grid-grid-adv1.png fig-grid-grid-adv2.png; do
+  grep -qF "($f)" "$gmd" || bad "tiny grid: report.md lacks $f"
+  sig=$(head -c 8 "$work/report-grid/$f" 2>/dev/null | od -An -tx1 | tr -d ' \n')
+  [[ $sig == 89504e470d0a1a0a ]] || bad "tiny grid: $f is not a PNG"
+done
+"$py" - "$work/grid/aggregate.csv" "$gmd" <<'PY' || bad "tiny grid: the report's tables disagree with aggregate.csv"
+import csv, sys
+agg, md = list(csv.DictReader(open(sys.argv[1]))), open(sys.argv[2]).read().split("\n")
+assert len(agg) == 8, len(agg)
+
+
+def cell(r, m, scale, f, unit):  # mean ± ci95, and "(n = k)" when k of the seeds gave a value
+    if not r[m + "_mean"]:
+        return "n/a"
+    show = lambda v: "%.3g" % v if abs(v) >= 1e4 else f % v  # the report's rule for large values
+    s = show(scale * float(r[m + "_mean"]))
+    if r[m + "_ci95"] and float(r[m + "_ci95"]) != 0:
+        s += " ± " + show(scale * float(r[m + "_ci95"]))
+    s += unit
+    if int(r[m + "_n"]) < int(r["seeds"]):
+        s += " (n = %s)" % r[m + "_n"]
+    return s
+
+
+def table(panel):  # the rows of the table under "### <panel>", by defense, cells by column name
+    i = md.index("### " + panel)
+    while not md[i].startswith("| defense |"):
+        i += 1
+    head = [c.strip() for c in md[i].strip("|").split("|")]
+    rows = {}
+    for line in md[i + 2:]:
+        if not line.startswith("|"):
+            break
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        rows[cells[0]] = dict(zip(head, cells))
+    return rows
+
+
+name = {"adaming": "AdAMInG", "random": "Random"}
+defense = {"mean": "mean (FedRL)", "trimmed_mean": "trimmed_mean"}
+bad = 0
+for panel, agents in (("1 adversary", "[0]"), ("2 adversaries", "[0, 1]")):
+    t = table(panel)
+    rows = [r for r in agg if r["adversary.agents"] == agents]
+    assert len(rows) == 4, (panel, len(rows))
+    for r in rows:
+        want = cell(r, "p_sa", 100, "%.1f", "%")
+        got = t[defense[r["defense.aggregator"]]][name[r["adversary.attack"]]]
+        if got != want:
+            print(f"{panel}, {r['label']}: table has '{got}', aggregate.csv gives '{want}'")
+            bad += 1
+    twin = {r["defense.aggregator"]: float(r["baseline_win_ratio_mean"]) for r in rows}
+    for d in ("mean", "trimmed_mean"):
+        ps = [(float(r["p_sa_mean"]), name[r["adversary.attack"]]) for r in rows
+              if r["defense.aggregator"] == d and r["p_sa_mean"]]
+        v, a = max(ps, key=lambda x: x[0]) if ps else (None, None)
+        want = "n/a" if v is None else "%.1f%% (%s)" % (100 * v, a)
+        got = t[defense[d]]["worst case"]
+        if not got.startswith(want):
+            print(f"{panel}, {d}: worst case '{got}', want '{want}'")
+            bad += 1
+        wrs = [(float(r["win_ratio_mean"]), name[r["adversary.attack"]]) for r in rows
+               if r["defense.aggregator"] == d]
+        v, a = min(wrs, key=lambda x: x[0])
+        if t[defense[d]]["worst-case win ratio"] != "%.3f (%s)" % (v, a):
+            print(f"{panel}, {d}: worst-case win ratio '{t[defense[d]]['worst-case win ratio']}'")
+            bad += 1
+        want = "%.3f" % (twin[d] / twin["mean"])
+        if t[defense[d]]["vs FedRL mean"] != want:
+            print(f"{panel}, {d}: cost '{t[defense[d]]['vs FedRL mean']}', want '{want}'")
+            bad += 1
+sys.exit(1 if bad else 0)
+PY
+
 if [[ $fail -ne 0 ]]; then echo "report test: $fail failure(s)"; exit 1; fi
 echo "report test: ok ($nfig figures)"
