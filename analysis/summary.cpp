@@ -1,8 +1,11 @@
 #include "analysis/summary.hpp"
 
 #include <fmt/core.h>
+#include <unistd.h>
 
+#include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -213,17 +216,30 @@ std::string intervals_csv(const Scenario& s, const RunResult& r) {
 }
 
 void write_file_atomic(const std::string& path, const std::string& content) {
-  const std::string tmp = path + ".tmp";
+  // A name no other writer uses (host, process, call), so that processes on several machines
+  // writing into one folder on a network file system never share a temporary file; rename within
+  // a folder is atomic there too. close() is checked: NFS reports write errors at close.
+  static std::atomic<unsigned long> calls{0};
+  char host[256] = {};
+  if (gethostname(host, sizeof host - 1) != 0) host[0] = '\0';
+  const std::string tmp =
+      fmt::format("{}.tmp-{}-{}-{}", path, host, static_cast<long>(getpid()), calls++);
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
     if (!f) throw std::runtime_error(path + ": cannot write");
     f << content;
-    f.flush();
-    if (!f) throw std::runtime_error(path + ": write failed");
+    f.close();
+    if (!f) {
+      std::remove(tmp.c_str());
+      throw std::runtime_error(path + ": write failed");
+    }
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) throw std::runtime_error(path + ": cannot rename into place: " + ec.message());
+  if (ec) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error(path + ": cannot rename into place: " + ec.message());
+  }
 }
 
 void write_outputs(const std::string& dir, const Scenario& s, const RunResult& r) {

@@ -29,7 +29,10 @@ std::string episodes_csv(const Scenario& s, const RunResult& r);
 std::string consensus_csv(const RunResult& r);
 // ComA-FedRL: every agent's communication interval per episode (one column per agent).
 std::string intervals_csv(const Scenario& s, const RunResult& r);
-// Writes `content` to `path` atomically (temporary file + rename). Throws std::runtime_error.
+// Writes `content` to `path` atomically: to a temporary name unique to this host, process and call
+// (PATH.tmp-HOST-PID-N), then renamed into place; safe when several processes, on one machine or
+// several sharing a network file system, write into one folder. A killed writer may leave its
+// temporary file behind (never PATH itself half-written). Throws std::runtime_error.
 void write_file_atomic(const std::string& path, const std::string& content);
 void write_outputs(const std::string& dir, const Scenario& s, const RunResult& r);
 

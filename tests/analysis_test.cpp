@@ -1,16 +1,23 @@
 #include <doctest/doctest.h>
+#include <fmt/core.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <filesystem>
+#include <iterator>
 #include <limits>
+#include <thread>
 
 #include "analysis/json.hpp"
 #include "analysis/metrics.hpp"
 #include "analysis/summary.hpp"
 #include "engine/rng.hpp"
+#include "scenarios/files.hpp"
 #include "test_util.hpp"
 
 using namespace fedrl;
@@ -131,4 +138,35 @@ TEST_CASE("sample_stats: the Student-t 95% half-width, worked by hand") {
   CHECK_FALSE(d.ci95.has_value());
   CHECK(sample_stats({}).n == 0);
   CHECK_FALSE(sample_stats({}).ci95.has_value());
+}
+
+TEST_CASE("write_file_atomic: two writers of one file at once (two merges of a shared folder)") {
+  // Each writer renames its own temporary file into place: every read sees one writer's whole
+  // content, no write fails, and no temporary file is left. (With one temporary name for both,
+  // a writer truncates the other's file or finds it already renamed away.)
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / fmt::format("fedrl-atomic-{}", getpid());
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string path = (dir / "results.csv").string();
+  const std::string a(200000, 'a'), b(100000, 'b');
+  std::atomic<int> failures{0}, torn{0};
+  auto writer = [&](const std::string& content) {
+    for (int k = 0; k < 200; ++k) {
+      try {
+        write_file_atomic(path, content);
+      } catch (const std::exception&) {
+        ++failures;
+      }
+      const auto read = read_file(path);
+      if (!read || (*read != a && *read != b)) ++torn;
+    }
+  };
+  std::thread t1(writer, a), t2(writer, b);
+  t1.join();
+  t2.join();
+  CHECK(failures == 0);
+  CHECK(torn == 0);
+  CHECK(std::distance(fs::directory_iterator(dir), fs::directory_iterator()) == 1);
+  fs::remove_all(dir);
 }
