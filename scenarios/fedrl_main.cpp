@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -13,6 +14,8 @@
 #include <limits>
 #include <string>
 #include <thread>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "analysis/summary.hpp"
@@ -41,7 +44,7 @@ constexpr CommandInfo kRun = {
     "run", "fedrl run SCENARIO [--set key=value]... [--seed N] [--out DIR] [--quiet]",
     "run a scenario: DIR/summary.json, episodes.csv and a summary table"};
 constexpr CommandInfo kSweep = {
-    "sweep", "fedrl sweep SWEEP [--jobs N] [--out DIR] [--quiet]",
+    "sweep", "fedrl sweep SWEEP [--jobs N] [--shard I/N] [--merge | --list] [--out DIR] [--quiet]",
     "run a sweep's configurations x seeds: DIR/results.csv and aggregate.csv"};
 constexpr CommandInfo kReport = {"report", "fedrl report DIR... [--out REPORT_DIR]",
                                  "the paper's figures and tables from run and sweep directories"};
@@ -146,21 +149,59 @@ int cmd_run(const std::vector<std::string>& args) {
   return 0;
 }
 
+// --shard I/N: 0 <= I < N.
+std::pair<int, int> shard_option(const CommandLine& cl) {
+  constexpr std::int64_t kMaxShards = 1000000;
+  const std::string& text = cl.get("shard");
+  const auto slash = text.find('/');
+  std::int64_t i = -1, n = 0;
+  auto whole = [](const std::string& t, std::int64_t& v) {
+    const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    return !t.empty() && ec == std::errc() && end == t.data() + t.size();
+  };
+  if (slash == std::string::npos || !whole(text.substr(0, slash), i) ||
+      !whole(text.substr(slash + 1), n) || n < 1 || n > kMaxShards || i < 0 || i >= n)
+    throw UsageError("sweep", fedrl::input_message(
+                                  "--shard", 0, "",
+                                  fmt::format("I/N, integers with 0 <= I < N <= {}", kMaxShards),
+                                  fmt::format("\"{}\"", text)));
+  return {static_cast<int>(i), static_cast<int>(n)};
+}
+
 int cmd_sweep(const std::vector<std::string>& args) {
   CommandLine cl = command_line(kSweep);
   cl.value("jobs", "N", "a number", "worker threads (default: the number of cores)")
+      .value("shard", "I/N", "I/N",
+             "run only the runs whose index is I mod N, into the same DIR/runs/ layout, and write "
+             "no table (one task of a sweep spread over machines that share DIR)")
+      .flag("merge",
+            "run nothing: write DIR/results.csv and aggregate.csv from the finished runs; exit 3, "
+            "naming the runs not finished, if any is missing")
+      .flag("list",
+            "run nothing: print the runs (of --shard's, if given) as TSV: run, config, seed, state "
+            "(done, missing, stale), dir, label")
       .value("out", "DIR", "a directory", "output directory (default: runs/<sweep name>)")
       .flag("quiet", "no progress on stderr and no table")
       .positional("sweep file", "a sweep file");
   if (!cl.parse(args)) return 0;
+  if (cl.has("merge") && cl.has("list"))
+    throw UsageError("sweep", "--merge and --list exclude each other");
+  if (cl.has("merge") && cl.has("shard"))
+    throw UsageError("sweep", "--merge writes the whole sweep's tables: no --shard with it");
   const std::string path = cl.arguments().front();
   fedrl::SweepOptions opt;
   opt.jobs = cl.has("jobs") ? static_cast<int>(cl.integer("jobs", 1, 256))
                             : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (cl.has("shard")) std::tie(opt.shard, opt.shards) = shard_option(cl);
   if (cl.has("out")) opt.out = cl.get("out");
   opt.quiet = cl.has("quiet");
   const fedrl::SweepPlan plan = fedrl::load_sweep(path);
   if (opt.out.empty()) opt.out = "runs/" + fedrl::file_stem(path);
+  if (cl.has("list")) {
+    fmt::print("{}", fedrl::sweep_list_tsv(plan, opt));
+    return 0;
+  }
+  if (cl.has("merge")) return fedrl::merge_sweep(plan, opt);
   fedrl::run_sweep(plan, opt);
   return 0;
 }

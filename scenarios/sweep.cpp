@@ -3,6 +3,7 @@
 #include <fmt/core.h>
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -271,9 +272,12 @@ struct Row {
   std::vector<std::pair<std::string, std::string>> metrics;
 };
 
-std::string run_dir(const std::string& out, const SweepRun& r) {
-  return fmt::format("{}/runs/c{:03}/seed-{}", out, r.config, r.seed);
+// A run's folder, relative to the sweep's output folder.
+std::string run_subdir(const SweepRun& r) {
+  return fmt::format("runs/c{:03}/seed-{}", r.config, r.seed);
 }
+
+std::string run_dir(const std::string& out, const SweepRun& r) { return out + "/" + run_subdir(r); }
 
 // A row.csv: header line and one value line.
 std::string row_csv(const std::vector<std::pair<std::string, std::string>>& m) {
@@ -327,6 +331,30 @@ bool read_row(const std::string& path, const std::string& hash,
   for (const auto& [k, val] : m)
     if (k == "config_hash") return val == hash;
   return false;
+}
+
+enum class RunState { done, missing, stale };
+
+const char* state_name(RunState s) {
+  switch (s) {
+    case RunState::done:
+      return "done";
+    case RunState::missing:
+      return "missing";
+    case RunState::stale:
+      return "stale";
+  }
+  return "";
+}
+
+// Run r of the plan in out: finished for its current configuration (row filled), or not.
+RunState run_state(const SweepPlan& plan, const SweepRun& r, const std::string& out, Row& row) {
+  const std::string path = run_dir(out, r) + "/row.csv";
+  const std::string hash = config_hash(load_scenario(plan.scenario, r.overrides).params);
+  row.done = read_row(path, hash, row.metrics);
+  if (row.done) return RunState::done;
+  std::error_code ec;
+  return std::filesystem::exists(path, ec) ? RunState::stale : RunState::missing;
 }
 
 std::string metric(const std::vector<std::pair<std::string, std::string>>& m,
@@ -443,7 +471,41 @@ std::vector<std::pair<std::string, std::string>> write_run(const std::string& di
   return m;
 }
 
+// The per-configuration table on stdout: mean +- std of the headline metrics over the seeds, and
+// n, the seeds that gave a p_sa (none where the honest twin wins nothing).
+void print_table(const SweepPlan& plan, const std::vector<Row>& rows, const std::string& out) {
+  fmt::print("fedrl sweep {}: {} runs, results in {}/results.csv and aggregate.csv\n", plan.file,
+             plan.runs.size(), out);
+  fmt::print("  {:<48} {:>6} {:>18} {:>18} {:>3}\n", "configuration", "seeds", "win ratio", "p_sa",
+             "n");
+  bool any_psa = false, partial = false;
+  for (int c = 0; c < plan.configs; ++c) {
+    std::string label;
+    std::size_t seeds = 0;
+    for (const auto& r : plan.runs)
+      if (r.config == c) {
+        label = r.label;
+        ++seeds;
+      }
+    const SampleStats wr = sample_stats(metric_values(plan, rows, c, "win_ratio"));
+    const SampleStats ps = sample_stats(metric_values(plan, rows, c, "p_sa"));
+    std::string psa = "-";
+    if (ps.n == 1) psa = fmt::format("{:6.2f}%", 100 * ps.mean);
+    if (ps.n > 1) psa = fmt::format("{:6.2f}% +- {:5.2f}", 100 * ps.mean, 100 * ps.std);
+    any_psa = any_psa || ps.n > 0;
+    partial = partial || ps.n < seeds;
+    fmt::print("  {:<48} {:6} {:8.4f} +- {:6.4f} {:>18} {:3}\n", label, seeds, wr.mean, wr.std, psa,
+               ps.n);
+  }
+  if (any_psa && partial)
+    fmt::print("  n: the seeds with a p_sa (it is undefined where the honest twin scores 0)\n");
+}
+
 }  // namespace
+
+bool in_selection(const SweepRun& r, const SweepOptions& opt) {
+  return opt.shards <= 0 || r.index % opt.shards == opt.shard;
+}
 
 void sweep_run_to_dir(const std::string& scenario, const std::vector<std::string>& overrides,
                       const std::string& dir) {
@@ -462,19 +524,26 @@ int run_sweep(const SweepPlan& plan, const SweepOptions& opt) {
   scenarios.reserve(n);
   for (const auto& r : plan.runs) scenarios.push_back(load_scenario(plan.scenario, r.overrides));
   // Reuse finished runs with an unchanged configuration.
+  const bool sharded = opt.shards > 0;
   std::vector<std::size_t> todo;
+  std::size_t selected = 0;
   for (std::size_t i = 0; i < n; ++i) {
+    if (!in_selection(plan.runs[i], opt)) continue;
+    ++selected;
     const std::string hash = config_hash(scenarios[i].params);
     if (read_row(run_dir(opt.out, plan.runs[i]) + "/row.csv", hash, rows[i].metrics))
       rows[i].done = true;
     else
       todo.push_back(i);
   }
-  if (!opt.quiet)
+  if (!opt.quiet && sharded)
+    fmt::print(stderr, "fedrl sweep: shard {}/{}: {} of {} runs, {} to run, {} reused, {} jobs\n",
+               opt.shard, opt.shards, selected, n, todo.size(), selected - todo.size(), opt.jobs);
+  else if (!opt.quiet)
     fmt::print(stderr, "fedrl sweep: {} runs ({} configurations), {} to run, {} reused, {} jobs\n",
                n, plan.configs, todo.size(), n - todo.size(), opt.jobs);
   std::mutex mu;
-  write_tables(plan, rows, opt.out);
+  if (!sharded) write_tables(plan, rows, opt.out);
   TwinCache twins;
   std::atomic<std::size_t> next{0};
   std::size_t finished = 0;
@@ -506,7 +575,7 @@ int run_sweep(const SweepPlan& plan, const SweepOptions& opt) {
         rows[i].metrics = std::move(m);
         rows[i].done = true;
         ++finished;
-        write_tables(plan, rows, opt.out);
+        if (!sharded) write_tables(plan, rows, opt.out);
         if (!opt.quiet) {
           const double el =
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -529,36 +598,63 @@ int run_sweep(const SweepPlan& plan, const SweepOptions& opt) {
   for (auto& t : threads) t.join();
   if (failure) std::rethrow_exception(failure);
 
-  if (!opt.quiet) {
-    // A short table: per configuration, mean +- std of the headline metrics over the seeds, and
-    // n, the seeds that gave a p_sa (none where the honest twin wins nothing).
-    fmt::print("fedrl sweep {}: {} runs, results in {}/results.csv and aggregate.csv\n", plan.file,
-               n, opt.out);
-    fmt::print("  {:<48} {:>6} {:>18} {:>18} {:>3}\n", "configuration", "seeds", "win ratio",
-               "p_sa", "n");
-    bool any_psa = false, partial = false;
-    for (int c = 0; c < plan.configs; ++c) {
-      std::string label;
-      std::size_t seeds = 0;
-      for (const auto& r : plan.runs)
-        if (r.config == c) {
-          label = r.label;
-          ++seeds;
-        }
-      const SampleStats wr = sample_stats(metric_values(plan, rows, c, "win_ratio"));
-      const SampleStats ps = sample_stats(metric_values(plan, rows, c, "p_sa"));
-      std::string psa = "-";
-      if (ps.n == 1) psa = fmt::format("{:6.2f}%", 100 * ps.mean);
-      if (ps.n > 1) psa = fmt::format("{:6.2f}% +- {:5.2f}", 100 * ps.mean, 100 * ps.std);
-      any_psa = any_psa || ps.n > 0;
-      partial = partial || ps.n < seeds;
-      fmt::print("  {:<48} {:6} {:8.4f} +- {:6.4f} {:>18} {:3}\n", label, seeds, wr.mean, wr.std,
-                 psa, ps.n);
-    }
-    if (any_psa && partial)
-      fmt::print("  n: the seeds with a p_sa (it is undefined where the honest twin scores 0)\n");
-  }
+  if (opt.quiet) return static_cast<int>(todo.size());
+  if (sharded)
+    fmt::print(
+        "fedrl sweep {}: shard {}/{}: {} of {} runs in {}/runs ({} run now, {} reused); "
+        "once every shard is done, --merge writes the tables\n",
+        plan.file, opt.shard, opt.shards, selected, n, opt.out, todo.size(),
+        selected - todo.size());
+  else
+    print_table(plan, rows, opt.out);
   return static_cast<int>(todo.size());
+}
+
+int merge_sweep(const SweepPlan& plan, const SweepOptions& opt) {
+  std::vector<Row> rows(plan.runs.size());
+  std::vector<std::string> missing;
+  for (std::size_t i = 0; i < plan.runs.size(); ++i) {
+    const SweepRun& r = plan.runs[i];
+    const RunState st = run_state(plan, r, opt.out, rows[i]);
+    if (st != RunState::done)
+      missing.push_back(fmt::format(
+          "  run {} (c{:03} seed {}, {}): {}", r.index, r.config, r.seed, r.label,
+          st == RunState::missing ? "no row.csv"
+                                  : "its row.csv is of another configuration or unreadable"));
+  }
+  if (!missing.empty()) {
+    fmt::print(stderr, "fedrl sweep: {}: {} of {} runs are not finished, no table written:\n",
+               opt.out, missing.size(), plan.runs.size());
+    constexpr std::size_t kShown = 20;
+    for (std::size_t k = 0; k < missing.size() && k < kShown; ++k)
+      fmt::print(stderr, "{}\n", missing[k]);
+    if (missing.size() > kShown) fmt::print(stderr, "  and {} more\n", missing.size() - kShown);
+    fmt::print(stderr,
+               "Run them (the shard I/N that holds run R has I = R mod N, or the whole sweep "
+               "without --shard), then merge again; --list shows each run's state.\n");
+    return kSweepIncomplete;
+  }
+  write_tables(plan, rows, opt.out);
+  if (!opt.quiet) print_table(plan, rows, opt.out);
+  return 0;
+}
+
+std::string sweep_list_tsv(const SweepPlan& plan, const SweepOptions& opt) {
+  // A label is one TSV field: no tab or line break in it.
+  auto field = [](std::string v) {
+    std::replace_if(
+        v.begin(), v.end(), [](char c) { return c == '\t' || c == '\n' || c == '\r'; }, ' ');
+    return v;
+  };
+  std::string o = "run\tconfig\tseed\tstate\tdir\tlabel\n";
+  for (const SweepRun& r : plan.runs) {
+    if (!in_selection(r, opt)) continue;
+    Row row;
+    const RunState st = run_state(plan, r, opt.out, row);
+    fmt::format_to(std::back_inserter(o), "{}\t{}\t{}\t{}\t{}\t{}\n", r.index, r.config, r.seed,
+                   state_name(st), run_subdir(r), field(r.label));
+  }
+  return o;
 }
 
 }  // namespace fedrl

@@ -6,6 +6,14 @@
 // value) are rewritten atomically after every finished run, so a sweep killed at any moment loses
 // no finished run and leaves no broken row.
 //
+// Beyond one machine: a shard (--shard I/N) runs only the runs whose index is I mod N into the
+// same DIR/runs/ layout and writes no table, so N shards on machines sharing DIR (a network file
+// system) never write one file at once; every file goes to a temporary name unique to its host and
+// process and is renamed into place (write_file_atomic), which needs no lock. Each shard computes
+// the honest twins its runs need (a twin shared with another shard's run is computed by both, with
+// the same result). merge_sweep then writes results.csv and aggregate.csv byte for byte as one
+// machine running the whole sweep would.
+//
 // Sweep file (TOML):
 //   scenario = "gridworld-adaming.toml"     # relative to the sweep file
 //   seeds = [1, 2, 3, 4, 5]                 # or a count: seeds = 5 means 1..5
@@ -49,12 +57,34 @@ struct SweepOptions {
   int jobs = 1;
   std::string out;
   bool quiet = false;
+  // A shard (shards >= 1): only the runs whose index is shard mod shards, and no tables written.
+  // shards = 0: the whole sweep.
+  int shard = 0;
+  int shards = 0;
 };
 
-// Runs the plan; returns the number of runs executed (not reused). Throws on I/O errors. Runs that
-// need a process of their own (simgrid) run in worker processes (scenarios/worker.hpp), with the
-// same results.
+// Whether run r is one of opt's selection (its shard's, or any without a shard).
+bool in_selection(const SweepRun& r, const SweepOptions& opt);
+
+// Runs the plan's selection; returns the number of runs executed (not reused). Throws on I/O
+// errors. Runs that need a process of their own (simgrid) run in worker processes
+// (scenarios/worker.hpp), with the same results. Without a shard it writes the tables and prints
+// a table per configuration (unless quiet); a shard writes only its runs' folders.
 int run_sweep(const SweepPlan& plan, const SweepOptions& opt);
+
+// merge_sweep's result when runs are missing (fedrl sweep --merge's exit code).
+constexpr int kSweepIncomplete = 3;
+
+// Writes opt.out's results.csv and aggregate.csv from the finished runs' row.csv files and prints
+// the table (unless quiet), running nothing; returns 0. If any run of the plan is not finished
+// (for its current configuration), names those runs on stderr, writes nothing and returns
+// kSweepIncomplete. Throws on I/O errors.
+int merge_sweep(const SweepPlan& plan, const SweepOptions& opt);
+
+// The selection's runs as TSV, a header line then one line per run in index order: run (index),
+// config, seed, state (done; missing: no row.csv; stale: a row.csv of another configuration or
+// unreadable), dir (the run's folder relative to opt.out) and label. Reads opt.out, writes nothing.
+std::string sweep_list_tsv(const SweepPlan& plan, const SweepOptions& opt);
 
 // A digest of the resolved configuration (every key's value): equal for equal scenarios. A
 // finished run's row.csv carries it, so a rerun reuses only runs whose configuration is unchanged.

@@ -118,6 +118,15 @@ expect_usage sweep-bad-jobs '--jobs: expected an integer in [1, 256], found "0"'
 expect_usage sweep-jobs-word '--jobs: expected an integer in [1, 256], found "two"' sweep sweep "$sw" --jobs=two
 expect_usage sweep-no-file "sweep needs a sweep file" sweep sweep
 expect_usage sweep-two-files "more than one sweep file given ($sw, $sw)" sweep sweep "$sw" "$sw"
+shard_expected='--shard: expected I/N, integers with 0 <= I < N <= 1000000, found'
+expect_usage sweep-shard-past "$shard_expected \"3/3\"" sweep sweep "$sw" --shard 3/3
+expect_usage sweep-shard-no-n "$shard_expected \"1\"" sweep sweep "$sw" --shard 1
+expect_usage sweep-shard-negative "$shard_expected \"-1/2\"" sweep sweep "$sw" --shard=-1/2
+expect_usage sweep-shard-zero "$shard_expected \"0/0\"" sweep sweep "$sw" --shard 0/0
+expect_usage sweep-shard-word "$shard_expected \"1/three\"" sweep sweep "$sw" --shard 1/three
+expect_usage sweep-shard-missing "--shard needs I/N" sweep sweep "$sw" --shard
+expect_usage sweep-merge-list "--merge and --list exclude each other" sweep sweep "$sw" --merge --list
+expect_usage sweep-merge-shard "--merge writes the whole sweep's tables: no --shard with it" sweep sweep "$sw" --merge --shard 0/2
 expect_usage report-unknown-option "unknown option --frobnicate" report report "$work" --frobnicate
 expect_usage report-missing-value "--out needs a directory" report report "$work" --out
 expect_usage report-no-dir "report needs run or sweep directories" report report
@@ -144,7 +153,7 @@ help_lists() {  # COMMAND OPTION...: fedrl COMMAND --help (and fedrl help COMMAN
   ok
 }
 help_lists run --set --seed --out --quiet --help
-help_lists sweep --jobs --out --quiet --help
+help_lists sweep --jobs --shard --merge --list --out --quiet --help
 help_lists report --out --help
 help_lists explain --markdown --help
 help_lists bench --quick --help
@@ -186,6 +195,52 @@ if [[ -f $work/sw3/results.csv ]]; then
 else ok; fi
 "$fedrl" sweep "$sweep" --out "$work/sw3" --quiet >/dev/null 2>&1
 cmp -s "$work/sw3/results.csv" "$work/sw2/results.csv" && ok || bad "resumed sweep differs"
+# Shards: --shard I/N runs the runs whose index is I mod N and writes no table; --merge writes the
+# tables of one machine's run once every run is there, and before that exits 3 naming the missing
+# runs and writes nothing; --list says which runs are done. (tests/cluster_e2e.sh: the same under
+# Slurm and GNU parallel.)
+"$fedrl" sweep "$sweep" --list --out "$work/sh" >"$work/stdout" 2>"$work/stderr"
+printf 'run\tconfig\tseed\tstate\tdir\tlabel\n0\t0\t1\tmissing\truns/c000/seed-1\tattack=adaming\n1\t0\t2\tmissing\truns/c000/seed-2\tattack=adaming\n2\t1\t1\tmissing\truns/c001/seed-1\tattack=random\n3\t1\t2\tmissing\truns/c001/seed-2\tattack=random\n' >"$work/want"
+cmp -s "$work/stdout" "$work/want" && [[ ! -e $work/sh ]] && ok || { bad "--list of a sweep not run (or it wrote $work/sh)"; cat "$work/stdout" "$work/stderr"; }
+"$fedrl" sweep "$sweep" --shard 1/3 --out "$work/sh" >"$work/stdout" 2>/dev/null || bad "--shard 1/3 failed"
+grep -q "shard 1/3: 1 of 4 runs in $work/sh/runs (1 run now, 0 reused)" "$work/stdout" && ok || { bad "--shard 1/3 output"; cat "$work/stdout"; }
+[[ -f $work/sh/runs/c000/seed-2/row.csv && $(find "$work/sh" -name row.csv | wc -l) -eq 1 ]] && ok || bad "--shard 1/3 ran other runs than run 1"
+[[ ! -e $work/sh/results.csv && ! -e $work/sh/aggregate.csv ]] && ok || bad "a shard wrote the tables"
+"$fedrl" sweep "$sweep" --list --shard 0/3 --out "$work/sh" >"$work/stdout"
+[[ $(cut -f1,4 "$work/stdout" | tr '\t\n' ': ') == "run:state 0:missing 3:missing " ]] && ok || { bad "--list --shard 0/3"; cat "$work/stdout"; }
+"$fedrl" sweep "$sweep" --shard 0/3 --out "$work/sh" --quiet >/dev/null 2>&1 || bad "--shard 0/3 failed"
+"$fedrl" sweep "$sweep" --merge --out "$work/sh" >"$work/stdout" 2>"$work/stderr"
+rc=$?
+[[ $rc -eq 3 && ! -e $work/sh/results.csv && ! -e $work/sh/aggregate.csv && ! -s $work/stdout ]] &&
+  grep -qx "fedrl sweep: $work/sh: 1 of 4 runs are not finished, no table written:" "$work/stderr" &&
+  grep -qx "  run 2 (c001 seed 1, attack=random): no row.csv" "$work/stderr" && [[ $(grep -c '^  run ' "$work/stderr") -eq 1 ]] &&
+  ok || { bad "--merge with run 2 missing: exit $rc"; cat "$work/stderr"; }
+# A row.csv of another configuration (the sweep file changed since) is not a finished run.
+cp "$work/sh/runs/c000/seed-1/row.csv" "$work/row.keep"
+sed -i '2s/,[0-9a-f]\{32\}$/,00000000000000000000000000000000/' "$work/sh/runs/c000/seed-1/row.csv"
+"$fedrl" sweep "$sweep" --merge --out "$work/sh" >/dev/null 2>"$work/stderr"
+[[ $? -eq 3 ]] && grep -qx "  run 0 (c000 seed 1, attack=adaming): its row.csv is of another configuration or unreadable" "$work/stderr" &&
+  "$fedrl" sweep "$sweep" --list --out "$work/sh" | grep -qxP '0\t0\t1\tstale\truns/c000/seed-1\tattack=adaming' && ok || { bad "a stale row.csv"; cat "$work/stderr"; }
+cp "$work/row.keep" "$work/sh/runs/c000/seed-1/row.csv"
+"$fedrl" sweep "$sweep" --shard 2/3 --out "$work/sh" --quiet >/dev/null 2>&1 || bad "--shard 2/3 failed"
+"$fedrl" sweep "$sweep" --merge --out "$work/sh" >"$work/stdout" 2>"$work/stderr" && ok || { bad "--merge of a complete sweep: exit $?"; cat "$work/stderr"; }
+cmp -s "$work/sh/results.csv" "$work/sw2/results.csv" && cmp -s "$work/sh/aggregate.csv" "$work/sw2/aggregate.csv" && ok || bad "merged tables differ from one machine's"
+grep -q "^  attack=random  " "$work/stdout" && ok || bad "--merge printed no table"
+[[ $("$fedrl" sweep "$sweep" --list --out "$work/sh" | cut -f4 | tr '\n' ' ') == "state done done done done " ]] && ok || bad "--list of a finished sweep"
+# Once every run is there, the plain command runs nothing and writes the same tables.
+rm "$work/sh/results.csv" "$work/sh/aggregate.csv"
+"$fedrl" sweep "$sweep" --out "$work/sh" 2>"$work/stderr" >/dev/null
+grep -q '0 to run, 4 reused' "$work/stderr" && cmp -s "$work/sh/results.csv" "$work/sw2/results.csv" && cmp -s "$work/sh/aggregate.csv" "$work/sw2/aggregate.csv" && ok || bad "the plain command after the shards"
+# Two shards at once into one folder (as tasks on two machines sharing it); no temporary file left.
+"$fedrl" sweep "$sweep" --shard 0/2 --jobs 1 --out "$work/sh2" --quiet >/dev/null 2>&1 &
+p0=$!
+"$fedrl" sweep "$sweep" --shard 1/2 --jobs 1 --out "$work/sh2" --quiet >/dev/null 2>&1
+r1=$?
+wait $p0
+r0=$?
+"$fedrl" sweep "$sweep" --merge --out "$work/sh2" --quiet >/dev/null 2>&1
+[[ $r0 -eq 0 && $r1 -eq 0 ]] && cmp -s "$work/sh2/results.csv" "$work/sw2/results.csv" && cmp -s "$work/sh2/aggregate.csv" "$work/sw2/aggregate.csv" && ok || bad "two concurrent shards and --merge"
+[[ -z $(find "$work/sh" "$work/sh2" "$work/sw2" -name '*.tmp*') ]] && ok || bad "temporary files left: $(find "$work/sh" "$work/sh2" "$work/sw2" -name '*.tmp*')"
 # aggregate.csv counts, per metric, the seeds that gave a value: X_n is the number of results.csv
 # cells of the configuration that are not empty, X_ci95 is empty below 2. The paper's n = 4 Random
 # point: p_sa exists in 1 of 5 seeds (the other honest twins win nothing), and the table says so.
