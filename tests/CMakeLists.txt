@@ -20,3 +20,13 @@ add_test(NAME report COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_test.sh $<T
 # The simgrid model as a run-time module, its install, and what needs a process per SimGrid run.
 add_test(NAME e2e-simgrid COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/simgrid_e2e.sh $<TARGET_FILE:fedrl>
          ${CMAKE_SOURCE_DIR})
+# One sweep spread over tasks under a real Slurm started on this machine, and under GNU parallel
+# on localhost, against one machine's run (installs slurm-wlm, munge and parallel if missing). In
+# the Release build only: the sanitizer build runs the same shard and merge code in e2e.
+if(NOT FEDRL_SANITIZE)
+  add_test(NAME e2e-slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster_e2e.sh slurm
+           $<TARGET_FILE:fedrl> ${CMAKE_SOURCE_DIR})
+  add_test(NAME e2e-parallel COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster_e2e.sh parallel
+           $<TARGET_FILE:fedrl> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(e2e-slurm e2e-parallel PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+endif()

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Installs fedrl's build and run dependencies from Debian 12's archive (idempotent: installs only
-# what is missing). Needs root (or sudo).
+# what is missing). Needs root (or sudo). Usage: tools/setup.sh [EXTRA_PACKAGE]... (the cluster
+# tests name theirs: slurm-wlm munge, parallel).
 set -euo pipefail
 packages=(build-essential cmake pkg-config libeigen3-dev libsimgrid-dev libboost-dev
           libboost-program-options-dev libfmt-dev nlohmann-json3-dev doctest-dev
-          libtomlplusplus-dev python3-matplotlib python3-numpy)
+          libtomlplusplus-dev python3-matplotlib python3-numpy "$@")
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
