@@ -93,4 +93,8 @@ std::size_t Rng::categorical(const double* w, std::size_t n) {
 
 double Rng::exponential(double mean) { return -mean * std::log(1.0 - uniform()); }
 
+// The expressions of normal() and exponential() at their extreme draw, u1 = 1 - uniform() = 2^-53.
+double Rng::normal_max() { return std::sqrt(-2.0 * std::log(0x1.0p-53)); }
+double Rng::exponential_max() { return -std::log(0x1.0p-53); }
+
 }  // namespace fedrl

@@ -33,6 +33,12 @@ class Rng {
   // Exponential with the given mean.
   double exponential(double mean);
 
+  // Bounds of the draws above, exact for this implementation (the smallest 1 - uniform() is
+  // 2^-53): |normal()| <= normal_max() = sqrt(106 ln 2) = 8.57..., and exponential(mean) lies in
+  // [0, mean * exponential_max()], exponential_max() = 53 ln 2 = 36.7... (0 is drawn too).
+  static double normal_max();
+  static double exponential_max();
+
  private:
   std::uint64_t s_[4];
 };

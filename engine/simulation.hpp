@@ -46,7 +46,10 @@ class Simulation {
 
   // Schedules `h` at absolute time `at` (>= now()).
   EventId schedule_at(Time at, Handler h);
-  EventId schedule_in(Time delay, Handler h) { return schedule_at(now_ + delay, std::move(h)); }
+  // Schedules `h` `delay` (>= 0) after now(); throws ClockOverflow if that is past the clock's end.
+  EventId schedule_in(Time delay, Handler h) {
+    return schedule_at(add_time(now_, delay), std::move(h));
+  }
   // Returns true if the event was pending and is now cancelled.
   bool cancel(EventId id);
 

@@ -60,7 +60,7 @@ void AnalyticNetwork::attempt(Simulation& sim, std::shared_ptr<Transfer> t) {
   const double seconds =
       l.p.latency + jitter + static_cast<double>(t->msg.wire_bytes) / l.p.bandwidth;
   const Time start = sim.now();
-  const Time arrival = start + from_seconds(seconds);
+  const Time arrival = add_time(start, from_seconds(seconds));
   const auto outage = outage_overlap(outages_, t->agent, t->up, start, arrival);
   if (!dropped && !outage) {
     sim.schedule_at(arrival, [this, t] {
@@ -76,7 +76,7 @@ void AnalyticNetwork::attempt(Simulation& sim, std::shared_ptr<Transfer> t) {
     });
     return;
   }
-  const Time retry = std::max(start + rto_, outage.value_or(start));
+  const Time retry = std::max(add_time(start, rto_), outage.value_or(start));
   sim.schedule_at(retry, [this, &sim, t] {
     ++stats_.retransmissions;
     attempt(sim, t);

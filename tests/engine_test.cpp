@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "engine/event_queue.hpp"
@@ -16,8 +17,57 @@ TEST_CASE("time helpers convert exactly") {
   CHECK(milliseconds(3) == 3'000'000);
   CHECK(microseconds(7) == 7'000);
   CHECK(from_seconds(1.5) == 1'500'000'000);
-  CHECK(from_milliseconds(0.25) == 250'000);
+  CHECK(from_seconds(0.25e-3) == 250'000);
   CHECK(to_seconds(2'500'000'000) == doctest::Approx(2.5));
+}
+
+TEST_CASE("the clock takes the seconds it can hold and refuses the rest") {
+  // 9223372036 s is the largest accepted duration; 2^63 - 1 ns is 9223372036.854775807 s.
+  CHECK(seconds_to_time(kClockMaxSeconds) == Time{9'223'372'036'000'000'000});
+  CHECK_FALSE(seconds_to_time(9223372037.0));
+  CHECK_FALSE(seconds_to_time(1e10));
+  CHECK_FALSE(seconds_to_time(1e300));
+  CHECK_FALSE(seconds_to_time(std::numeric_limits<double>::infinity()));
+  CHECK_FALSE(seconds_to_time(std::numeric_limits<double>::quiet_NaN()));
+  CHECK_THROWS_AS(from_seconds(1e10), ClockOverflow);
+  // 0.5 ns is the smallest positive duration: it rounds to 1 ns, 0.4 ns to 0.
+  CHECK(from_seconds(kClockMinPositiveSeconds) == 1);
+  CHECK(from_seconds(4e-10) == 0);
+  // Sums and products of times stop at the clock's end instead of wrapping around.
+  CHECK(add_time(kTimeNever - 5, 4) == kTimeNever - 1);
+  CHECK_THROWS_AS(add_time(kTimeNever - 5, 5), ClockOverflow);
+  CHECK_THROWS_AS(add_time(kTimeNever - 5, kTimeNever), ClockOverflow);
+  CHECK(mul_time(3, 4) == 12);
+  CHECK(mul_time(from_seconds(1e9), 9) == Time{9'000'000'000'000'000'000});
+  CHECK_THROWS_AS(mul_time(from_seconds(1e9), 10), ClockOverflow);
+}
+
+TEST_CASE("an event past the clock's end throws ClockOverflow, not a wrapped time") {
+  Simulation sim;
+  int ran = 0;
+  sim.schedule_at(kTimeNever - 10, [&] {
+    ++ran;
+    sim.schedule_in(9, [&] { ++ran; });   // fits: kTimeNever - 1
+    sim.schedule_in(10, [&] { ++ran; });  // would be kTimeNever itself
+  });
+  CHECK_THROWS_AS(sim.run(), ClockOverflow);
+  CHECK(ran == 1);
+  CHECK(sim.pending() == 1);  // the one that fits
+}
+
+TEST_CASE("the bounds of the normal and exponential draws") {
+  // u1 = 1 - uniform() >= 2^-53: |normal()| <= sqrt(106 ln 2), exponential(1) <= 53 ln 2.
+  CHECK(Rng::normal_max() == doctest::Approx(8.571674348652905).epsilon(1e-15));
+  CHECK(Rng::exponential_max() == doctest::Approx(36.7368005696771).epsilon(1e-15));
+  Rng r(5);
+  double zmax = 0, emax = 0;
+  for (int i = 0; i < 200000; ++i) {
+    zmax = std::max(zmax, std::fabs(r.normal()));
+    emax = std::max(emax, r.exponential(1.0));
+  }
+  CHECK(zmax <= Rng::normal_max());
+  CHECK(emax <= Rng::exponential_max());
+  CHECK(zmax > 4.0);  // the bound is not vacuous: 200000 draws reach past 4 sd
 }
 
 TEST_CASE("event queue pops by time, then by push order") {
