@@ -18,7 +18,9 @@ SmoothingWeights smoothing_weights(const std::string& schedule, long k, double t
     w.alpha = floor;
   } else {
     FEDRL_CHECK(schedule == "linear");
-    const double frac = t > 0 ? static_cast<double>(k) / t : 1.0;
+    // Past 2 t alpha is at its floor (1 - 2 (1 - floor) <= floor): capping k / t there keeps it
+    // finite for a tiny t (k / 1e-310 is inf, and (1 - floor) * inf is NaN when floor = 1).
+    const double frac = t > 0 ? std::min(static_cast<double>(k) / t, 2.0) : 1.0;
     w.alpha = std::clamp(1.0 - (1.0 - floor) * frac, floor, 1.0);
   }
   w.beta = (1.0 - w.alpha) / (m - 1);

@@ -1,5 +1,6 @@
 #include "agents/coma.hpp"
 
+#include <limits>
 #include <numeric>
 
 #include "engine/check.hpp"
@@ -20,8 +21,9 @@ void update_comm_intervals(const std::vector<std::vector<double>>& rewards, cons
                        static_cast<double>(n - from);
     if (avg >= cfg.r_th)
       comm[j] = cfg.low_comm;
-    else if (comm[j] != cfg.low_comm)
-      comm[j] = 2 * comm[j];
+    else if (comm[j] != cfg.low_comm)  // doubled, up to the largest int (then: never again)
+      comm[j] = comm[j] > std::numeric_limits<int>::max() / 2 ? std::numeric_limits<int>::max()
+                                                              : 2 * comm[j];
     else
       comm[j] = cfg.high_comm;
   }

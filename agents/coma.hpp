@@ -22,7 +22,8 @@ struct ComaConfig {
 
 // Alg. 3 UpdateCommInt: for each agent j with mean cross-evaluated reward avg[j] (over all its
 // evaluations, or the last cfg.window of them):
-// avg >= r_th -> low_comm; below and comm != low_comm -> 2 * comm; below and low -> high_comm.
+// avg >= r_th -> low_comm; below and comm != low_comm -> 2 * comm (at most INT_MAX); below and
+// low -> high_comm.
 // Agents with no evaluation yet keep their interval.
 void update_comm_intervals(const std::vector<std::vector<double>>& rewards, const ComaConfig& cfg,
                            std::vector<int>& comm);

@@ -31,6 +31,21 @@ TEST_CASE("alpha schedules: linear decays from 1 to 1/m at round t; constant is 
   CHECK(one.beta == 0.0);
 }
 
+TEST_CASE("a tiny alpha_t: k / t would overflow, alpha is at its floor and finite") {
+  // alpha_min = 1: the floor is 1 and (1 - floor) * (k / t) was 0 * inf = NaN.
+  for (long k : {1L, 2L, 1000L}) {
+    const SmoothingWeights w = smoothing_weights("linear", k, 1e-310, 12, 1.0);
+    CHECK(w.alpha == 1.0);
+    CHECK(w.beta == 0.0);
+    const SmoothingWeights p = smoothing_weights("linear", k, 1e-310, 12);
+    CHECK(p.alpha == 1.0 / 12);
+    CHECK(p.beta == doctest::Approx(1.0 / 12));
+  }
+  // Up to k = 2 t the schedule is the formula as it was: 1 - (11/12) 1.5 = -0.375, at the floor.
+  CHECK(smoothing_weights("linear", 150, 100, 12).alpha == 1.0 / 12);
+  CHECK(smoothing_weights("linear", 50, 100, 12).alpha == 1.0 - (1.0 - 1.0 / 12) * 0.5);
+}
+
 TEST_CASE("alpha_min: the schedules stop at max(1/m, alpha_min)") {
   // m = 4, floor 0.997: beta = 0.001 per peer once the decay is over.
   CHECK(smoothing_weights("linear", 0, 100, 4, 0.997).alpha == 1.0);

@@ -30,6 +30,10 @@ TEST_CASE("UpdateCommInt follows Alg. 3, doubling included") {
       {{-0.2, -0.2}, 3, 6},  // any non-low interval doubles
       {{}, 5, 5},            // no evaluation yet: unchanged
       {{1.0, -3.0}, 1, 8},   // the mean decides (-1.0 < 0)
+      // Doubling stops at the largest int instead of overflowing (coma.high_comm can be that).
+      {{-0.5}, 1073741823, 2147483646},
+      {{-0.5}, 1073741824, 2147483647},
+      {{-0.5}, 2147483647, 2147483647},
   };
   std::vector<std::vector<double>> rewards;
   std::vector<int> comm;
