@@ -36,7 +36,7 @@ add_library(fedrl_core STATIC
   agents/federation.cpp agents/coma.cpp agents/attack.cpp agents/attack_random.cpp
   agents/attack_opposite_goal.cpp agents/attack_adaming.cpp
   scenarios/params.cpp scenarios/params_network.cpp scenarios/scenario.cpp scenarios/environments.cpp
-  scenarios/runner.cpp scenarios/sweep.cpp scenarios/bench.cpp scenarios/gridworld/gridworld.cpp
+  scenarios/files.cpp scenarios/runner.cpp scenarios/sweep.cpp scenarios/bench.cpp scenarios/gridworld/gridworld.cpp
   agents/cnn_policy.cpp scenarios/params_autonav.cpp scenarios/autonav/autonav.cpp
   scenarios/autonav/trajectory_svg.cpp
   analysis/metrics.cpp analysis/json.cpp analysis/summary.cpp)

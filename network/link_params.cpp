@@ -1,5 +1,6 @@
 #include "network/link_params.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <vector>
@@ -66,9 +67,27 @@ double Dist::min_value() const {
     case Kind::kUniform:
       return a;
     case Kind::kNormal:
+      return std::max(0.0, a - b * Rng::normal_max());
     case Kind::kLogNormal:
+      return std::exp(a - b * Rng::normal_max());
     case Kind::kExp:
-      return 0.0;  // can come arbitrarily close to 0
+      return 0.0;
+  }
+  return a;
+}
+
+double Dist::max_value() const {
+  switch (kind) {
+    case Kind::kConst:
+      return a;
+    case Kind::kUniform:
+      return b;
+    case Kind::kNormal:
+      return std::max(0.0, a + b * Rng::normal_max());
+    case Kind::kLogNormal:
+      return std::exp(a + b * Rng::normal_max());
+    case Kind::kExp:
+      return a * Rng::exponential_max();
   }
   return a;
 }
@@ -153,8 +172,10 @@ std::optional<Outage> parse_outage(const std::string& text) {
   if (dash == std::string::npos) return std::nullopt;
   auto a = parse_number(when.substr(0, dash)), b = parse_number(when.substr(dash + 1));
   if (!a || !b || *a < 0 || !(*a < *b)) return std::nullopt;
-  o.begin = from_seconds(*a);
-  o.end = from_seconds(*b);
+  const auto begin = seconds_to_time(*a), end = seconds_to_time(*b);
+  if (!begin || !end || !(*begin < *end)) return std::nullopt;  // beyond the clock, or < 1 ns
+  o.begin = *begin;
+  o.end = *end;
   return o;
 }
 

@@ -4,7 +4,8 @@
 //   Dist:   "0.01" | "uniform(a,b)" | "normal(mean,sd)" | "lognormal(mu,sigma)" | "exp(mean)"
 //           (normal draws are clamped at 0; lognormal is exp(normal(mu, sigma)))
 //   Outage: "agent:I@A-B" | "uplink:I@A-B" | "downlink:I@A-B" | "server@A-B"
-//           (A, B in seconds of simulated time, A < B; the window is [A, B))
+//           (A, B in seconds of simulated time, 0 <= A < B <= kClockMaxSeconds; the window is
+//           [A, B))
 #pragma once
 
 #include <cstdint>
@@ -24,8 +25,12 @@ struct Dist {
   double a = 0.0, b = 0.0;
   // A value >= 0 (constants draw nothing from `rng`).
   double draw(Rng& rng) const;
-  // Smallest value draw() can return (used to reject e.g. a zero bandwidth).
+  // The smallest and the largest value draw() can return, from the exact bounds of Rng's draws
+  // (a normal draw lies within Rng::normal_max() standard deviations of its mean; exp(mean) draws
+  // 0 too): what validation checks, so that no draw is unusable (a zero bandwidth, a latency
+  // beyond the clock).
   double min_value() const;
+  double max_value() const;
 };
 
 // Parses the Dist syntax above; nullopt if `text` is not in it.

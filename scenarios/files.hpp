@@ -1,10 +1,9 @@
-// Small helpers for the data files scenarios refer to.
+// Small helpers for the files fedrl reads (scenarios, sweeps, mazes, floor plans) and the output
+// directories it writes.
 #pragma once
 
-#include <fstream>
-#include <iterator>
-#include <optional>
 #include <string>
+#include <vector>
 
 namespace fedrl {
 
@@ -16,11 +15,30 @@ inline std::string file_stem(const std::string& path) {
   return dot == std::string::npos ? s : s.substr(0, dot);
 }
 
-// The whole file as bytes; nullopt if it cannot be opened.
-inline std::optional<std::string> read_file(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return std::nullopt;
-  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-}
+// The whole of an input file that must be a readable regular file; `what` names it in the
+// message ("a scenario file"). Anything else (missing, unreadable, a directory, a FIFO, a device
+// such as /dev/null) throws InputError "PATH: expected WHAT (a readable regular file), found ...",
+// without blocking: a FIFO is opened non-blocking and refused.
+std::string read_input_file(const std::string& path, const std::string& what);
+
+// An output directory, made ready before a run starts: created if missing (with its missing
+// parents) and probed by creating and removing a file in it, so that an unwritable place (a path
+// under a file, /proc, a read-only file system) is found before any work. `option` names where the
+// path came from in the message ("--out"). Unless keep() is called, the destructor removes the
+// directories it created (if they are still empty), so a run that fails writes nothing.
+class OutputDir {
+ public:
+  OutputDir(std::string path, const std::string& option);
+  ~OutputDir();
+  OutputDir(const OutputDir&) = delete;
+  OutputDir& operator=(const OutputDir&) = delete;
+  const std::string& path() const { return path_; }
+  void keep() { keep_ = true; }
+
+ private:
+  std::string path_;
+  std::vector<std::string> created_;  // outermost first
+  bool keep_ = false;
+};
 
 }  // namespace fedrl

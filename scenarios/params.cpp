@@ -6,7 +6,10 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <limits>
+#include <set>
 
+#include "engine/time.hpp"
 #include "scenarios/files.hpp"
 #include "scenarios/input_error.hpp"
 
@@ -185,11 +188,21 @@ std::string num(double d) {
   return s;
 }
 
+// A TOML basic string: quotes and backslashes escaped, and line breaks and tabs, so that a value
+// reads back and a message stays on one line.
 std::string quoted(const std::string& s) {
   std::string o = "\"";
   for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    o += c;
+    if (c == '\n') {
+      o += "\\n";
+    } else if (c == '\r') {
+      o += "\\r";
+    } else if (c == '\t') {
+      o += "\\t";
+    } else {
+      if (c == '"' || c == '\\') o += '\\';
+      o += c;
+    }
   }
   return o + "\"";
 }
@@ -219,7 +232,10 @@ std::string expected_text(const ParamSpec& s) {
       base = "a string or an array of strings";
       break;
   }
-  auto bound = [](double d) { return fmt::format("{}", d); };
+  const bool is_int = s.type == ParamType::kInt || s.type == ParamType::kIntList;
+  auto bound = [&](double d) {
+    return is_int ? fmt::format("{}", static_cast<std::int64_t>(d)) : fmt::format("{}", d);
+  };
   if (s.min && s.max)
     base += " in [" + bound(*s.min) + ", " + bound(*s.max) + "]";
   else if (s.min)
@@ -397,10 +413,32 @@ void read_table(const toml::table& t, const std::string& prefix, ParamSet& out,
   }
 }
 
+// What every key of a kind accepts beyond its declaration, so that validation knows each key's
+// real range:
+// - an int key is held in a C++ int (32 bits): at most 2147483647, except the seeds (64 bits);
+// - a duration (unit "s") enters the nanosecond clock (engine/time.hpp): at most
+//   kClockMaxSeconds, and one that must be > 0 at least 1 ns (kClockMinPositiveSeconds).
+std::vector<ParamSpec> with_real_ranges(std::vector<ParamSpec> v) {
+  static const std::set<std::string> wide = {"run.seed", "autonav.init_seed"};
+  for (ParamSpec& s : v) {
+    const bool is_int = s.type == ParamType::kInt || s.type == ParamType::kIntList;
+    if (is_int && !s.max && wide.count(s.key) == 0)
+      s.max = static_cast<double>(std::numeric_limits<int>::max());
+    const bool is_number = s.type == ParamType::kDouble || s.type == ParamType::kDoubleList;
+    if (is_number && s.unit == "s") {
+      if (!s.max) s.max = kClockMaxSeconds;
+      if (s.min && *s.min == 0.0 && s.min_exclusive) {
+        s.min = kClockMinPositiveSeconds;
+        s.min_exclusive = false;
+      }
+    }
+  }
+  return v;
+}
 }  // namespace
 
 const std::vector<ParamSpec>& param_specs() {
-  static const std::vector<ParamSpec> specs = build_specs();
+  static const std::vector<ParamSpec> specs = with_real_ranges(build_specs());
   return specs;
 }
 
@@ -437,9 +475,7 @@ ParamSet::ParamSet() {
 }
 
 ParamSet ParamSet::from_file(const std::string& path) {
-  const auto text = read_file(path);
-  if (!text) throw InputError(path + ": cannot open the scenario file");
-  return from_string(*text, path);
+  return from_string(read_input_file(path, "a scenario file"), path);
 }
 
 ParamSet ParamSet::from_string(const std::string& text, const std::string& file) {
@@ -456,23 +492,33 @@ ParamSet ParamSet::from_string(const std::string& text, const std::string& file)
   return out;
 }
 
-void ParamSet::apply_override(const std::string& assignment) {
+void ParamSet::apply_override(const std::string& assignment, const ParamOrigin& origin) {
+  const std::string& file = origin.file;
+  const int line = origin.line;
   const auto eq = assignment.find('=');
-  const std::string where = "--set " + assignment;
   if (eq == std::string::npos || eq == 0)
-    throw InputError(input_message("--set", 0, "", "key=value", quoted(assignment)));
+    throw InputError(input_message(file, line, "", "key=value", quoted(assignment)));
   const std::string key = assignment.substr(0, eq);
   const std::string text = assignment.substr(eq + 1);
   const ParamSpec* s = find_spec(key);
-  if (s == nullptr) unknown_key(key, "--set", 0);
+  if (s == nullptr) unknown_key(key, file, line);
   toml::table t;
   try {
-    t = toml::parse(std::string_view("v = " + text), std::string_view("--set"));
+    t = toml::parse(std::string_view("v = " + text), std::string_view(file));
   } catch (const toml::parse_error&) {
+    // A bare word is a string; it is one word: a line break means a second assignment slipped in.
+    if (text.find_first_of("\n\r") != std::string::npos)
+      throw InputError(input_message(file, line, key,
+                                     "one value (TOML syntax, or a bare word on one line)",
+                                     quoted(text) + " (a line break in the value)"));
     t = toml::table{};
-    t.insert("v", text);  // a bare word: a string
+    t.insert("v", text);
   }
-  set(key, convert(*s, *t.get("v"), "--set", 0), ParamOrigin{"--set", 0});
+  // "v = 1\nrun.seed = 2" parses as two keys: only one value may follow "key=".
+  if (t.size() != 1)
+    throw InputError(input_message(file, line, key, "one value (TOML syntax, or a bare word)",
+                                   quoted(text) + " (more than one value)"));
+  set(key, convert(*s, *t.get("v"), file, line), origin);
 }
 
 void ParamSet::set(const std::string& key, ParamValue v, ParamOrigin origin) {
@@ -505,10 +551,16 @@ std::string ParamSet::dir() const {
   return slash == std::string::npos ? "." : file_.substr(0, slash);
 }
 
+std::string ParamSet::location(const std::string& k) const {
+  const ParamOrigin& o = origin(k);
+  return o.file == "default" && !file_.empty() ? file_ : input_location(o.file, o.line);
+}
+
 void ParamSet::fail(const std::string& k, const std::string& expected,
                     const std::string& found) const {
-  const ParamOrigin& o = origin(k);
-  throw InputError(input_message(o.file, o.line, k, expected, found));
+  const bool by_default = origin(k).file == "default" && !file_.empty();
+  throw InputError(fmt::format("{}: {}: expected {}, found {}{}", location(k), k, expected, found,
+                               by_default ? " (the default)" : ""));
 }
 
 std::string type_name(ParamType t) {

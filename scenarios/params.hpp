@@ -59,8 +59,10 @@ class ParamSet {
   // against dir().
   static ParamSet from_file(const std::string& path);
   static ParamSet from_string(const std::string& toml_text, const std::string& file);
-  // Applies "key=value" (value in TOML syntax; a bare word is a string); throws InputError.
-  void apply_override(const std::string& assignment);
+  // Applies "key=value" (value in TOML syntax; a bare word is a string); throws InputError naming
+  // `origin` (--set, --seed, or a sweep file and line), which the value keeps.
+  void apply_override(const std::string& assignment,
+                      const ParamOrigin& origin = ParamOrigin{"--set", 0});
   void set(const std::string& key, ParamValue v, ParamOrigin origin);
 
   bool get_bool(const std::string& k) const;
@@ -78,7 +80,11 @@ class ParamSet {
   // Directory of the scenario file ("." if none).
   std::string dir() const;
 
-  // A message for key k's value (uses its origin): "FILE:LINE: KEY: expected ..., found ...".
+  // Where key k's value came from: "FILE:LINE", "--set", or for a key left at its default the
+  // scenario file that left it so.
+  std::string location(const std::string& k) const;
+  // A message for key k's value (uses its origin): "FILE:LINE: KEY: expected ..., found ...";
+  // a key left at its default names the scenario file (no line) and says so.
   [[noreturn]] void fail(const std::string& k, const std::string& expected,
                          const std::string& found) const;
 

@@ -95,9 +95,8 @@ void build_autonav(const ParamSet& p, Scenario& s) {
     try {
       s.floorplans.push_back(load_floorplan(path));
     } catch (const InputError& e) {
-      const ParamOrigin& o = p.origin("autonav.floorplans");
       throw InputError(
-          fmt::format("{}: autonav.floorplans: {}", input_location(o.file, o.line), e.what()));
+          fmt::format("{}: autonav.floorplans: {}", p.location("autonav.floorplans"), e.what()));
     }
   }
 

@@ -2,6 +2,8 @@
 // network/link_params.hpp and network/README.md.
 #include <fmt/core.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "network/network_spec.hpp"
@@ -25,17 +27,18 @@ void declare_network_params(std::vector<ParamSpec>& v) {
   v.push_back(make_spec("network.latency", T::kStringList, SL{"0.01"}, "s",
                         "access-link latency per agent (1 or n_agents entries): a number or "
                         "uniform(a,b) | normal(m,sd) | lognormal(mu,sigma) | exp(mean), drawn "
-                        "once per link"));
+                        "once per link; every draw within the clock's range"));
   v.push_back(make_spec("network.bandwidth", T::kStringList, SL{"1.25e7"}, "bytes/s",
                         "access-link bandwidth per agent (1 or n_agents entries): a positive "
-                        "number or uniform(a,b) with a > 0 | lognormal(mu,sigma) | exp(mean)"));
+                        "number or uniform(a,b) | normal(m,sd) | lognormal(mu,sigma) whose every "
+                        "draw is > 0 (not exp(mean): it draws 0 too)"));
   v.push_back(make_spec("network.jitter", T::kDoubleList, DL{0.0}, "s",
                         "analytic: per-message extra delay uniform in [0, jitter) per agent "
                         "(1 or n_agents entries)",
                         0.0));
   v.push_back(make_spec("network.loss", T::kDoubleList, DL{0.0}, "",
                         "probability that one transmission attempt is lost, per agent (1 or "
-                        "n_agents entries); < 1 with the reliable transport",
+                        "n_agents entries); < 1 with the reliable transport; analytic or simgrid",
                         0.0, 1.0));
   v.push_back(make_spec("network.transport", T::kString, std::string("reliable"), "",
                         "reliable: lost or failed attempts are resent after the timeout; lossy: "
@@ -46,7 +49,8 @@ void declare_network_params(std::vector<ParamSpec>& v) {
                         std::nullopt, {}, true));
   v.push_back(make_spec("network.outages", T::kStringList, SL{}, "",
                         "outage windows, each \"agent:I@A-B\", \"uplink:I@A-B\", "
-                        "\"downlink:I@A-B\" or \"server@A-B\" (A < B in s of simulated time)"));
+                        "\"downlink:I@A-B\" or \"server@A-B\" (A < B in s of simulated time); "
+                        "analytic or simgrid"));
   v.push_back(make_spec("network.server_bandwidth", T::kDouble, 1.25e9, "bytes/s",
                         "simgrid star: bandwidth of the server link every transfer crosses", 0.0,
                         std::nullopt, {}, true));
@@ -73,22 +77,39 @@ std::vector<T> per_agent(const ParamSet& p, const std::string& key, const std::v
          fmt::format("{} values", v.size()));
 }
 
+// The per-link values of a distribution key. Every value a distribution can draw must be usable
+// (Dist::min_value / max_value): a latency (`positive` false) within the clock's range, a
+// bandwidth (`positive` true) finite and > 0, so exp(mean), which draws 0 too, is no bandwidth.
 std::vector<Dist> dists(const ParamSet& p, const std::string& key, int n, bool positive) {
   std::vector<Dist> out;
   for (const std::string& text : per_agent(p, key, p.get_string_list(key), n)) {
     auto d = parse_dist(text);
-    const char* expected =
-        positive ? "a positive number, uniform(a,b) with 0 < a <= b, lognormal(mu,sigma>=0) or "
-                   "exp(mean>0)"
-                 : "a number >= 0, uniform(a,b) with 0 <= a <= b, normal(m,sd>=0), "
-                   "lognormal(mu,sigma>=0) or exp(mean>0)";
-    if (!d || (positive && (d->kind == Dist::Kind::kNormal ||
-                            ((d->kind == Dist::Kind::kConst || d->kind == Dist::Kind::kUniform) &&
-                             !(d->min_value() > 0)))))
-      p.fail(key, expected, "\"" + text + "\"");
+    const std::string expected =
+        positive ? "a positive number, uniform(a,b) with 0 < a <= b, normal(m,sd) or "
+                   "lognormal(mu,sigma) whose every draw is finite and > 0"
+                 : fmt::format(
+                       "a number >= 0, uniform(a,b) with 0 <= a <= b, normal(m,sd>=0), "
+                       "lognormal(mu,sigma>=0) or exp(mean>0), whose every draw fits the clock "
+                       "(<= {} s)",
+                       kClockMaxSeconds);
+    const std::string found = "\"" + text + "\"";
+    if (!d) p.fail(key, expected, found);
+    if (positive && !(d->min_value() > 0))
+      p.fail(key, expected, fmt::format("{} (it can draw {:.3g})", found, d->min_value()));
+    if (positive && !std::isfinite(d->max_value()))
+      p.fail(key, expected, found + " (it can draw inf)");
+    if (!positive && !(d->max_value() <= kClockMaxSeconds))
+      p.fail(key, expected, fmt::format("{} (it can draw {:.3g} s)", found, d->max_value()));
     out.push_back(*d);
   }
   return out;
+}
+
+// The largest value of a per-agent list.
+double largest(const std::vector<double>& v) {
+  double m = 0.0;
+  for (double x : v) m = std::max(m, x);
+  return m;
 }
 }  // namespace
 
@@ -112,8 +133,9 @@ NetworkSpec build_network_spec(const ParamSet& p, int n_agents) {
     auto o = parse_outage(text);
     if (!o)
       p.fail("network.outages",
-             "windows \"agent:I@A-B\", \"uplink:I@A-B\", \"downlink:I@A-B\" or \"server@A-B\" "
-             "with 0 <= A < B seconds",
+             fmt::format("windows \"agent:I@A-B\", \"uplink:I@A-B\", \"downlink:I@A-B\" or "
+                         "\"server@A-B\" with 0 <= A < B <= {} seconds (the clock's range)",
+                         kClockMaxSeconds),
              "\"" + text + "\"");
     if (o->agent >= n_agents)
       p.fail("network.outages", fmt::format("agent indices in [0, {}]", n_agents - 1),
@@ -148,11 +170,54 @@ NetworkSpec build_network_spec(const ParamSet& p, int n_agents) {
            "ideal or analytic with run.baseline = true (one simgrid network per process; the "
            "honest twin would need a second)",
            "\"simgrid\"");
+  // Keys that only some models use: refused where they would be silently ignored.
+  if (n.model == "ideal" && largest(n.loss) > 0.0)
+    p.fail("network.loss",
+           "0 with network.model = \"ideal\" (it loses nothing: losses need \"analytic\" or "
+           "\"simgrid\")",
+           fmt::format("{}", largest(n.loss)));
+  if (n.model == "ideal" && !n.outages.empty())
+    p.fail("network.outages",
+           "no windows with network.model = \"ideal\" (it has no links: outages need "
+           "\"analytic\" or \"simgrid\")",
+           fmt::format("{} windows", n.outages.size()));
+  if (n.model != "analytic" && largest(n.jitter) > 0.0)
+    p.fail("network.jitter",
+           fmt::format("0 with network.model = \"{}\" (only \"analytic\" models jitter)", n.model),
+           fmt::format("{}", largest(n.jitter)));
   // The sync server waits for every update: a transport that gives up on messages cannot be
   // used with it.
   if (!n.reliable && n.model != "ideal" && p.get_string("federation.rounds") == "sync")
     p.fail("network.transport", "\"reliable\" with federation.rounds = \"sync\"", "\"lossy\"");
   return n;
+}
+
+void check_transfer_times(const ParamSet& p, const NetworkSpec& n, std::uint64_t max_bytes) {
+  if (n.model == "ideal") return;
+  const double bytes = static_cast<double>(max_bytes);
+  const bool star = n.model == "simgrid" && n.platform.empty();
+  for (std::size_t i = 0; i < n.latency.size(); ++i) {
+    // The terms of the slowest transfer on agent i's links, each with the key that sets it.
+    const std::vector<std::pair<std::string, double>> terms = {
+        {"network.latency", n.latency[i].max_value()},
+        {"network.jitter", n.jitter[i]},
+        {"network.bandwidth", bytes / n.bandwidth[i].min_value()},
+        {"network.server_latency", star ? n.server_latency : 0.0},
+        {"network.server_bandwidth", star ? bytes / n.server_bandwidth : 0.0}};
+    double total = 0.0;
+    const std::pair<std::string, double>* worst = &terms.front();
+    for (const auto& t : terms) {
+      total += t.second;
+      if (t.second > worst->second) worst = &t;
+    }
+    if (total <= kClockMaxSeconds) continue;
+    p.fail(
+        worst->first,
+        fmt::format("links on which the largest message ({} bytes) crosses within the clock's "
+                    "range ({} s: latency + jitter + bytes / bandwidth, at the slowest draw)",
+                    max_bytes, kClockMaxSeconds),
+        fmt::format("{} ({:.3g} s on agent {}'s links)", to_toml(p.value(worst->first)), total, i));
+  }
 }
 
 }  // namespace fedrl

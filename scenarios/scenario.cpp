@@ -5,6 +5,8 @@
 #include <cstdlib>
 #include <set>
 
+#include "engine/time.hpp"
+#include "scenarios/environments.hpp"
 #include "scenarios/input_error.hpp"
 
 #ifndef FEDRL_SOURCE_DIR
@@ -42,6 +44,42 @@ std::vector<T> per_entity(const ParamSet& p, const std::string& key, const std::
   if (v.size() == n) return v;
   p.fail(key, fmt::format("1 value or {} values (one per {})", n, what),
          fmt::format("{} values", v.size()));
+}
+
+// For a check on several keys: the first of `keys` the user set (in the file, by --set or a
+// sweep), else the first; the message then names what the user can change.
+std::string blame_key(const ParamSet& p, const std::vector<std::string>& keys) {
+  for (const std::string& k : keys)
+    if (p.is_set(k)) return k;
+  return keys.front();
+}
+
+// Durations the run adds to the clock in one piece must fit it (engine/time.hpp): an episode
+// (env.max_steps x timing.step_time + timing.update_time) and, for ComA, a cross-evaluation
+// (coma.eval_episodes x env.max_steps x timing.step_time). Sums over a run are checked as it runs.
+void check_episode_times(const ParamSet& p, const Scenario& s) {
+  const std::string clock = fmt::format("the clock's range ({} s)", kClockMaxSeconds);
+  for (std::size_t i = 0; i < s.step_time.size(); ++i) {
+    const Time step = from_seconds(s.step_time[i]), update = from_seconds(s.update_time[i]);
+    try {
+      add_time(mul_time(step, s.max_steps), update);
+    } catch (const ClockOverflow&) {
+      p.fail(blame_key(p, {"timing.step_time", "env.max_steps", "timing.update_time"}),
+             "an episode (env.max_steps x timing.step_time + timing.update_time) within " + clock,
+             fmt::format("{} x {} s + {} s for agent {}", s.max_steps, s.step_time[i],
+                         s.update_time[i], i));
+    }
+    if (s.strategy != "coma") continue;
+    try {
+      mul_time(mul_time(step, s.max_steps), s.coma.eval_episodes);
+    } catch (const ClockOverflow&) {
+      p.fail(blame_key(p, {"coma.eval_episodes", "timing.step_time", "env.max_steps"}),
+             "a cross-evaluation (coma.eval_episodes x env.max_steps x timing.step_time) within " +
+                 clock,
+             fmt::format("{} x {} x {} s for agent {}", s.coma.eval_episodes, s.max_steps,
+                         s.step_time[i], i));
+    }
+  }
 }
 
 }  // namespace
@@ -99,8 +137,7 @@ Scenario build_scenario(const ParamSet& p) {
     try {
       s.mazes.push_back(load_maze(path));
     } catch (const InputError& e) {
-      const ParamOrigin& o = p.origin("env.mazes");
-      throw InputError(fmt::format("{}: env.mazes: {}", input_location(o.file, o.line), e.what()));
+      throw InputError(fmt::format("{}: env.mazes: {}", p.location("env.mazes"), e.what()));
     }
   }
 
@@ -117,6 +154,7 @@ Scenario build_scenario(const ParamSet& p) {
       per_entity(p, "timing.update_time", p.get_double_list("timing.update_time"), n, "agent");
 
   s.network = build_network_spec(p, s.n_agents);
+  check_episode_times(p, s);
 
   const auto& advs = p.get_int_list("adversary.agents");
   const std::size_t na = advs.size();
@@ -150,11 +188,23 @@ Scenario build_scenario(const ParamSet& p) {
              fmt::format("{} adversaries among {} agents", na, s.n_agents));
   }
   // An agent whose update or reply is lost waits forever unless it has a reply timeout.
-  if (!s.network.reliable && s.reply_timeout <= 0.0)
-    p.fail("federation.reply_timeout",
-           "a timeout > 0 with network.transport = \"lossy\" (an agent whose message is lost "
+  if (!s.network.reliable && s.reply_timeout <= 0.0) {
+    if (p.is_set("federation.reply_timeout") || !p.is_set("network.transport"))
+      p.fail("federation.reply_timeout",
+             "a timeout > 0 with network.transport = \"lossy\" (an agent whose message is lost "
+             "would wait forever)",
+             "0");
+    p.fail("network.transport",
+           "\"reliable\" unless federation.reply_timeout > 0 (an agent whose message is lost "
            "would wait forever)",
-           "0");
+           "\"lossy\" with federation.reply_timeout = 0");
+  }
+  // Every message must cross its link within the clock's range: the largest carries theta.
+  const auto env = make_environment(s, 0);
+  const auto values = static_cast<std::uint64_t>(make_policy(s, *env)->num_params());
+  check_transfer_times(p, s.network,
+                       values * static_cast<std::uint64_t>(s.network.bytes_per_value) +
+                           static_cast<std::uint64_t>(s.network.header_bytes));
   return s;
 }
 

@@ -69,6 +69,9 @@ Scenario load_scenario(const std::string& path, const std::vector<std::string>& 
 
 // Builds the [network] part (scenarios/params_network.cpp); throws InputError.
 NetworkSpec build_network_spec(const ParamSet& params, int n_agents);
+// Throws InputError unless a message of `max_bytes` crosses every link of `n` (its slowest draw:
+// the largest latency and jitter, the smallest bandwidth) within the clock's range.
+void check_transfer_times(const ParamSet& params, const NetworkSpec& n, std::uint64_t max_bytes);
 
 // Builds the [autonav] part (scenarios/params_autonav.cpp) into s; throws InputError.
 void build_autonav(const ParamSet& params, Scenario& s);

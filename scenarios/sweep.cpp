@@ -99,9 +99,7 @@ class TwinCache {
 }  // namespace
 
 SweepPlan load_sweep(const std::string& path) {
-  const auto read = read_file(path);
-  if (!read) throw InputError(path + ": cannot open the sweep file");
-  const std::string& text = *read;
+  const std::string text = read_input_file(path, "a sweep file");
   toml::table t;
   try {
     t = toml::parse(std::string_view(text), std::string_view(path));

@@ -72,7 +72,7 @@ expect_error unknown-key "unknown.toml:2: federation.n_agent: expected a declare
 printf '[federation]\nn_agents = 1\n' >"$work/few.toml"
 expect_error few-agents "few.toml:2: federation.n_agents: expected an integer in [2, 100000], found 1" run "$work/few.toml"
 printf '[timing]\nstep_time = -1.0\n' >"$work/neg.toml"
-expect_error negative-time "neg.toml:2: timing.step_time: expected a number or an array of numbers >= 0, found -1.0" run "$work/neg.toml"
+expect_error negative-time "neg.toml:2: timing.step_time: expected a number or an array of numbers in [0, 9223372036], found -1.0" run "$work/neg.toml"
 printf '[learner]\nlr = nan\n' >"$work/nan.toml"
 expect_error non-finite "nan.toml:2: learner.lr: expected a finite number >= 0, found nan" run "$work/nan.toml"
 printf '[learner]\ngamma = "high"\n' >"$work/type.toml"
@@ -83,7 +83,7 @@ printf '[adversary]\nagents = [12]\n' >"$work/adv.toml"
 expect_error adversary-index "adv.toml:2: adversary.agents: expected agent indices in [0, 11], found 12" run "$work/adv.toml"
 expect_error set-range "--set: federation.n_agents: expected an integer in [2, 100000], found 0" run "$small" --set federation.n_agents=0
 expect_error set-unknown "--set: run.sede: expected a declared key (did you mean 'run.seed'?)" run "$small" --set run.sede=3
-expect_error missing-file "nosuch.toml: cannot open the scenario file" run "$work/nosuch.toml"
+expect_error missing-file "nosuch.toml: expected a scenario file (a readable regular file), found nothing (no such file or directory)" run "$work/nosuch.toml"
 { echo '# bad maze'; for i in 1 2 3 4 5 6 7 8 9; do echo '..........'; done; echo 'S........?'; } >"$work/bad_maze.txt"
 printf '[federation]\nn_agents = 2\n[env]\nmazes = ["bad_maze.txt"]\n' >"$work/maze.toml"
 expect_error bad-maze "bad_maze.txt:11: expected a cell character '.', 'X', 'S' or 'G' (column 10), found '?'" run "$work/maze.toml"

@@ -84,9 +84,11 @@ TEST_CASE("an outage never deadlocks a run, and nothing missing is averaged in")
   int partial = 0;
   for (const auto& r : lossy.rounds) partial += r.m < 4 ? 1 : 0;
   CHECK(partial > 0);
-  // A lossy transport without a reply timeout is refused before anything runs.
+  // A lossy transport without a reply timeout is refused before anything runs, blamed on the key
+  // the user set.
   CHECK(test::load_error(kStraggler, {"federation.rounds=deadline", "network.transport=lossy"})
-            .find("federation.reply_timeout: expected a timeout > 0") != std::string::npos);
+            .find("--set: network.transport: expected \"reliable\" unless "
+                  "federation.reply_timeout > 0") != std::string::npos);
 }
 
 TEST_CASE("federation.alpha_min: every round's alpha stops at the floor") {

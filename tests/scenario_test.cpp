@@ -42,8 +42,8 @@ TEST_CASE("wrong types and out-of-range values name file, line, key, expected an
         "test.toml:2: federation.n_agents: expected an integer in [2, 100000], found \"twelve\" "
         "(a string)");
   CHECK(load_error("[timing]\nstep_time = -0.5\n") ==
-        "test.toml:2: timing.step_time: expected a number or an array of numbers >= 0, found "
-        "-0.5 (a number)");
+        "test.toml:2: timing.step_time: expected a number or an array of numbers in [0, "
+        "9223372036], found -0.5 (a number)");
   CHECK(load_error("[learner]\ngamma = 1.5\n") ==
         "test.toml:2: learner.gamma: expected a finite number in [0, 1], found 1.5 (a number)");
   CHECK(load_error("[learner]\nlr = nan\n") ==

@@ -171,9 +171,7 @@ FloorPlan parse_floorplan(const std::string& text, const std::string& file) {
 }
 
 FloorPlan load_floorplan(const std::string& path) {
-  const auto text = read_file(path);
-  if (!text) throw InputError(path + ": cannot open the floor plan file");
-  return parse_floorplan(*text, path);
+  return parse_floorplan(read_input_file(path, "a floor plan file"), path);
 }
 
 void action_angles(int action, double& pitch, double& yaw_change) {

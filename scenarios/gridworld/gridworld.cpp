@@ -88,9 +88,7 @@ Maze parse_maze(const std::string& text, const std::string& file) {
 }
 
 Maze load_maze(const std::string& path) {
-  const auto text = read_file(path);
-  if (!text) throw InputError(path + ": cannot open the maze file");
-  return parse_maze(*text, path);
+  return parse_maze(read_input_file(path, "a maze file"), path);
 }
 
 GridWorld::GridWorld(Maze maze) : maze_(std::move(maze)) { obs_.index = 0; }

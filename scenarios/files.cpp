@@ -1,0 +1,105 @@
+#include "scenarios/files.hpp"
+
+#include <fcntl.h>
+#include <fmt/core.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include "scenarios/input_error.hpp"
+
+namespace fedrl {
+
+namespace {
+// What a file that is not a regular file is, for messages.
+std::string file_kind(mode_t mode) {
+  if (S_ISDIR(mode)) return "a directory";
+  if (S_ISFIFO(mode)) return "a FIFO";
+  if (S_ISCHR(mode)) return "a character device";
+  if (S_ISBLK(mode)) return "a block device";
+  if (S_ISSOCK(mode)) return "a socket";
+  return "not a regular file";
+}
+
+std::string open_error(int err) {
+  if (err == ENOENT) return "nothing (no such file or directory)";
+  return fmt::format("a file it cannot open ({})", std::strerror(err));
+}
+
+// Closes a file descriptor at the end of a scope.
+struct Fd {
+  int fd;
+  ~Fd() {
+    if (fd >= 0) ::close(fd);
+  }
+};
+}  // namespace
+
+std::string read_input_file(const std::string& path, const std::string& what) {
+  auto refuse = [&](const std::string& found) -> InputError {
+    return InputError(input_message(path, 0, "", what + " (a readable regular file)", found));
+  };
+  // O_NONBLOCK: opening a FIFO for reading does not wait for a writer.
+  const Fd f{::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC)};
+  if (f.fd < 0) throw refuse(open_error(errno));
+  struct stat st {};
+  if (::fstat(f.fd, &st) != 0) throw refuse(open_error(errno));
+  if (!S_ISREG(st.st_mode)) throw refuse(file_kind(st.st_mode));
+  std::string text;
+  char buf[1 << 16];
+  for (;;) {
+    const ssize_t n = ::read(f.fd, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw refuse(fmt::format("a file it cannot read ({})", std::strerror(errno)));
+    if (n == 0) break;
+    text.append(buf, static_cast<std::size_t>(n));
+  }
+  return text;
+}
+
+OutputDir::OutputDir(std::string path, const std::string& option) : path_(std::move(path)) {
+  // `why` says what is wrong with `at`, the path itself or one of its parents.
+  auto refuse = [&](const std::string& at, const std::string& why) {
+    // Undo what was created before the failure.
+    for (auto it = created_.rbegin(); it != created_.rend(); ++it) ::rmdir(it->c_str());
+    created_.clear();
+    const std::string what = at == path_ ? why : fmt::format("\"{}\" {}", at, why);
+    throw InputError(input_message(option, 0, "", "a directory fedrl can write",
+                                   fmt::format("\"{}\" ({})", path_, what)));
+  };
+  if (path_.empty()) refuse(path_, "an empty path");
+  // Each prefix ending before a '/' (and the whole path), outermost first.
+  std::vector<std::string> prefixes;
+  for (std::size_t i = 1; i < path_.size(); ++i)
+    if (path_[i] == '/' && path_[i - 1] != '/') prefixes.push_back(path_.substr(0, i));
+  prefixes.push_back(path_);
+  for (const std::string& p : prefixes) {
+    struct stat st {};
+    if (::stat(p.c_str(), &st) == 0) {
+      if (!S_ISDIR(st.st_mode)) {
+        const std::string kind = S_ISREG(st.st_mode) ? "a file" : file_kind(st.st_mode);
+        refuse(p, p == path_ ? kind : "is " + kind);
+      }
+      continue;
+    }
+    if (errno != ENOENT) refuse(p, std::strerror(errno));
+    if (::mkdir(p.c_str(), 0777) != 0)
+      refuse(p, fmt::format("cannot be created: {}", std::strerror(errno)));
+    created_.push_back(p);
+  }
+  // Permissions do not tell (root ignores them; a file system may be read-only): write a file.
+  const std::string probe = fmt::format("{}/.fedrl-probe-{}", path_, ::getpid());
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+  if (fd < 0) refuse(path_, fmt::format("no file can be created in it: {}", std::strerror(errno)));
+  ::close(fd);
+  ::unlink(probe.c_str());
+}
+
+OutputDir::~OutputDir() {
+  if (keep_) return;
+  for (auto it = created_.rbegin(); it != created_.rend(); ++it) ::rmdir(it->c_str());
+}
+
+}  // namespace fedrl
