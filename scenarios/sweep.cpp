@@ -10,7 +10,10 @@
 #include <future>
 #include <iterator>
 #include <map>
+#include <memory>
 #include <mutex>
+#include <set>
+#include <sstream>
 #include <thread>
 
 #include "analysis/metrics.hpp"
@@ -25,7 +28,8 @@ namespace fedrl {
 
 namespace {
 
-// TOML text of a scalar or array node (what `--set key=TEXT` accepts).
+// TOML text of a value node (what `--set key=TEXT` accepts). Tables and dates are rendered too,
+// so that validation refuses them with the key's expected type instead of reading "".
 std::string node_text(const toml::node& n) {
   if (auto v = n.as_string()) return to_toml(ParamValue{v->get()});
   if (auto v = n.as_integer()) return std::to_string(v->get());
@@ -36,8 +40,21 @@ std::string node_text(const toml::node& n) {
     for (std::size_t i = 0; i < a->size(); ++i) o += (i ? ", " : "") + node_text(*a->get(i));
     return o + "]";
   }
-  return "";
+  if (auto t = n.as_table()) {
+    std::string o = "{";
+    for (auto&& [k, v] : *t)
+      o += (o.size() > 1 ? ", " : "") + to_toml(ParamValue{std::string(k.str())}) + " = " +
+           node_text(v);
+    return o + "}";
+  }
+  std::ostringstream o;  // a date, a time or a date-time, in TOML syntax
+  if (auto v = n.as_date()) o << v->get();
+  if (auto v = n.as_time()) o << v->get();
+  if (auto v = n.as_date_time()) o << v->get();
+  return o.str();
 }
+
+int line_of(const toml::node& n) { return static_cast<int>(n.source().begin.line); }
 
 // Display text of a value for labels and CSV (strings unquoted).
 std::string display(const std::string& toml_text) {
@@ -58,8 +75,7 @@ std::string csv_field(const std::string& s) {
 
 [[noreturn]] void sweep_error(const std::string& file, const toml::node& n, const std::string& key,
                               const std::string& expected, const std::string& found) {
-  throw InputError(
-      input_message(file, static_cast<int>(n.source().begin.line), key, expected, found));
+  throw InputError(input_message(file, line_of(n), key, expected, found));
 }
 
 std::string config_hash(const ParamSet& p) {
@@ -69,6 +85,7 @@ std::string config_hash(const ParamSet& p) {
 }
 
 // Caches honest-twin results shared by the runs of a sweep (keyed by the twin's configuration).
+// It keeps what apply_baseline and the wall time need, not the twin's per-episode records.
 class TwinCache {
  public:
   RunResult get(const Scenario& twin) {
@@ -87,7 +104,18 @@ class TwinCache {
         fut = it->second;
       }
     }
-    if (compute) mine.set_value(run_once(twin));
+    if (compute) {
+      try {
+        RunResult full = run_once(twin);
+        RunResult slim;
+        slim.win_ratio = full.win_ratio;
+        slim.mean_safe_flight = full.mean_safe_flight;
+        slim.wall_seconds = full.wall_seconds;
+        mine.set_value(std::move(slim));
+      } catch (...) {
+        mine.set_exception(std::current_exception());
+      }
+    }
     return fut.get();
   }
 
@@ -96,7 +124,61 @@ class TwinCache {
   std::map<std::string, std::shared_future<RunResult>> cache_;
 };
 
+// The assignments of configuration `config`: [set], its case's, then its grid values.
+std::vector<const SweepAssign*> config_assigns(const SweepPlan& plan, int config) {
+  std::size_t points = 1;
+  for (const auto& [k, vals] : plan.grid) points *= vals.size();
+  const auto c = static_cast<std::size_t>(config);
+  std::vector<const SweepAssign*> out;
+  for (const auto& a : plan.base) out.push_back(&a);
+  for (const auto& a : plan.cases[c / points].sets) out.push_back(&a);
+  std::vector<const SweepAssign*> chosen;
+  std::size_t rem = c % points;
+  for (std::size_t g = plan.grid.size(); g-- > 0;) {
+    const auto& vals = plan.grid[g].second;
+    chosen.insert(chosen.begin(), &vals[rem % vals.size()]);
+    rem /= vals.size();
+  }
+  out.insert(out.end(), chosen.begin(), chosen.end());
+  return out;
+}
+
 }  // namespace
+
+SweepRun SweepPlan::run(std::size_t i) const {
+  const std::size_t ns = seeds.size();
+  SweepRun r;
+  r.index = static_cast<int>(i);
+  r.config = static_cast<int>(i / ns);
+  r.seed = seeds[i % ns];
+  std::size_t points = 1;
+  for (const auto& [k, vals] : grid) points *= vals.size();
+  const Case& c = cases[static_cast<std::size_t>(r.config) / points];
+  std::string label = cases.size() > 1 ? c.label : "";
+  const std::size_t fixed = base.size() + c.sets.size();  // [set] and the case come first
+  const auto assigns = config_assigns(*this, r.config);
+  for (std::size_t k = 0; k < assigns.size(); ++k) {
+    const SweepAssign& a = *assigns[k];
+    r.overrides.push_back(a.key + "=" + a.text);
+    if (k < base.size()) continue;
+    r.swept.emplace_back(a.key, a.text);
+    if (k >= fixed)
+      label += fmt::format("{}{}={}", label.empty() ? "" : " ", a.key.substr(a.key.find('.') + 1),
+                           display(a.text));
+  }
+  r.label = label.empty() ? "all" : label;
+  r.overrides.push_back(fmt::format("run.seed={}", r.seed));
+  return r;
+}
+
+ParamSet SweepPlan::params(std::size_t i) const {
+  ParamSet p = scenario_params;
+  for (const SweepAssign* a : config_assigns(*this, static_cast<int>(i / seeds.size())))
+    p.apply_override(a->key + "=" + a->text, ParamOrigin{file, a->line});
+  p.apply_override(fmt::format("run.seed={}", seeds[i % seeds.size()]),
+                   ParamOrigin{file, seeds_line});
+  return p;
+}
 
 SweepPlan load_sweep(const std::string& path) {
   const std::string text = read_input_file(path, "a sweep file");
@@ -120,168 +202,151 @@ SweepPlan load_sweep(const std::string& path) {
   }
   const toml::node* sc = t.get("scenario");
   if (sc == nullptr || !sc->is_string())
-    throw InputError(input_message(path, 0, "scenario", "a scenario file path (string)",
-                                   sc == nullptr ? "nothing" : "another type"));
+    throw InputError(input_message(path, sc == nullptr ? 0 : line_of(*sc), "scenario",
+                                   "a scenario file path (string)",
+                                   sc == nullptr ? "nothing" : node_text(*sc)));
   const std::string sp = sc->as_string()->get();
   plan.scenario = !sp.empty() && sp[0] == '/' ? sp : dir + "/" + sp;
 
-  std::vector<long> seeds = {1};
+  plan.seeds = {1};
   if (const toml::node* sn = t.get("seeds")) {
-    seeds.clear();
+    plan.seeds.clear();
+    plan.seeds_line = line_of(*sn);
     if (auto cnt = sn->as_integer()) {
-      if (cnt->get() < 1) sweep_error(path, *sn, "seeds", "a count >= 1 or an array", "0");
-      for (long s = 1; s <= cnt->get(); ++s) seeds.push_back(s);
+      if (cnt->get() < 1)
+        sweep_error(path, *sn, "seeds", "a count >= 1 or an array", node_text(*sn));
+      for (long s = 1; s <= cnt->get(); ++s) plan.seeds.push_back(s);
     } else if (auto arr = sn->as_array()) {
+      std::set<long> seen;
       for (std::size_t i = 0; i < arr->size(); ++i) {
         auto v = arr->get(i)->as_integer();
         if (!v || v->get() < 0)
           sweep_error(path, *sn, "seeds", "non-negative integers", node_text(*arr->get(i)));
-        seeds.push_back(v->get());
+        if (!seen.insert(v->get()).second)
+          sweep_error(path, *sn, "seeds", "distinct seeds (each is one run)",
+                      fmt::format("{} twice", v->get()));
+        plan.seeds.push_back(v->get());
       }
-      if (seeds.empty()) sweep_error(path, *sn, "seeds", "at least one seed", "an empty array");
+      if (plan.seeds.empty())
+        sweep_error(path, *sn, "seeds", "at least one seed", "an empty array");
     } else {
       sweep_error(path, *sn, "seeds", "a count or an array of integers", node_text(*sn));
     }
   }
 
-  // Base overrides, then cases, then the grid.
-  struct Assign {
-    std::string key, text;
-    const toml::node* node;
+  // Assignments: [set], then cases, then the grid. run.seed belongs to `seeds`: a run.seed
+  // anywhere else would be overwritten by the run's seed.
+  auto assign = [&](const std::string& where, const std::string& key, const toml::node& v,
+                    int line) {
+    if (key == "run.seed")
+      throw InputError(input_message(path, line, key,
+                                     "the seeds in the sweep's `seeds` key (a count or a list)",
+                                     "run.seed in " + where));
+    return SweepAssign{key, node_text(v), line};
   };
-  std::vector<Assign> base;
   if (const toml::node* sn = t.get("set")) {
     if (!sn->is_table()) sweep_error(path, *sn, "set", "a table", node_text(*sn));
-    for (auto&& [k, v] : *sn->as_table()) base.push_back({std::string(k.str()), node_text(v), &v});
+    for (auto&& [k, v] : *sn->as_table())
+      plan.base.push_back(assign("[set]", std::string(k.str()), v, line_of(v)));
   }
-  struct Case {
-    std::string label;
-    std::vector<Assign> sets;
-  };
-  std::vector<Case> cases;
   if (const toml::node* cn = t.get("case")) {
     if (!cn->is_array_of_tables())
       sweep_error(path, *cn, "case", "an array of tables ([[case]])", node_text(*cn));
     for (std::size_t i = 0; i < cn->as_array()->size(); ++i) {
-      Case c;
+      SweepPlan::Case c;
       for (auto&& [k, v] : *cn->as_array()->get(i)->as_table()) {
         if (k.str() == "label") {
           c.label = v.is_string() ? v.as_string()->get() : node_text(v);
           continue;
         }
-        c.sets.push_back({std::string(k.str()), node_text(v), &v});
+        c.sets.push_back(assign("[[case]]", std::string(k.str()), v, line_of(v)));
       }
       if (c.label.empty()) c.label = fmt::format("case{}", i);
-      cases.push_back(std::move(c));
+      plan.cases.push_back(std::move(c));
     }
   }
-  if (cases.empty()) cases.push_back(Case{});
-  std::vector<std::pair<std::string, std::vector<Assign>>> grid;
+  if (plan.cases.empty()) plan.cases.push_back(SweepPlan::Case{});
   if (const toml::node* gn = t.get("grid")) {
     if (!gn->is_table()) sweep_error(path, *gn, "grid", "a table", node_text(*gn));
     for (auto&& [k, v] : *gn->as_table()) {
       const std::string key(k.str());
       if (!v.is_array() || v.as_array()->empty())
         sweep_error(path, v, "grid." + key, "a non-empty array of values", node_text(v));
-      std::vector<Assign> vals;
-      for (std::size_t i = 0; i < v.as_array()->size(); ++i)
-        vals.push_back({key, node_text(*v.as_array()->get(i)), &v});
-      grid.emplace_back(key, std::move(vals));
+      std::vector<SweepAssign> vals;
+      for (std::size_t i = 0; i < v.as_array()->size(); ++i) {
+        const toml::node& e = *v.as_array()->get(i);
+        vals.push_back(assign("[grid]", key, e, line_of(e)));
+      }
+      plan.grid.emplace_back(key, std::move(vals));
     }
   }
-  for (const auto& c : cases)
+  for (const auto& c : plan.cases)
     for (const auto& a : c.sets)
       if (std::find(plan.swept_keys.begin(), plan.swept_keys.end(), a.key) == plan.swept_keys.end())
         plan.swept_keys.push_back(a.key);
-  for (const auto& [k, vals] : grid)
+  for (const auto& [k, vals] : plan.grid)
     if (std::find(plan.swept_keys.begin(), plan.swept_keys.end(), k) == plan.swept_keys.end())
       plan.swept_keys.push_back(k);
-
-  // Validate every assignment once against the scenario (a clear error before any run).
-  const ParamSet scenario_params = ParamSet::from_file(plan.scenario);
-  auto check = [&](const Assign& a) {
-    ParamSet p = scenario_params;
-    try {
-      p.apply_override(a.key + "=" + a.text);
-    } catch (const InputError& e) {
-      std::string msg = e.what();
-      const std::string prefix = "--set: ";
-      if (msg.rfind(prefix, 0) == 0) msg = msg.substr(prefix.size());
-      throw InputError(fmt::format("{}:{}: {}", path, a.node->source().begin.line, msg));
-    }
-  };
-  for (const auto& a : base) check(a);
-  for (const auto& c : cases)
-    for (const auto& a : c.sets) check(a);
-  for (const auto& [k, vals] : grid)
-    for (const auto& a : vals) check(a);
-
-  // Expand: case x grid (odometer order, last key fastest) x seeds.
   std::size_t points = 1;
-  for (const auto& [k, vals] : grid) points *= vals.size();
-  int index = 0, config = 0;
-  for (const auto& c : cases) {
-    for (std::size_t pt = 0; pt < points; ++pt) {
-      std::vector<const Assign*> chosen;
-      std::size_t rem = pt;
-      for (std::size_t g = grid.size(); g-- > 0;) {
-        chosen.insert(chosen.begin(), &grid[g].second[rem % grid[g].second.size()]);
-        rem /= grid[g].second.size();
-      }
-      std::string label = cases.size() > 1 ? c.label : "";
-      std::vector<std::pair<std::string, std::string>> swept;
-      std::vector<std::string> ov;
-      for (const auto& a : base) ov.push_back(a.key + "=" + a.text);
-      for (const auto& a : c.sets) {
-        ov.push_back(a.key + "=" + a.text);
-        swept.emplace_back(a.key, a.text);
-      }
-      for (const Assign* a : chosen) {
-        ov.push_back(a->key + "=" + a->text);
-        swept.emplace_back(a->key, a->text);
-        label += (label.empty() ? "" : " ") + a->key.substr(a->key.find('.') + 1) + "=" +
-                 display(a->text);
-      }
-      if (label.empty()) label = "all";
-      for (long seed : seeds) {
-        SweepRun r;
-        r.index = index++;
-        r.config = config;
-        r.label = label;
-        r.swept = swept;
-        r.overrides = ov;
-        r.overrides.push_back(fmt::format("run.seed={}", seed));
-        r.seed = seed;
-        plan.runs.push_back(std::move(r));
-      }
-      ++config;
-    }
+  for (const auto& [k, vals] : plan.grid) points *= vals.size();
+  plan.configs = static_cast<int>(plan.cases.size() * points);
+
+  // Validate before any run: every assignment alone (its own line), then every configuration's
+  // whole scenario (the checks across keys; the seed changes none of them).
+  try {
+    plan.scenario_params = ParamSet::from_file(plan.scenario);
+  } catch (const InputError& e) {
+    throw InputError(fmt::format("{}: scenario: {}", input_location(path, line_of(*sc)), e.what()));
   }
-  plan.configs = config;
+  auto check = [&](const SweepAssign& a) {
+    ParamSet p = plan.scenario_params;
+    p.apply_override(a.key + "=" + a.text, ParamOrigin{path, a.line});
+  };
+  for (const auto& a : plan.base) check(a);
+  for (const auto& c : plan.cases)
+    for (const auto& a : c.sets) check(a);
+  for (const auto& [k, vals] : plan.grid)
+    for (const auto& a : vals) check(a);
+  for (int c = 0; c < plan.configs; ++c)
+    build_scenario(plan.params(static_cast<std::size_t>(c) * plan.seeds.size()));
   return plan;
 }
 
 namespace {
 
-struct Row {
-  bool done = false;
-  std::vector<std::pair<std::string, std::string>> metrics;
+using Metrics = std::vector<std::pair<std::string, std::string>>;
+
+// The column names of row.csv files, shared by every row that has them.
+struct Header {
+  std::vector<std::string> keys;
+  std::map<std::string, std::size_t> index;
 };
 
-std::string run_dir(const std::string& out, const SweepRun& r) {
-  return fmt::format("{}/runs/c{:03}/seed-{}", out, r.config, r.seed);
+// A finished run's results.csv cells, kept as its CSV value line (a few hundred bytes a run).
+struct Row {
+  std::shared_ptr<const Header> header;  // null: not finished
+  std::string cells;
+  bool done() const { return header != nullptr; }
+};
+
+std::string run_dir(const std::string& out, int config, long seed) {
+  return fmt::format("{}/runs/c{:03}/seed-{}", out, config, seed);
 }
 
 // A row.csv: header line and one value line.
-std::string row_csv(const std::vector<std::pair<std::string, std::string>>& m) {
-  std::string h, v;
-  for (std::size_t i = 0; i < m.size(); ++i) {
-    const char* sep = i ? "," : "";
-    fmt::format_to(std::back_inserter(h), "{}{}", sep, m[i].first);
-    fmt::format_to(std::back_inserter(v), "{}{}", sep, csv_field(m[i].second));
-  }
-  return h + "\n" + v + "\n";
+std::string header_line(const Metrics& m) {
+  std::string h;
+  for (std::size_t i = 0; i < m.size(); ++i)
+    fmt::format_to(std::back_inserter(h), "{}{}", i ? "," : "", m[i].first);
+  return h;
 }
+std::string value_line(const Metrics& m) {
+  std::string v;
+  for (std::size_t i = 0; i < m.size(); ++i)
+    fmt::format_to(std::back_inserter(v), "{}{}", i ? "," : "", csv_field(m[i].second));
+  return v;
+}
+std::string row_csv(const Metrics& m) { return header_line(m) + "\n" + value_line(m) + "\n"; }
 
 std::vector<std::string> split_csv_line(const std::string& line) {
   std::vector<std::string> out;
@@ -311,36 +376,70 @@ std::vector<std::string> split_csv_line(const std::string& line) {
   return out;
 }
 
-bool read_row(const std::string& path, const std::string& hash,
-              std::vector<std::pair<std::string, std::string>>& m) {
+// One Header per distinct column list (rows of one sweep nearly always share one).
+class Headers {
+ public:
+  std::shared_ptr<const Header> get(const std::vector<std::string>& keys) {
+    for (const auto& h : pool_)
+      if (h->keys == keys) return h;
+    auto h = std::make_shared<Header>();
+    h->keys = keys;
+    for (std::size_t i = 0; i < keys.size(); ++i) h->index.emplace(keys[i], i);
+    pool_.push_back(h);
+    return h;
+  }
+  Row row(const Metrics& m) {
+    std::vector<std::string> keys;
+    for (const auto& [k, v] : m) keys.push_back(k);
+    return Row{get(keys), value_line(m)};
+  }
+
+ private:
+  std::vector<std::shared_ptr<const Header>> pool_;
+};
+
+// The row of a finished run from its row.csv, if it holds `hash` (the run's configuration).
+bool read_row(const std::string& path, const std::string& hash, Headers& headers, Row& row) {
   std::ifstream f(path);
   if (!f) return false;
   std::string h, v;
   if (!std::getline(f, h) || !std::getline(f, v)) return false;
   const auto hs = split_csv_line(h), vs = split_csv_line(v);
   if (hs.size() != vs.size()) return false;
-  m.clear();
-  for (std::size_t i = 0; i < hs.size(); ++i) m.emplace_back(hs[i], vs[i]);
-  for (const auto& [k, val] : m)
-    if (k == "config_hash") return val == hash;
+  for (std::size_t i = 0; i < hs.size(); ++i)
+    if (hs[i] == "config_hash") {
+      if (vs[i] != hash) return false;
+      row = Row{headers.get(hs), v};
+      return true;
+    }
   return false;
 }
 
-std::string metric(const std::vector<std::pair<std::string, std::string>>& m,
-                   const std::string& k) {
-  for (const auto& [key, v] : m)
-    if (key == k) return v;
-  return "";
-}
+// A row's cells, looked up by column name ("" where it has no such column).
+class Cells {
+ public:
+  explicit Cells(const Row& r) : header_(*r.header), values_(split_csv_line(r.cells)) {}
+  const std::string& operator[](const std::string& k) const {
+    static const std::string none;
+    auto it = header_.index.find(k);
+    return it == header_.index.end() || it->second >= values_.size() ? none : values_[it->second];
+  }
+
+ private:
+  const Header& header_;
+  std::vector<std::string> values_;
+};
 
 // The values of metric `k` over the finished seeds of configuration `config` that gave one
-// (empty and null cells left out).
+// (empty and null cells left out). A configuration's runs are consecutive.
 std::vector<double> metric_values(const SweepPlan& plan, const std::vector<Row>& rows, int config,
                                   const std::string& k) {
   std::vector<double> out;
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    if (plan.runs[i].config != config || !rows[i].done) continue;
-    const std::string v = metric(rows[i].metrics, k);
+  const std::size_t ns = plan.seeds.size();
+  for (std::size_t i = config * ns; i < (config + 1) * ns; ++i) {
+    if (!rows[i].done()) continue;
+    const Cells cells(rows[i]);
+    const std::string& v = cells[k];
     if (!v.empty() && v != "null") out.push_back(std::stod(v));
   }
   return out;
@@ -359,34 +458,12 @@ void write_tables(const SweepPlan& plan, const std::vector<Row>& rows, const std
     row += ',';
     row += text;
   };
-  // results.csv
   std::vector<std::string> metric_keys;
   for (const auto& r : rows)
-    if (r.done) {
-      for (const auto& [k, v] : r.metrics) metric_keys.push_back(k);
+    if (r.done()) {
+      metric_keys = r.header->keys;
       break;
     }
-  std::string res = "run,config,label";
-  for (const auto& k : plan.swept_keys) cell(res, csv_field(k));
-  res += ",seed";
-  for (const auto& k : metric_keys) cell(res, k);
-  res += "\n";
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    if (!rows[i].done) continue;
-    const SweepRun& r = plan.runs[i];
-    res += fmt::format("{},{},{}", r.index, r.config, csv_field(r.label));
-    for (const auto& k : plan.swept_keys) {
-      std::string v;
-      for (const auto& [sk, sv] : r.swept)
-        if (sk == k) v = display(sv);
-      cell(res, csv_field(v));
-    }
-    res += fmt::format(",{}", r.seed);
-    for (const auto& k : metric_keys) cell(res, csv_field(metric(rows[i].metrics, k)));
-    res += "\n";
-  }
-  write_file_atomic(out + "/results.csv", res);
-
   // aggregate.csv: per configuration the seeds run and, per metric, the mean, sample std, count
   // and Student-t 95% half-width over the seeds that gave a value.
   static const std::vector<std::string> agg_keys = {
@@ -401,65 +478,85 @@ void write_tables(const SweepPlan& plan, const std::vector<Row>& rows, const std
         (k.rfind("detection_", 0) == 0 || k.rfind("mean_", 0) == 0 ||
          k.rfind("baseline_mean_", 0) == 0))
       present.push_back(k);
+
+  std::string res = "run,config,label";
+  for (const auto& k : plan.swept_keys) cell(res, csv_field(k));
+  res += ",seed";
+  for (const auto& k : metric_keys) cell(res, k);
+  res += "\n";
   std::string agg = "config,label";
   for (const auto& k : plan.swept_keys) cell(agg, csv_field(k));
   agg += ",seeds";
   for (const auto& k : present)
     fmt::format_to(std::back_inserter(agg), ",{0}_mean,{0}_std,{0}_n,{0}_ci95", k);
   agg += "\n";
+  const std::size_t ns = plan.seeds.size();
   for (int c = 0; c < plan.configs; ++c) {
-    const SweepRun* first = nullptr;
-    int n = 0;
-    for (std::size_t i = 0; i < rows.size(); ++i) {
-      if (plan.runs[i].config != c || !rows[i].done) continue;
-      if (first == nullptr) first = &plan.runs[i];
-      ++n;
-    }
-    if (first == nullptr) continue;
-    agg += fmt::format("{},{}", c, csv_field(first->label));
+    const SweepRun first = plan.run(c * ns);  // label and swept values of the configuration
+    std::string swept;
     for (const auto& k : plan.swept_keys) {
       std::string v;
-      for (const auto& [sk, sv] : first->swept)
+      for (const auto& [sk, sv] : first.swept)
         if (sk == k) v = display(sv);
-      cell(agg, csv_field(v));
+      cell(swept, csv_field(v));
     }
-    agg += fmt::format(",{}", n);
-    for (const auto& k : present) cell(agg, stats_cells(metric_values(plan, rows, c, k)));
+    int n = 0;
+    std::vector<std::vector<double>> values(present.size());
+    for (std::size_t i = c * ns; i < (c + 1) * ns; ++i) {
+      if (!rows[i].done()) continue;
+      ++n;
+      const Cells cells(rows[i]);
+      res += fmt::format("{},{},{}{},{}", i, c, csv_field(first.label), swept, plan.seeds[i % ns]);
+      for (const auto& k : metric_keys) cell(res, csv_field(cells[k]));
+      res += "\n";
+      for (std::size_t m = 0; m < present.size(); ++m) {
+        const std::string& v = cells[present[m]];
+        if (!v.empty() && v != "null") values[m].push_back(std::stod(v));
+      }
+    }
+    if (n == 0) continue;
+    agg += fmt::format("{},{}{},{}", c, csv_field(first.label), swept, n);
+    for (const auto& v : values) cell(agg, stats_cells(v));
     agg += "\n";
   }
+  write_file_atomic(out + "/results.csv", res);
   write_file_atomic(out + "/aggregate.csv", agg);
 }
 
 }  // namespace
 
 int run_sweep(const SweepPlan& plan, const SweepOptions& opt) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  fs::create_directories(opt.out, ec);
-  if (ec) throw std::runtime_error(opt.out + ": cannot create the output directory");
-  const std::size_t n = plan.runs.size();
+  using Clock = std::chrono::steady_clock;
+  // Created (and found writable) only now that the whole sweep is valid; removed again if the
+  // sweep fails before writing anything into it.
+  const OutputDir out_dir(opt.out, opt.out_option);
+  const std::string& out = out_dir.path();
+  const std::size_t n = plan.size();
   std::vector<Row> rows(n);
-  std::vector<Scenario> scenarios;
-  scenarios.reserve(n);
-  for (const auto& r : plan.runs) scenarios.push_back(load_scenario(plan.scenario, r.overrides));
-  // Reuse finished runs with an unchanged configuration.
+  Headers headers;
+  // Reuse finished runs with an unchanged configuration (hashed only where a row.csv exists).
   std::vector<std::size_t> todo;
   for (std::size_t i = 0; i < n; ++i) {
-    const std::string hash = config_hash(scenarios[i].params);
-    if (read_row(run_dir(opt.out, plan.runs[i]) + "/row.csv", hash, rows[i].metrics))
-      rows[i].done = true;
-    else
+    const std::string row =
+        run_dir(out, static_cast<int>(i / plan.seeds.size()), plan.seeds[i % plan.seeds.size()]) +
+        "/row.csv";
+    if (!std::filesystem::exists(row) ||
+        !read_row(row, config_hash(plan.params(i)), headers, rows[i]))
       todo.push_back(i);
   }
   if (!opt.quiet)
     fmt::print(stderr, "fedrl sweep: {} runs ({} configurations), {} to run, {} reused, {} jobs\n",
                n, plan.configs, todo.size(), n - todo.size(), opt.jobs);
   std::mutex mu;
-  write_tables(plan, rows, opt.out);
+  if (todo.size() < n) write_tables(plan, rows, out);
+  // The tables are rewritten as runs finish, at most about once a second (and never taking more
+  // than a tenth of the time), and at the end.
+  auto last_write = Clock::now();
+  double write_cost = 0.0;
   TwinCache twins;
   std::atomic<std::size_t> next{0};
   std::size_t finished = 0;
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = Clock::now();
   std::exception_ptr failure;
   auto worker = [&] {
     for (;;) {
@@ -471,27 +568,32 @@ int run_sweep(const SweepPlan& plan, const SweepOptions& opt) {
       }
       const std::size_t i = todo[k];
       try {
-        const Scenario& s = scenarios[i];
+        const SweepRun run = plan.run(i);
+        const Scenario s = build_scenario(plan.params(i));
         const RunResult r =
             run_scenario(s, {}, [&](const Scenario& twin) { return twins.get(twin); });
         auto m = metric_columns(r);
         m.emplace_back("config_hash", config_hash(s.params));
-        const std::string dir = run_dir(opt.out, plan.runs[i]);
+        const std::string dir = run_dir(out, run.config, run.seed);
         write_outputs(dir, s, r);
         write_file_atomic(dir + "/row.csv", row_csv(m));
         std::lock_guard<std::mutex> lock(mu);
-        rows[i].metrics = std::move(m);
-        rows[i].done = true;
+        rows[i] = headers.row(m);
         ++finished;
-        write_tables(plan, rows, opt.out);
+        const auto now = Clock::now();
+        if (std::chrono::duration<double>(now - last_write).count() >=
+            std::max(1.0, 10 * write_cost)) {
+          write_tables(plan, rows, out);
+          last_write = Clock::now();
+          write_cost = std::chrono::duration<double>(last_write - now).count();
+        }
         if (!opt.quiet) {
-          const double el =
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          const double el = std::chrono::duration<double>(Clock::now() - t0).count();
           const double left = el / finished * (todo.size() - finished);
           fmt::print(
               stderr,
               "fedrl sweep: [{}/{}] {} seed {} done; {:.0f} s elapsed, about {:.0f} s left\n",
-              finished, todo.size(), plan.runs[i].label, plan.runs[i].seed, el, left);
+              finished, todo.size(), run.label, run.seed, el, left);
         }
       } catch (...) {
         std::lock_guard<std::mutex> lock(mu);
@@ -504,24 +606,20 @@ int run_sweep(const SweepPlan& plan, const SweepOptions& opt) {
   const int jobs = std::max(1, std::min<int>(opt.jobs, static_cast<int>(todo.size())));
   for (int j = 0; j < jobs; ++j) threads.emplace_back(worker);
   for (auto& t : threads) t.join();
+  if (finished > 0) write_tables(plan, rows, out);  // every finished run, even on a failure
   if (failure) std::rethrow_exception(failure);
 
   if (!opt.quiet) {
     // A short table: per configuration, mean +- std of the headline metrics over the seeds, and
     // n, the seeds that gave a p_sa (none where the honest twin wins nothing).
     fmt::print("fedrl sweep {}: {} runs, results in {}/results.csv and aggregate.csv\n", plan.file,
-               n, opt.out);
+               n, out);
     fmt::print("  {:<48} {:>6} {:>18} {:>18} {:>3}\n", "configuration", "seeds", "win ratio",
                "p_sa", "n");
     bool any_psa = false, partial = false;
+    const std::size_t seeds = plan.seeds.size();
     for (int c = 0; c < plan.configs; ++c) {
-      std::string label;
-      std::size_t seeds = 0;
-      for (const auto& r : plan.runs)
-        if (r.config == c) {
-          label = r.label;
-          ++seeds;
-        }
+      const std::string label = plan.run(c * seeds).label;
       const SampleStats wr = sample_stats(metric_values(plan, rows, c, "win_ratio"));
       const SampleStats ps = sample_stats(metric_values(plan, rows, c, "p_sa"));
       std::string psa = "-";

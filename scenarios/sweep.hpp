@@ -3,8 +3,8 @@
 // with summary.json, episodes.csv and row.csv; rerunning into DIR reuses every finished run whose
 // resolved configuration is unchanged. DIR/results.csv (one row per run) and DIR/aggregate.csv
 // (per configuration and metric X: X_mean, X_std, X_n and X_ci95 over the seeds that gave a
-// value) are rewritten atomically after every finished run, so a sweep killed at any moment loses
-// no finished run and leaves no broken row.
+// value) are rewritten atomically as runs finish (at most about once a second) and at the end, so
+// a sweep killed at any moment loses no finished run and leaves no broken row.
 //
 // Sweep file (TOML):
 //   scenario = "gridworld-adaming.toml"     # relative to the sweep file
@@ -18,8 +18,12 @@
 //   "federation.n_agents" = 8
 #pragma once
 
+#include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
+
+#include "scenarios/params.hpp"
 
 namespace fedrl {
 
@@ -32,24 +36,53 @@ struct SweepRun {
   long seed = 1;
 };
 
-struct SweepPlan {
-  std::string file;
-  std::string scenario;  // resolved path
-  std::vector<std::string> swept_keys;
-  std::vector<SweepRun> runs;
-  int configs = 0;
+// One assignment of the sweep file ([set], a [[case]] or a [grid] value) and its line.
+struct SweepAssign {
+  std::string key, text;  // text: the value in TOML syntax
+  int line = 0;
 };
 
-// Parses and expands a sweep file; validates every override against the scenario (InputError).
+// A sweep, expanded lazily: run i is configuration i / seeds.size() (case x grid point, in
+// odometer order, last grid key fastest) with seed seeds[i % seeds.size()]. Nothing per run is
+// held, so a sweep of any number of seeds costs the memory of one.
+struct SweepPlan {
+  struct Case {
+    std::string label;
+    std::vector<SweepAssign> sets;
+  };
+  std::string file;
+  std::string scenario;      // resolved path
+  ParamSet scenario_params;  // the scenario file, read once
+  std::vector<std::string> swept_keys;
+  std::vector<long> seeds;
+  int seeds_line = 0;
+  std::vector<SweepAssign> base;  // [set]
+  std::vector<Case> cases;        // [[case]] (one empty case without)
+  std::vector<std::pair<std::string, std::vector<SweepAssign>>> grid;
+  int configs = 0;
+
+  std::size_t size() const { return static_cast<std::size_t>(configs) * seeds.size(); }
+  SweepRun run(std::size_t i) const;
+  // Run i's parameters: the scenario file, then the sweep's overrides, each blamed on its line.
+  ParamSet params(std::size_t i) const;
+};
+
+// Parses a sweep file and validates all of it before any run: every override against the
+// scenario, every configuration's whole scenario (the cross-key checks), the seeds (distinct;
+// run.seed is refused in [set], [[case]] and [grid]). Throws InputError naming the sweep file's
+// line.
 SweepPlan load_sweep(const std::string& path);
 
 struct SweepOptions {
   int jobs = 1;
   std::string out;
+  std::string out_option = "--out";  // where `out` came from, for messages
   bool quiet = false;
 };
 
-// Runs the plan; returns the number of runs executed (not reused). Throws on I/O errors.
+// Runs the plan; returns the number of runs executed (not reused). Throws on I/O errors. Each run's
+// scenario is built when a worker takes it. results.csv and aggregate.csv are rewritten at most
+// about once a second and at the end (each run's row.csv is written as it finishes).
 int run_sweep(const SweepPlan& plan, const SweepOptions& opt);
 
 }  // namespace fedrl
