@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <iostream>
@@ -40,7 +41,7 @@ constexpr CommandInfo kRun = {
     "run", "fedrl run SCENARIO [--set key=value]... [--seed N] [--out DIR] [--quiet]",
     "run a scenario: DIR/summary.json, episodes.csv and a summary table"};
 constexpr CommandInfo kSweep = {
-    "sweep", "fedrl sweep SWEEP [--jobs N] [--out DIR] [--quiet]",
+    "sweep", "fedrl sweep SWEEP [--jobs N] [--out DIR] [--quiet] [--list]",
     "run a sweep's configurations x seeds: DIR/results.csv and aggregate.csv"};
 constexpr CommandInfo kReport = {"report", "fedrl report DIR... [--out REPORT_DIR]",
                                  "the paper's figures and tables from run and sweep directories"};
@@ -86,17 +87,23 @@ int cmd_run(const std::vector<std::string>& args) {
       .positional("scenario", "a scenario file");
   if (!cl.parse(args)) return 0;
   const std::string path = cl.arguments().front();
-  std::vector<std::string> overrides = cl.all("set");
-  if (cl.has("seed"))
-    overrides.push_back(fmt::format(
-        "run.seed={}", cl.integer("seed", 0, std::numeric_limits<std::int64_t>::max())));
-  std::string out = cl.has("out") ? cl.get("out") : "";
+  fedrl::ParamSet params = fedrl::ParamSet::from_file(path);
+  for (const std::string& o : cl.all("set")) params.apply_override(o);
+  if (cl.has("seed"))  // after every --set, blamed on --seed
+    params.apply_override(
+        fmt::format("run.seed={}", cl.integer("seed", 0, std::numeric_limits<std::int64_t>::max())),
+        fedrl::ParamOrigin{"--seed", 0});
   const bool quiet = cl.has("quiet");
-  const fedrl::Scenario s = fedrl::load_scenario(path, overrides);
-  if (out.empty()) out = "runs/" + fedrl::file_stem(path);
+  const fedrl::Scenario s = fedrl::build_scenario(params);
+  // The output directory is made ready (and found writable) before the run; a run that fails
+  // leaves no directory it created.
+  fedrl::OutputDir out(cl.has("out") ? cl.get("out") : "runs/" + fedrl::file_stem(path),
+                       cl.has("out") ? "--out" : "the output directory");
   Progress progress(quiet);
-  const fedrl::RunResult r = fedrl::run_scenario(s, [&](double f) { progress(f); });
-  fedrl::write_outputs(out, s, r);
+  const fedrl::RunResult r = fedrl::run_scenario(
+      s, quiet ? fedrl::ProgressFn{} : fedrl::ProgressFn([&](double f) { progress(f); }));
+  fedrl::write_outputs(out.path(), s, r);
+  out.keep();
 
   int n_adv = static_cast<int>(s.adversaries.size());
   fmt::print("fedrl run {} (seed {})\n", path, s.seed);
@@ -113,7 +120,11 @@ int cmd_run(const std::vector<std::string>& args) {
   if (r.baseline_mean_safe_flight)
     fmt::print("  {:<20} {:.2f} m\n", "baseline MSF", *r.baseline_mean_safe_flight);
   if (r.p_sa) fmt::print("  {:<20} {:.2f}%\n", "p_sa", 100 * *r.p_sa);
-  fmt::print("  {:<20} {:.4f}\n", "consensus std", r.consensus_std);
+  // Parameters can outgrow the doubles (an attack at lambda = n - 1 does): no NaN is printed.
+  if (std::isfinite(r.consensus_std))
+    fmt::print("  {:<20} {:.4f}\n", "consensus std", r.consensus_std);
+  else
+    fmt::print("  {:<20} overflow (the parameters outgrew the doubles)\n", "consensus std");
   fmt::print("  {:<20} {:.3f} s\n", "simulated time", r.sim_time_seconds);
   if (r.mean_round_period_seconds)
     fmt::print("  {:<20} {:.4f} s\n", "mean round period", *r.mean_round_period_seconds);
@@ -141,7 +152,7 @@ int cmd_run(const std::vector<std::string>& args) {
   fmt::print("  {:<20} {} events, {} messages, {} bytes\n", "counts", r.events, r.messages,
              r.bytes);
   fmt::print("  {:<20} {}\n", "fingerprint", r.fingerprint);
-  fmt::print("  {:<20} {}/summary.json, {}/episodes.csv\n", "outputs", out, out);
+  fmt::print("  {:<20} {}/summary.json, {}/episodes.csv\n", "outputs", out.path(), out.path());
   return 0;
 }
 
@@ -150,6 +161,9 @@ int cmd_sweep(const std::vector<std::string>& args) {
   cl.value("jobs", "N", "a number", "worker threads (default: the number of cores)")
       .value("out", "DIR", "a directory", "output directory (default: runs/<sweep name>)")
       .flag("quiet", "no progress on stderr and no table")
+      .flag("list",
+            "validate the whole sweep and list its runs (run, config, seed, label); run "
+            "nothing")
       .positional("sweep file", "a sweep file");
   if (!cl.parse(args)) return 0;
   const std::string path = cl.arguments().front();
@@ -159,7 +173,18 @@ int cmd_sweep(const std::vector<std::string>& args) {
   if (cl.has("out")) opt.out = cl.get("out");
   opt.quiet = cl.has("quiet");
   const fedrl::SweepPlan plan = fedrl::load_sweep(path);
-  if (opt.out.empty()) opt.out = "runs/" + fedrl::file_stem(path);
+  if (cl.has("list")) {
+    fmt::print("run config seed label\n");
+    for (std::size_t i = 0; i < plan.size(); ++i) {
+      const fedrl::SweepRun r = plan.run(i);
+      fmt::print("{} {} {} {}\n", r.index, r.config, r.seed, r.label);
+    }
+    return 0;
+  }
+  if (opt.out.empty()) {
+    opt.out = "runs/" + fedrl::file_stem(path);
+    opt.out_option = "the output directory";
+  }
   fedrl::run_sweep(plan, opt);
   return 0;
 }

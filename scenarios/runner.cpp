@@ -166,6 +166,45 @@ std::unique_ptr<PreparedRun> prepare_run(const Scenario& s) {
   return run;
 }
 
+namespace {
+// The keys whose values add up to a run's simulated time, in the order a message names them.
+const std::vector<std::string> kTimeKeys = {"timing.step_time",
+                                            "timing.update_time",
+                                            "federation.aggregation_time",
+                                            "federation.reply_timeout",
+                                            "federation.deadline",
+                                            "network.latency",
+                                            "network.bandwidth",
+                                            "network.jitter",
+                                            "network.retransmit_timeout",
+                                            "network.outages",
+                                            "network.server_latency",
+                                            "network.server_bandwidth",
+                                            "run.episodes",
+                                            "env.max_steps",
+                                            "coma.eval_episodes"};
+
+// The run's simulated time would leave the clock's range: an InputError naming the first time key
+// the user set (the command line's or a sweep's before the file's), its value, and the others set.
+[[noreturn]] void refuse_clock_overflow(const Scenario& s, const std::string& when) {
+  const ParamSet& p = s.params;
+  std::vector<std::string> set;
+  for (bool from_file : {false, true})
+    for (const auto& k : kTimeKeys)
+      if (p.is_set(k) && (p.origin(k).file == p.file()) == from_file) set.push_back(k);
+  const std::string key = set.empty() ? kTimeKeys.front() : set.front();
+  std::string also;
+  for (std::size_t i = 1; i < set.size(); ++i)
+    also +=
+        fmt::format("{}{} = {}", i == 1 ? "; also set: " : ", ", set[i], to_toml(p.value(set[i])));
+  p.fail(
+      key,
+      fmt::format("durations whose run fits the clock's range ({} s, about 292 years)",
+                  kClockMaxSeconds),
+      fmt::format("{} = {}: the run passes it after {}{}", key, to_toml(p.value(key)), when, also));
+}
+}  // namespace
+
 RunResult run_once(const Scenario& s, const ProgressFn& progress) {
   const auto wall0 = std::chrono::steady_clock::now();
   auto run = prepare_run(s);
@@ -173,17 +212,15 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress) {
   sim.trace().keep_records(s.events);
   NetworkModel* net = run->net.get();
   Federation& fed = *run->fed;
-  if (progress) {
-    // Run in slices of simulated time so progress can be reported between them; slicing does
-    // not change the order of events.
-    const double total = static_cast<double>(s.episodes) * s.n_agents;
-    Time slice = milliseconds(100);
-    while (sim.has_work()) {
-      sim.run_until(sim.now() + slice);
-      progress(static_cast<double>(fed.episodes().size()) / total);
-    }
-  } else {
+  // Progress is reported per episode (the callback looks at the wall clock), so it costs nothing
+  // per simulated second: a long idle stretch is one jump of the clock.
+  const double total = static_cast<double>(s.episodes) * s.n_agents;
+  if (progress) fed.set_episode_hook([&](std::size_t begun) { progress(begun / total); });
+  try {
     sim.run();
+  } catch (const ClockOverflow&) {
+    refuse_clock_overflow(s, fmt::format("{:.6g} s of simulated time, {} of {} episodes begun",
+                                         to_seconds(sim.now()), fed.episodes().size(), total));
   }
   if (!fed.finished()) {
     throw std::runtime_error(

@@ -237,6 +237,24 @@ t1=$(grep '"sim_time_seconds"' "$work/net-ideal/summary.json")
 t2=$(grep '"sim_time_seconds"' "$work/net-analytic/summary.json")
 [[ "$t1" != "$t2" ]] && ok || bad "the analytic network did not change the clock"
 
+# No input makes fedrl print NaN: parameters that outgrow the doubles (an absurd learning rate, or
+# an attack at lambda = n - 1) are reported as an overflow, and the run is still a run.
+"$fedrl" run "$small" --set learner.lr=1e300 --set run.episodes=3 --out "$work/overflow" >"$work/stdout" 2>&1
+rc=$?
+[[ $rc -eq 0 ]] && grep -q '^  consensus std        overflow (the parameters outgrew the doubles)$' "$work/stdout" &&
+  ! grep -qiw 'nan' "$work/stdout" && grep -q '"consensus_std": null' "$work/overflow/summary.json" && ok ||
+  { bad "overflowing parameters: exit $rc"; cat "$work/stdout"; }
+"$fedrl" run "$small" --set federation.alpha_min=1 --set federation.alpha_t=1e-310 --set run.episodes=3 \
+  --out "$work/alpha" >"$work/stdout" 2>&1
+grep -qE '^  consensus std        [0-9]+\.[0-9]{4}$' "$work/stdout" && ok || { bad "alpha_min = 1, alpha_t = 1e-310"; cat "$work/stdout"; }
+# fedrl run reports progress per episode, not per 100 ms of simulated time: an outage of 1e9 s
+# (1e10 slices of 100 ms before) is one jump of the clock. The limit only catches a hang.
+timeout 60 "$fedrl" run "$small" --set network.model=analytic --set 'network.outages="agent:1@0-1e9"' \
+  --set run.episodes=3 --out "$work/idle" >"$work/stdout" 2>&1
+rc=$?
+[[ $rc -eq 0 ]] && grep -qE '^  simulated time       1000000000\.[0-9]+ s$' "$work/stdout" && ok ||
+  { bad "a run with a 1e9 s outage: exit $rc"; cat "$work/stdout"; }
+
 # The README's scenario reference is exactly what fedrl explain --markdown prints.
 missing=0
 while IFS= read -r row; do
