@@ -3,12 +3,15 @@
 add_executable(fedrl_tests
   main.cpp engine_test.cpp gridworld_test.cpp learner_test.cpp aggregation_test.cpp
   scenario_test.cpp attack_test.cpp coma_test.cpp golden_test.cpp autonav_test.cpp
-  cnn_policy_test.cpp network_test.cpp rounds_test.cpp analysis_test.cpp)
+  cnn_policy_test.cpp network_test.cpp rounds_test.cpp analysis_test.cpp input_test.cpp)
 target_include_directories(fedrl_tests PRIVATE ${DOCTEST_INCLUDE_DIR})
 target_link_libraries(fedrl_tests PRIVATE fedrl_core)
 target_compile_definitions(fedrl_tests PRIVATE FEDRL_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 add_test(NAME unit COMMAND fedrl_tests)
 add_test(NAME e2e COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e.sh $<TARGET_FILE:fedrl>
+         ${CMAKE_SOURCE_DIR})
+# The corpus of bad inputs (tests/bad/): each exits 2 with its message and writes nothing.
+add_test(NAME bad-inputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs.sh $<TARGET_FILE:fedrl>
          ${CMAKE_SOURCE_DIR})
 # The report (analysis/report.py through fedrl report): needs matplotlib/numpy for /usr/bin/python3.
 add_test(NAME report COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_test.sh $<TARGET_FILE:fedrl>
