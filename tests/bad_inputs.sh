@@ -20,8 +20,9 @@ bad() {
   local out="$work/out-$name" a extra=()
   for a in "$@"; do [[ $a == --out ]] && out=""; done  # the case tests --out itself
   [[ -n $out ]] && extra=(--out "$out")
-  timeout 60 "$fedrl" "$@" "${extra[@]}" >"$work/stdout" 2>"$work/stderr" </dev/null
+  timeout 60 "$fedrl" "$@" "${extra[@]}" >"$work/stdout" 2>"$work/all" </dev/null
   local rc=$?
+  grep -v '^fedrl: *[0-9.]*% done, ' "$work/all" >"$work/stderr"  # progress of a slow run
   local why="" lines
   lines=$(wc -l <"$work/stderr")
   if [[ $rc -ne 2 ]]; then
@@ -83,7 +84,7 @@ bad server-bandwidth "--set: network.server_bandwidth: expected links on which t
 bad outage-clock 'bad/outage-clock.toml:4: network.outages: expected windows "agent:I@A-B", "uplink:I@A-B", "downlink:I@A-B" or "server@A-B" with 0 <= A < B <= 9223372036 seconds' run bad/outage-clock.toml
 bad episode-time "bad/episode-time.toml:3: timing.step_time: expected an episode (env.max_steps x timing.step_time + timing.update_time) within the clock's range (9223372036 s), found 100 x 1000000000 s + 0.002 s for agent 0" run bad/episode-time.toml
 bad cross-eval-time "--set: coma.eval_episodes: expected a cross-evaluation (coma.eval_episodes x env.max_steps x timing.step_time) within the clock's range" run $C --set timing.step_time=1e6 --set coma.eval_episodes=100000
-bad run-time "bad/run-time.toml:3: timing.step_time: expected durations whose run fits the clock's range (9223372036 s, about 292 years), found timing.step_time = [1000000.0]: the run passes it after" run bad/run-time.toml
+bad run-time "bad/run-time.toml:5: timing.step_time: expected durations whose run fits the clock's range (9223372036 s, about 292 years), found timing.step_time = [1000000.0]: the run passes it after" run bad/run-time.toml
 bad run-time-episodes "also set: run.episodes = 100000, env.max_steps = 100" run $F --set timing.step_time=1e7 --set run.episodes=100000
 
 # Values that were silently ignored or changed meaning.
