@@ -45,7 +45,8 @@ add_library(fedrl_core STATIC
   agents/aggregator_geometric_median.cpp agents/aggregator_centered_clipping.cpp
   agents/aggregator_norm_clipping.cpp
   scenarios/params.cpp scenarios/params_network.cpp scenarios/scenario.cpp scenarios/environments.cpp
-  scenarios/runner.cpp scenarios/sweep.cpp scenarios/worker.cpp scenarios/bench.cpp scenarios/gridworld/gridworld.cpp
+  scenarios/files.cpp scenarios/runner.cpp scenarios/sweep.cpp scenarios/worker.cpp scenarios/bench.cpp
+  scenarios/gridworld/gridworld.cpp
   agents/cnn_policy.cpp scenarios/params_autonav.cpp scenarios/autonav/autonav.cpp
   scenarios/autonav/trajectory_svg.cpp
   analysis/metrics.cpp analysis/json.cpp analysis/summary.cpp)

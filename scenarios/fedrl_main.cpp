@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <charconv>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <iostream>
@@ -90,17 +91,23 @@ int cmd_run(const std::vector<std::string>& args) {
       .positional("scenario", "a scenario file");
   if (!cl.parse(args)) return 0;
   const std::string path = cl.arguments().front();
-  std::vector<std::string> overrides = cl.all("set");
-  if (cl.has("seed"))
-    overrides.push_back(fmt::format(
-        "run.seed={}", cl.integer("seed", 0, std::numeric_limits<std::int64_t>::max())));
-  std::string out = cl.has("out") ? cl.get("out") : "";
+  fedrl::ParamSet params = fedrl::ParamSet::from_file(path);
+  for (const std::string& o : cl.all("set")) params.apply_override(o);
+  if (cl.has("seed"))  // after every --set, blamed on --seed
+    params.apply_override(
+        fmt::format("run.seed={}", cl.integer("seed", 0, std::numeric_limits<std::int64_t>::max())),
+        fedrl::ParamOrigin{"--seed", 0});
   const bool quiet = cl.has("quiet");
-  const fedrl::Scenario s = fedrl::load_scenario(path, overrides);
-  if (out.empty()) out = "runs/" + fedrl::file_stem(path);
+  const fedrl::Scenario s = fedrl::build_scenario(params);
+  // The output directory is made ready (and found writable) before the run; a run that fails
+  // leaves no directory it created.
+  fedrl::OutputDir out(cl.has("out") ? cl.get("out") : "runs/" + fedrl::file_stem(path),
+                       cl.has("out") ? "--out" : "the output directory");
   Progress progress(quiet);
-  const fedrl::RunResult r = fedrl::run_scenario(s, [&](double f) { progress(f); });
-  fedrl::write_outputs(out, s, r);
+  const fedrl::RunResult r = fedrl::run_scenario(
+      s, quiet ? fedrl::ProgressFn{} : fedrl::ProgressFn([&](double f) { progress(f); }));
+  fedrl::write_outputs(out.path(), s, r);
+  out.keep();
 
   int n_adv = static_cast<int>(s.adversaries.size());
   fmt::print("fedrl run {} (seed {})\n", path, s.seed);
@@ -117,7 +124,11 @@ int cmd_run(const std::vector<std::string>& args) {
   if (r.baseline_mean_safe_flight)
     fmt::print("  {:<20} {:.2f} m\n", "baseline MSF", *r.baseline_mean_safe_flight);
   if (r.p_sa) fmt::print("  {:<20} {:.2f}%\n", "p_sa", 100 * *r.p_sa);
-  fmt::print("  {:<20} {:.4f}\n", "consensus std", r.consensus_std);
+  // Parameters can outgrow the doubles (an attack at lambda = n - 1 does): no NaN is printed.
+  if (std::isfinite(r.consensus_std))
+    fmt::print("  {:<20} {:.4f}\n", "consensus std", r.consensus_std);
+  else
+    fmt::print("  {:<20} overflow (the parameters outgrew the doubles)\n", "consensus std");
   fmt::print("  {:<20} {:.3f} s\n", "simulated time", r.sim_time_seconds);
   if (r.mean_round_period_seconds)
     fmt::print("  {:<20} {:.4f} s\n", "mean round period", *r.mean_round_period_seconds);
@@ -145,7 +156,7 @@ int cmd_run(const std::vector<std::string>& args) {
   fmt::print("  {:<20} {} events, {} messages, {} bytes\n", "counts", r.events, r.messages,
              r.bytes);
   fmt::print("  {:<20} {}\n", "fingerprint", r.fingerprint);
-  fmt::print("  {:<20} {}/summary.json, {}/episodes.csv\n", "outputs", out, out);
+  fmt::print("  {:<20} {}/summary.json, {}/episodes.csv\n", "outputs", out.path(), out.path());
   return 0;
 }
 
@@ -196,7 +207,10 @@ int cmd_sweep(const std::vector<std::string>& args) {
   if (cl.has("out")) opt.out = cl.get("out");
   opt.quiet = cl.has("quiet");
   const fedrl::SweepPlan plan = fedrl::load_sweep(path);
-  if (opt.out.empty()) opt.out = "runs/" + fedrl::file_stem(path);
+  if (opt.out.empty()) {
+    opt.out = "runs/" + fedrl::file_stem(path);
+    opt.out_option = "the output directory";
+  }
   if (cl.has("list")) {
     fmt::print("{}", fedrl::sweep_list_tsv(plan, opt));
     return 0;

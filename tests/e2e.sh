@@ -67,7 +67,7 @@ expect_error unknown-key "unknown.toml:2: federation.n_agent: expected a declare
 printf '[federation]\nn_agents = 1\n' >"$work/few.toml"
 expect_error few-agents "few.toml:2: federation.n_agents: expected an integer in [2, 100000], found 1" run "$work/few.toml"
 printf '[timing]\nstep_time = -1.0\n' >"$work/neg.toml"
-expect_error negative-time "neg.toml:2: timing.step_time: expected a number or an array of numbers >= 0, found -1.0" run "$work/neg.toml"
+expect_error negative-time "neg.toml:2: timing.step_time: expected a number or an array of numbers in [0, 9223372036], found -1.0" run "$work/neg.toml"
 printf '[learner]\nlr = nan\n' >"$work/nan.toml"
 expect_error non-finite "nan.toml:2: learner.lr: expected a finite number >= 0, found nan" run "$work/nan.toml"
 printf '[learner]\ngamma = "high"\n' >"$work/type.toml"
@@ -78,7 +78,7 @@ printf '[adversary]\nagents = [12]\n' >"$work/adv.toml"
 expect_error adversary-index "adv.toml:2: adversary.agents: expected agent indices in [0, 11], found 12" run "$work/adv.toml"
 expect_error set-range "--set: federation.n_agents: expected an integer in [2, 100000], found 0" run "$small" --set federation.n_agents=0
 expect_error set-unknown "--set: run.sede: expected a declared key (did you mean 'run.seed'?)" run "$small" --set run.sede=3
-expect_error missing-file "nosuch.toml: cannot open the scenario file" run "$work/nosuch.toml"
+expect_error missing-file "nosuch.toml: expected a scenario file (a readable regular file), found nothing (no such file or directory)" run "$work/nosuch.toml"
 { echo '# bad maze'; for i in 1 2 3 4 5 6 7 8 9; do echo '..........'; done; echo 'S........?'; } >"$work/bad_maze.txt"
 printf '[federation]\nn_agents = 2\n[env]\nmazes = ["bad_maze.txt"]\n' >"$work/maze.toml"
 expect_error bad-maze "bad_maze.txt:11: expected a cell character '.', 'X', 'S' or 'G' (column 10), found '?'" run "$work/maze.toml"
@@ -292,6 +292,24 @@ p3=$(grep '"params_fingerprint"' "$work/net-simgrid/summary.json")
 t1=$(grep '"sim_time_seconds"' "$work/net-ideal/summary.json")
 t2=$(grep '"sim_time_seconds"' "$work/net-analytic/summary.json")
 [[ "$t1" != "$t2" ]] && ok || bad "the analytic network did not change the clock"
+
+# No input makes fedrl print NaN: parameters that outgrow the doubles (an absurd learning rate, or
+# an attack at lambda = n - 1) are reported as an overflow, and the run is still a run.
+"$fedrl" run "$small" --set learner.lr=1e300 --set run.episodes=3 --out "$work/overflow" >"$work/stdout" 2>&1
+rc=$?
+[[ $rc -eq 0 ]] && grep -q '^  consensus std        overflow (the parameters outgrew the doubles)$' "$work/stdout" &&
+  ! grep -qiw 'nan' "$work/stdout" && grep -q '"consensus_std": null' "$work/overflow/summary.json" && ok ||
+  { bad "overflowing parameters: exit $rc"; cat "$work/stdout"; }
+"$fedrl" run "$small" --set federation.alpha_min=1 --set federation.alpha_t=1e-310 --set run.episodes=3 \
+  --out "$work/alpha" >"$work/stdout" 2>&1
+grep -qE '^  consensus std        [0-9]+\.[0-9]{4}$' "$work/stdout" && ok || { bad "alpha_min = 1, alpha_t = 1e-310"; cat "$work/stdout"; }
+# fedrl run reports progress per episode, not per 100 ms of simulated time: an outage of 1e9 s
+# (1e10 slices of 100 ms before) is one jump of the clock. The limit only catches a hang.
+timeout 60 "$fedrl" run "$small" --set network.model=analytic --set 'network.outages="agent:1@0-1e9"' \
+  --set run.episodes=3 --out "$work/idle" >"$work/stdout" 2>&1
+rc=$?
+[[ $rc -eq 0 ]] && grep -qE '^  simulated time       1000000000\.[0-9]+ s$' "$work/stdout" && ok ||
+  { bad "a run with a 1e9 s outage: exit $rc"; cat "$work/stdout"; }
 
 # The README's scenario reference is exactly what fedrl explain --markdown prints.
 missing=0
