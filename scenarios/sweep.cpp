@@ -1,6 +1,7 @@
 #include "scenarios/sweep.hpp"
 
 #include <fmt/core.h>
+#include <fmt/ostream.h>
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -49,11 +50,11 @@ std::string node_text(const toml::node& n) {
            node_text(v);
     return o + "}";
   }
-  std::ostringstream o;  // a date, a time or a date-time, in TOML syntax
-  if (auto v = n.as_date()) o << v->get();
-  if (auto v = n.as_time()) o << v->get();
-  if (auto v = n.as_date_time()) o << v->get();
-  return o.str();
+  // A date, a time or a date-time, in TOML syntax (toml++ prints them to a stream).
+  if (auto v = n.as_date()) return fmt::format("{}", fmt::streamed(v->get()));
+  if (auto v = n.as_time()) return fmt::format("{}", fmt::streamed(v->get()));
+  if (auto v = n.as_date_time()) return fmt::format("{}", fmt::streamed(v->get()));
+  return "";
 }
 
 int line_of(const toml::node& n) { return static_cast<int>(n.source().begin.line); }

@@ -1,6 +1,7 @@
 #include "scenarios/worker.hpp"
 
-#include <cstdio>
+#include <fmt/core.h>
+
 #include <cstdlib>
 #include <iostream>
 #include <iterator>
@@ -37,11 +38,7 @@ std::string ask_worker(const std::string& req, const std::string& what) {
   return r.out;
 }
 
-std::string exact(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%a", v);
-  return buf;
-}
+std::string exact(double v) { return fmt::format("{:a}", v); }
 
 }  // namespace
 
@@ -98,9 +95,8 @@ int worker_main() {
     throw std::runtime_error("fedrl worker: the scenario rebuilt from " + f[1] +
                              " and its overrides is not the one asked for");
   const RunResult r = run_once(twin);
-  std::printf("win_ratio %s\nmean_safe_flight %s\nwall_seconds %s\n", exact(r.win_ratio).c_str(),
-              r.mean_safe_flight ? exact(*r.mean_safe_flight).c_str() : "none",
-              exact(r.wall_seconds).c_str());
+  fmt::print("win_ratio {}\nmean_safe_flight {}\nwall_seconds {}\n", exact(r.win_ratio),
+             r.mean_safe_flight ? exact(*r.mean_safe_flight) : "none", exact(r.wall_seconds));
   return 0;
 }
 
