@@ -44,6 +44,7 @@ add_library(fedrl_core STATIC
   agents/aggregator_trimmed_mean.cpp agents/aggregator_krum.cpp agents/aggregator_multi_krum.cpp
   agents/aggregator_geometric_median.cpp agents/aggregator_centered_clipping.cpp
   agents/aggregator_norm_clipping.cpp
+  agents/detector.cpp agents/detector_cusum.cpp agents/detector_reward_cusum.cpp
   scenarios/params.cpp scenarios/params_network.cpp scenarios/scenario.cpp scenarios/environments.cpp
   scenarios/runner.cpp scenarios/sweep.cpp scenarios/worker.cpp scenarios/bench.cpp scenarios/gridworld/gridworld.cpp
   agents/cnn_policy.cpp scenarios/params_autonav.cpp scenarios/autonav/autonav.cpp

@@ -24,6 +24,10 @@ std::unique_ptr<Attack> make_reward_flip_attack(const AttackConfig& cfg);
 
 bool recover_mean(const AttackInput& in, Params& mu) {
   const SmoothingWeights& w = in.last_weights;
+  if (!in.exchanged && in.estimate_own) {
+    mu = in.own;
+    return true;
+  }
   if (!in.exchanged || w.m < 2 || w.beta <= 0.0) return false;
   mu = (in.last_received - w.alpha * in.last_sent) / (w.beta * (w.m - 1));
   return true;

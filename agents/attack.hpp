@@ -52,10 +52,13 @@ struct AttackInput {
   SmoothingWeights last_weights;       // the weights the server used for that reply
   Rng& rng;                            // the adversary's own stream
   const HonestView* honest = nullptr;  // omniscient knowledge; null under own
+  // Before its first exchange, estimate the others' mean by `own` (adversary.before_exchange =
+  // "own"; the adversary then trains honestly until it has one).
+  bool estimate_own = false;
 };
 
 // The others' mean recovered from the last exchange; false if there is nothing to recover
-// (no exchange yet, m == 1 or beta == 0).
+// (no exchange yet, m == 1 or beta == 0). With estimate_own and no exchange yet: `own`.
 bool recover_mean(const AttackInput& in, Params& mu);
 
 // Which values of adversary.knowledge an attack accepts.

@@ -8,10 +8,11 @@
 namespace fedrl {
 
 void update_comm_intervals(const std::vector<std::vector<double>>& rewards, const ComaConfig& cfg,
-                           std::vector<int>& comm) {
+                           std::vector<int>& comm, const std::vector<bool>* only) {
   FEDRL_CHECK_EQ(rewards.size(), comm.size());
+  if (only != nullptr) FEDRL_CHECK_EQ(only->size(), comm.size());
   for (std::size_t j = 0; j < comm.size(); ++j) {
-    if (rewards[j].empty()) continue;
+    if (rewards[j].empty() || (only != nullptr && !(*only)[j])) continue;
     const std::size_t n = rewards[j].size();
     const std::size_t from =
         cfg.window > 0 && n > static_cast<std::size_t>(cfg.window) ? n - cfg.window : 0;

@@ -23,9 +23,10 @@ struct ComaConfig {
 // Alg. 3 UpdateCommInt: for each agent j with mean cross-evaluated reward avg[j] (over all its
 // evaluations, or the last cfg.window of them):
 // avg >= r_th -> low_comm; below and comm != low_comm -> 2 * comm; below and low -> high_comm.
-// Agents with no evaluation yet keep their interval.
+// Agents with no evaluation yet keep their interval, and so do those with only[j] false (only:
+// null means every agent).
 void update_comm_intervals(const std::vector<std::vector<double>>& rewards, const ComaConfig& cfg,
-                           std::vector<int>& comm);
+                           std::vector<int>& comm, const std::vector<bool>* only = nullptr);
 
 // A uniformly random derangement of 0..n-1 (perm[i] != i for all i), n >= 2.
 std::vector<int> random_derangement(int n, Rng& rng);

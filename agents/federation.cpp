@@ -32,12 +32,16 @@ struct Federation::Agent {
   int attack_start = 1;
   bool fake_eval = true;
   double fake_eval_reward = -1.0;
+  bool estimate_own = false;
   Time step_time = 0, update_time = 0;
+  Time attack_sent = -1;  // its first attacking update (-1: none yet)
+  long attack_round = 0;
   Learner learner;
   Rng rng_train, rng_attack, rng_eval;
   int episode = 0;  // episodes begun
   bool done = false;
-  int comm = 1;  // the interval the agent knows
+  int comm = 1;         // the interval the agent knows
+  long comm_round = 0;  // the round of the reply it learnt it from
   bool waiting = false;
   long wait_round = 0;
   EventId timeout;
@@ -58,9 +62,12 @@ struct Federation::Round {
   bool cross_eval = false;
   EventId deadline_event;
   SmoothingWeights weights;
-  std::map<int, Reply> pending;   // replies held back during cross-evaluation
-  std::map<int, double> results;  // cross-evaluation: policy owner -> reward
-  int answered = 0;               // participants and late agents answered
+  std::map<int, Reply> pending;       // replies held back during cross-evaluation
+  std::map<int, EvalReport> results;  // cross-evaluation: policy owner -> its report
+  std::size_t eval_expected = 0;      // reports asked for
+  bool evaluated = false;             // the cross-evaluation is complete (or timed out)
+  EventId eval_timer;
+  int answered = 0;  // participants and late agents answered
   std::size_t log_index = 0;
 };
 
@@ -75,6 +82,13 @@ Federation::Federation(Simulation& sim, NetworkModel& net, FederationConfig cfg,
   FEDRL_CHECK(setups.size() >= 2);
   FEDRL_CHECK(strategy_ != nullptr);
   FEDRL_CHECK(aggregator_ != nullptr);
+  if (cfg_.detector.name != "none") {
+    cfg_.detector.n_agents = static_cast<int>(setups.size());
+    detector_ = make_detector(cfg_.detector);
+    FEDRL_CHECK(detector_ != nullptr);
+  }
+  FEDRL_CHECK(cfg_.response == "exclude" || cfg_.response == "interval");
+  respond_interval_ = detector_ != nullptr && cfg_.response == "interval";
   FEDRL_CHECK(cfg_.rounds == "sync" || cfg_.rounds == "deadline" || cfg_.rounds == "async");
   const int n = static_cast<int>(setups.size());
   const int initial_comm = strategy_->initial_interval();
@@ -88,6 +102,7 @@ Federation::Federation(Simulation& sim, NetworkModel& net, FederationConfig cfg,
     a->attack_start = s.attack_start;
     a->fake_eval = s.fake_eval;
     a->fake_eval_reward = s.fake_eval_reward;
+    a->estimate_own = s.estimate_own;
     a->step_time = s.step_time;
     a->update_time = s.update_time;
     a->rng_train = Rng::stream(cfg_.seed, i, "episodes");
@@ -99,6 +114,7 @@ Federation::Federation(Simulation& sim, NetworkModel& net, FederationConfig cfg,
   latest_.resize(n);
   comm_.assign(n, initial_comm);
   rewards_.resize(n);
+  flag_state_.assign(n, 0);
   initial_ = agents_.front()->policy->params();
   for (const auto& a : agents_) FEDRL_CHECK_EQ(a->policy->num_params(), initial_.size());
   TraceSink& t = sim_.trace();
@@ -110,6 +126,7 @@ Federation::Federation(Simulation& sim, NetworkModel& net, FederationConfig cfg,
   k_eval_ = t.kind("cross_eval");
   k_lost_ = t.kind("lost");
   k_timeout_ = t.kind("reply_timeout");
+  k_flag_ = t.kind("flag");
 }
 
 Federation::~Federation() = default;
@@ -118,6 +135,11 @@ bool Federation::is_adversary(int i) const { return agents_[i]->attack != nullpt
 int Federation::attack_start(int i) const { return agents_[i]->attack_start; }
 const Policy& Federation::policy(int i) const { return *agents_[i]->policy; }
 Environment& Federation::environment(int i) { return *agents_[i]->env; }
+std::optional<Time> Federation::attack_sent(int i) const {
+  const Time t = agents_[i]->attack_sent;
+  return t < 0 ? std::nullopt : std::optional<Time>(t);
+}
+long Federation::attack_round(int i) const { return agents_[i]->attack_round; }
 
 bool Federation::finished() const {
   return std::all_of(agents_.begin(), agents_.end(), [](const auto& a) { return a->done; });
@@ -143,17 +165,20 @@ void Federation::begin_episode(int i) {
   const int k = ++a.episode;
   sim_.trace().record(sim_.now(), k_begin_, i, k);
   const bool atk = attacking(a);
-  a.env->set_objective(atk && a.attack->trains() ? a.attack->objective() : Objective::kNormal);
+  const bool atk_trains = atk && a.attack->trains();
+  a.env->set_objective(atk_trains ? a.attack->objective() : Objective::kNormal);
   EpisodeRecord rec{k, i, 0.0, 0, false, 0.0, 0, a.comm};
   Time duration = a.update_time;
-  // An attacking adversary that does not train runs no episode; everyone else trains (an
-  // attacking adversary with the policy it acts with and on the experience as it rewrites it).
-  if (!atk || a.attack->trains()) {
+  // An attacking adversary that does not train runs no episode (unless it estimates the honest
+  // mean by its own parameters before its first exchange: then it trains honestly); everyone
+  // else trains (an attacking adversary with the policy it acts with and on the experience as it
+  // rewrites it).
+  if (!atk || atk_trains || (a.estimate_own && !a.exchanged)) {
     Trajectory traj;
-    const Policy* actor = atk ? a.attack->actor(*a.env) : nullptr;
+    const Policy* actor = atk_trains ? a.attack->actor(*a.env) : nullptr;
     const EpisodeOutcome out = run_episode(*a.env, actor != nullptr ? *actor : *a.policy,
                                            a.rng_train, false, cfg_.max_steps, &traj);
-    if (atk) a.attack->rewrite(traj);
+    if (atk_trains) a.attack->rewrite(traj);
     a.learner.update(*a.policy, traj);
     rec.total_reward = out.total_reward;
     rec.steps = out.steps;
@@ -166,6 +191,7 @@ void Federation::begin_episode(int i) {
   if (episode_hook_) episode_hook_(records_.size());
   sim_.schedule_in(duration, [this, i, idx] {
     records_[idx].sim_time = sim_.now();
+    records_[idx].interval = agents_[i]->comm;  // the one it decides with (a late reply may set it)
     end_episode(i);
   });
 }
@@ -192,13 +218,17 @@ void Federation::end_episode(int i) {
   if (attacking(a) && a.attack->omniscient()) {
     payload->deferred = true;  // filled when the server uses it (fill)
   } else if (attacking(a)) {
-    AttackInput in{initial_,        a.policy->params(), a.exchanged, a.last_sent,
-                   a.last_received, a.last_weights,     a.rng_attack};
+    AttackInput in{initial_,       a.policy->params(), a.exchanged, a.last_sent,   a.last_received,
+                   a.last_weights, a.rng_attack,       nullptr,     a.estimate_own};
     payload->theta = a.attack->share(in);
     a.last_sent = payload->theta;
   } else {
     payload->theta = a.policy->params();
     a.last_sent = payload->theta;
+  }
+  if (attacking(a) && a.attack_sent < 0) {
+    a.attack_sent = sim_.now();
+    a.attack_round = k;
   }
   a.waiting = true;
   a.wait_round = k;
@@ -278,8 +308,9 @@ void Federation::on_update(const Message& m) {
     r.k = k;
     r.expected = exp;
     r.opened = sim_.now();
-    r.cross_eval =
-        strategy_->cross_evaluates(k, static_cast<int>(r.expected.size()) == num_agents());
+    const bool all = static_cast<int>(r.expected.size()) == num_agents();
+    r.cross_eval = strategy_->cross_evaluates(k, all) ||
+                   (cfg_.eval_every > 0 && all && k % cfg_.eval_every == 0);
     if (cfg_.rounds == "async" && !r.cross_eval) {
       answer_async(i, k, p);
       return;
@@ -288,6 +319,10 @@ void Federation::on_update(const Message& m) {
     Round& nr = it->second;
     if (cfg_.rounds == "deadline" && !nr.cross_eval) {
       nr.deadline_event = sim_.schedule_in(cfg_.deadline, [this, k] {
+        if (!rounds_.at(k).closing) stop_taking(k);
+      });
+    } else if (nr.cross_eval && cfg_.barrier_timeout > 0) {
+      nr.deadline_event = sim_.schedule_in(cfg_.barrier_timeout, [this, k] {
         if (!rounds_.at(k).closing) stop_taking(k);
       });
     }
@@ -349,18 +384,28 @@ void Federation::note(AggregationKind kind, long k, const AggInputs& inputs,
 void Federation::close_round(long k) {
   Round& r = rounds_.at(k);
   r.closed = true;
-  // An online detector (SPEC 11) belongs here: it sees the closed round (r.got, and when each
-  // update arrived) and flags or clears agents; its `exclude` response keeps flagged agents'
-  // updates out of `inputs` (they are still replied to).
-  AggInputs inputs;
+  // What the server holds of this round. The detector decides first, so that its `exclude`
+  // response applies to this round's aggregate already.
+  AggInputs seen;
   std::vector<int> participants;
   for (const auto& [id, p] : r.got) {
-    inputs.push_back(AggInput{id, &p->theta});
+    seen.push_back(AggInput{id, &p->theta});
     participants.push_back(id);
+  }
+  detect_updates(k, seen, participants);
+  AggInputs inputs;
+  std::vector<int> targets, shut_out;
+  for (const AggInput& x : seen) {
+    if (excluded(x.agent)) {
+      shut_out.push_back(x.agent);
+    } else {
+      inputs.push_back(x);
+      targets.push_back(x.agent);
+    }
   }
   if (strategy_->mixes_stale(k)) {
     for (int j = 0; j < num_agents(); ++j)
-      if (r.got.count(j) == 0 && latest_[j] && latest_[j]->has_theta)
+      if (r.got.count(j) == 0 && latest_[j] && latest_[j]->has_theta && !excluded(j))
         inputs.push_back(AggInput{j, &latest_[j]->theta});
   }
   r.log_index = round_log_.size();
@@ -369,27 +414,61 @@ void Federation::close_round(long k) {
     r.weights = SmoothingWeights{1.0, 0.0, 1};
     round_log_.push_back(RoundRecord{k, 0, 1.0, r.opened, sim_.now(), true});
   } else {
-    r.weights = weights(k, inputs.size());
-    std::vector<Reply> out = aggregator_->replies(inputs, r.weights, participants);
-    note(AggregationKind::kRound, k, inputs, out);
-    for (Reply& rep : out) r.pending[rep.agent] = std::move(rep);
-    round_log_.push_back(
-        RoundRecord{k, r.weights.m, r.weights.alpha, r.opened, sim_.now(), r.cross_eval});
+    r.weights = inputs.empty() ? SmoothingWeights{1.0, 0.0, 1} : weights(k, inputs.size());
+    if (!targets.empty()) {
+      std::vector<Reply> out = aggregator_->replies(inputs, r.weights, targets);
+      note(AggregationKind::kRound, k, inputs, out);
+      for (Reply& rep : out) r.pending[rep.agent] = std::move(rep);
+    }
+    // A flagged agent's reply: its own update mixed with the others', which never see it.
+    for (int j : shut_out) {
+      AggInputs with = inputs;
+      with.push_back(AggInput{j, &r.got.at(j)->theta});
+      std::vector<Reply> out = aggregator_->replies(with, weights(k, with.size()), {j});
+      note(AggregationKind::kExcluded, k, with, out);
+      r.pending[j] = std::move(out.front());
+    }
+    round_log_.push_back(RoundRecord{k, static_cast<int>(inputs.size()), r.weights.alpha, r.opened,
+                                     sim_.now(), r.cross_eval});
   }
   sim_.trace().record(sim_.now(), k_round_, -1, k, r.weights.m);
   if (!r.cross_eval) {
     finish_round(k);
     return;
   }
-  // Cross-evaluation: agent i evaluates the policy agent perm[i] shared, in its environment.
+  evaluate(k);
+}
+
+void Federation::evaluate(long k) {
+  // Cross-evaluation: each agent whose update arrived runs another one's policy, through a
+  // derangement of them (all n unless the barrier timed out), in its own environment.
+  Round& r = rounds_.at(k);
+  std::vector<int> pool;
+  for (const auto& [id, p] : r.got) pool.push_back(id);
+  if (pool.size() < 2) {
+    complete_evaluation(k);
+    return;
+  }
   ++counters_.cross_evals;
-  const std::vector<int> perm = random_derangement(num_agents(), rng_server_);
-  for (int i = 0; i < num_agents(); ++i) {
+  const std::vector<int> perm = random_derangement(static_cast<int>(pool.size()), rng_server_);
+  r.eval_expected = pool.size();
+  for (std::size_t t = 0; t < pool.size(); ++t) {
+    const int target = pool[static_cast<std::size_t>(perm[t])];
     auto req = std::make_shared<Payload>();
     req->has_theta = true;
-    req->theta = r.got.at(perm[i])->theta;
-    req->target = perm[i];
-    send(kServerNode, i, kEvalRequest, k, std::move(req));
+    req->theta = r.got.at(target)->theta;
+    req->target = target;
+    send(kServerNode, pool[t], kEvalRequest, k, std::move(req));
+  }
+  if (cfg_.barrier_timeout > 0) {
+    // Beyond the longest an evaluation can take, so that none is cut off for being slow.
+    Time span = 0;
+    for (const auto& a : agents_) span = std::max(span, a->step_time);
+    span *= static_cast<Time>(cfg_.max_steps) * std::max(1, cfg_.coma.eval_episodes);
+    r.eval_timer = sim_.schedule_in(cfg_.barrier_timeout + span, [this, k] {
+      const auto it = rounds_.find(k);
+      if (it != rounds_.end() && !it->second.evaluated) complete_evaluation(k);
+    });
   }
 }
 
@@ -422,12 +501,53 @@ void Federation::on_eval_request(int i, const Message& m) {
 
 void Federation::on_eval_result(const Message& m) {
   const auto& p = *std::static_pointer_cast<const Payload>(m.payload);
-  Round& r = rounds_.at(m.round);
-  r.results[p.target] = p.reward;
-  if (static_cast<int>(r.results.size()) < num_agents()) return;
-  for (const auto& [j, reward] : r.results) rewards_[j].push_back(reward);
-  strategy_->on_evaluations(r.k, rewards_, comm_);
-  finish_round(r.k);
+  const auto it = rounds_.find(m.round);
+  if (it == rounds_.end() || it->second.evaluated) return;  // after the barrier's timeout
+  Round& r = it->second;
+  r.results[p.target] = EvalReport{p.target, m.src, p.reward};
+  if (r.results.size() < r.eval_expected) return;
+  sim_.cancel(r.eval_timer);
+  complete_evaluation(r.k);
+}
+
+void Federation::complete_evaluation(long k) {
+  Round& r = rounds_.at(k);
+  r.evaluated = true;
+  std::vector<bool> evaluated(agents_.size(), false);
+  std::vector<EvalReport> reports;
+  for (const auto& [j, e] : r.results) {
+    rewards_[j].push_back(e.reward);
+    evaluated[j] = true;
+    reports.push_back(e);
+  }
+  if (detector_ && detector_->uses_reports()) decide(k, detector_->see_reports(reports));
+  const std::vector<int> decided = strategy_->on_evaluations(k, rewards_, evaluated, comm_);
+  if (!detector_) decide(k, decided);  // ComA's Alg. 3 is the detector
+  finish_round(k);
+}
+
+void Federation::detect_updates(long k, const AggInputs& view, const std::vector<int>& fresh) {
+  if (detector_ && detector_->uses_updates()) decide(k, detector_->see_updates(view, fresh));
+}
+
+void Federation::decide(long k, const std::vector<int>& agents) {
+  for (int j : agents) {
+    const bool f = detector_ ? detector_->flagged(j) : strategy_->flags(comm_[j]);
+    decisions_.push_back(DetectionDecision{sim_.now(), k, j, f});
+    char& state = flag_state_[static_cast<std::size_t>(j)];
+    if (detector_ && f != (state != 0)) sim_.trace().record(sim_.now(), k_flag_, j, k, f ? 1 : 0);
+    state = f ? 1 : 0;
+    if (respond_interval_) {
+      // ComA-like: a newly flagged agent gets high_comm, then doubles at each update of its that
+      // is still flagged; cleared, it returns to low_comm.
+      int& c = comm_[static_cast<std::size_t>(j)];
+      c = !f ? cfg_.coma.low_comm : c == cfg_.coma.low_comm ? cfg_.coma.high_comm : 2 * c;
+    }
+  }
+}
+
+bool Federation::excluded(int j) const {
+  return detector_ != nullptr && !respond_interval_ && flagged(j);
 }
 
 void Federation::sample_consensus(long k) {
@@ -465,9 +585,13 @@ void Federation::finish_round(long k) {
 
 void Federation::answer_late(int i, Round& r, std::shared_ptr<const Payload> p) {
   p = fill(i, std::move(p), honest_updates(r.got));
+  AggInputs seen;
+  for (const auto& [id, q] : r.got) seen.push_back(AggInput{id, &q->theta});
+  seen.push_back(AggInput{i, &p->theta});
+  detect_updates(r.k, seen, {i});
   AggInputs inputs;
-  for (const auto& [id, q] : r.got) inputs.push_back(AggInput{id, &q->theta});
-  inputs.push_back(AggInput{i, &p->theta});
+  for (const AggInput& x : seen)
+    if (x.agent == i || !excluded(x.agent)) inputs.push_back(x);
   const SmoothingWeights w = weights(r.k, inputs.size());
   std::vector<Reply> out = aggregator_->replies(inputs, w, {i});
   note(AggregationKind::kLate, r.k, inputs, out);
@@ -483,14 +607,23 @@ void Federation::answer_async(int i, long k, std::shared_ptr<const Payload> p) {
     if (j != i && !is_adversary(j) && latest_[j] && latest_[j]->has_theta)
       held.push_back(&latest_[j]->theta);
   p = fill(i, std::move(p), held);
-  AggInputs inputs;
+  AggInputs seen;  // everything the server holds
   for (int j = 0; j < num_agents(); ++j) {
     if (j == i) {
-      inputs.push_back(AggInput{i, &p->theta});
+      seen.push_back(AggInput{i, &p->theta});
     } else if (latest_[j] && latest_[j]->has_theta) {
-      inputs.push_back(AggInput{j, &latest_[j]->theta});
+      seen.push_back(AggInput{j, &latest_[j]->theta});
     }
   }
+  detect_updates(k, seen, {i});
+  // The others weigh in if they communicate in round k (as under sync rounds: a long interval
+  // cuts an agent's weight), or all of them under the strategy's stale option; flagged agents
+  // not at all under `exclude`.
+  AggInputs inputs;
+  for (const AggInput& x : seen)
+    if (x.agent == i || (!excluded(x.agent) &&
+                         (strategy_->mixes_stale(k) || strategy_->communicates(comm_[x.agent], k))))
+      inputs.push_back(x);
   const SmoothingWeights w = weights(k, inputs.size());
   std::vector<Reply> out{aggregator_->reply(inputs, w, i)};
   note(AggregationKind::kAsync, k, inputs, out);
@@ -516,10 +649,20 @@ void Federation::reply(int i, long k, std::optional<Params> theta, const Smoothi
 
 void Federation::on_reply(int i, const Message& m) {
   Agent& a = *agents_[i];
-  if (!a.waiting || a.wait_round != m.round) return;  // after its timeout: too late
+  const auto& p = *std::static_pointer_cast<const Payload>(m.payload);
+  if (!a.waiting || a.wait_round != m.round) {
+    // After its timeout: too late for the parameters, but the newest reply it got still tells it
+    // the interval the server expects (else an agent that timed out in a barrier round would keep
+    // a stale interval for good).
+    if (m.round > a.comm_round) {
+      a.comm = p.comm;
+      a.comm_round = m.round;
+    }
+    return;
+  }
   sim_.cancel(a.timeout);
   a.waiting = false;
-  const auto& p = *std::static_pointer_cast<const Payload>(m.payload);
+  a.comm_round = m.round;
   if (p.has_theta) {
     a.exchanged = true;
     a.last_received = p.theta;

@@ -3,15 +3,28 @@
 //  - the strategy (strategy.hpp, `federation.strategy`) says who communicates in round k, which
 //    rounds aggregate and cross-evaluate, and how evaluation reports change the intervals;
 //  - the aggregator (aggregator.hpp, `defense.aggregator`) computes the replies from a round's
-//    inputs: theta_i^+ = alpha theta_i^- + (1 - alpha) R_i.
+//    inputs: theta_i^+ = alpha theta_i^- + (1 - alpha) R_i;
+//  - the detector (detector.hpp, `defense.detector`, optional) sees each closed round (and each
+//    async or late answer, each completed cross-evaluation) before it is aggregated and flags or
+//    clears agents; `exclude` keeps a flagged agent's update out of every aggregate (it still gets
+//    a reply: its own parameters mixed with the others'), `interval` raises its interval.
+// Every flag decision (of the detector, or of ComA's Alg. 3 when there is none) is recorded with
+// the simulated time of the event that made it (decisions()).
 // Round semantics:
 //  - sync: the server waits for every update a round expects (the network changes only time);
 //  - deadline: a round closes when all expected updates arrived or `deadline` after its first
 //    one; a late update is answered at once by the aggregator over the late agent's parameters
 //    and that round's participants (m = participants + 1) and influences no one else;
 //  - async: each update is answered at once by the aggregator over the agent's update and the
-//    latest parameters the server holds from the others (m = agents it holds parameters of).
-// Cross-evaluation rounds are barriers in every mode: the server waits for all n.
+//    latest parameters the server holds from the others that communicate in that round (k %
+//    interval == 0: an agent with a long interval weighs in only every interval rounds, as under
+//    sync; the strategy's stale option mixes in every agent's).
+// Cross-evaluation rounds are barriers in every mode: the server waits for all n, or, with a
+// barrier timeout (FederationConfig::barrier_timeout), closes the round that long after its first
+// update with the updates that arrived, cross-evaluates those (each by another of them), and
+// decides with the reports that arrived that long after the longest an evaluation can take
+// (coma.eval_episodes x max_steps x the slowest step_time) from its requests; a policy whose
+// report was lost is not judged on it.
 // A missing update is never aggregated as zeros: only received parameters enter an aggregate.
 // Omniscient adversaries (adversary.knowledge = "omniscient"): the adversary's message leaves at
 // its episode end like any update (same simulated size); its content is computed when the server
@@ -32,6 +45,7 @@
 #include "agents/aggregator.hpp"
 #include "agents/attack.hpp"
 #include "agents/coma.hpp"
+#include "agents/detector.hpp"
 #include "agents/environment.hpp"
 #include "agents/learner.hpp"
 #include "agents/policy.hpp"
@@ -55,13 +69,17 @@ struct FederationConfig {
   double alpha_t = 100;    // rounds until alpha reaches its floor
   double alpha_min = 0.0;  // floor of alpha (at least 1/m)
   Time aggregation_time = 0;
-  Time deadline = 0;       // deadline rounds: time from a round's first update to its close
-  Time reply_timeout = 0;  // an agent waiting longer for a reply goes on alone (0: forever)
+  Time deadline = 0;         // deadline rounds: time from a round's first update to its close
+  Time reply_timeout = 0;    // an agent waiting longer for a reply goes on alone (0: forever)
+  Time barrier_timeout = 0;  // cross-evaluation barriers close this long after they open (0: never)
+  int eval_every = 0;        // also cross-evaluate every eval_every-th full round (0: strategy's)
   std::uint64_t header_bytes = 64;
   std::uint64_t bytes_per_value = 4;
   LearnerConfig learner;
   ComaConfig coma;
   AggregatorConfig aggregator;
+  DetectorConfig detector;           // name "none": no detector
+  std::string response = "exclude";  // "exclude" | "interval"
 };
 
 struct AgentSetup {
@@ -71,6 +89,10 @@ struct AgentSetup {
   int attack_start = 1;            // first episode at which the adversary attacks
   bool fake_eval = true;           // attacking, it reports fake_eval_reward when evaluating
   double fake_eval_reward = -1.0;
+  // Before its first exchange the attack estimates the honest mean by the adversary's own
+  // parameters, trained honestly meanwhile if the attack does not train (adversary.before_exchange
+  // = "own"); false: nothing to recover, it shares the initial parameters (SPEC 3).
+  bool estimate_own = false;
   Time step_time = 0;    // per environment step
   Time update_time = 0;  // per local training update
 };
@@ -83,7 +105,7 @@ struct EpisodeRecord {
   bool win;
   double progress;
   Time sim_time;  // when the episode (and its update) ended
-  int interval;   // the agent's communication interval at that episode
+  int interval;   // the agent's communication interval at that episode's end
 };
 
 struct RoundRecord {
@@ -111,9 +133,18 @@ struct FederationCounters {
   std::uint64_t fallback_replies = 0;  // of them: too few inputs for the rule (own parameters)
 };
 
-// One aggregation as the server carries it out, for observers (tests; the place where an online
-// detector, SPEC 11, will see the closed round).
-enum class AggregationKind { kRound, kLate, kAsync };
+// A flag decision: at simulated time `time` (the event that made it), in round `round`, agent
+// `agent` is flagged or not (SPEC 11).
+struct DetectionDecision {
+  Time time;
+  long round;
+  int agent;
+  bool flagged;
+};
+
+// One aggregation as the server carries it out, for observers (tests). kExcluded: the reply to
+// an agent the detector keeps out of the round's aggregate (its own update with the others').
+enum class AggregationKind { kRound, kLate, kAsync, kExcluded };
 struct AggregationView {
   AggregationKind kind;
   long round;
@@ -151,6 +182,13 @@ class Federation {
   const std::vector<std::vector<double>>& eval_rewards() const { return rewards_; }
   const Strategy& strategy() const { return *strategy_; }
   const Aggregator& aggregator() const { return *aggregator_; }
+  const Detector* detector() const { return detector_.get(); }  // null: none
+  // Every flag decision so far, in the order made; and agent i's current flag.
+  const std::vector<DetectionDecision>& decisions() const { return decisions_; }
+  bool flagged(int i) const { return flag_state_[static_cast<std::size_t>(i)] != 0; }
+  // When agent i sent its first attacking update, and in which round (nullopt: never).
+  std::optional<Time> attack_sent(int i) const;
+  long attack_round(int i) const;
   // Called after every finished episode (for progress reports); may be empty.
   void set_episode_hook(std::function<void(std::size_t)> f) { episode_hook_ = std::move(f); }
   // Called at every aggregation; may be empty.
@@ -177,6 +215,14 @@ class Federation {
   void on_reply(int i, const Message& m);
   void stop_taking(long k);  // the round takes no more updates: its aggregation is scheduled
   void close_round(long k);
+  void evaluate(long k);             // sends round k's cross-evaluation requests
+  void complete_evaluation(long k);  // every report arrived, or the barrier timed out
+  // The detector sees `view` (fresh: the agents whose update is new in it) and decides.
+  void detect_updates(long k, const AggInputs& view, const std::vector<int>& fresh);
+  // Records the flags of `agents` decided in round k and carries out the response.
+  void decide(long k, const std::vector<int>& agents);
+  // Whether agent j's update is kept out of every aggregate (flagged, response exclude).
+  bool excluded(int j) const;
   void finish_round(long k);
   void answer_async(int i, long k, std::shared_ptr<const Payload> p);
   void answer_late(int i, Round& r, std::shared_ptr<const Payload> p);
@@ -198,6 +244,8 @@ class Federation {
   FederationConfig cfg_;
   std::unique_ptr<Strategy> strategy_;
   std::unique_ptr<Aggregator> aggregator_;
+  std::unique_ptr<Detector> detector_;
+  bool respond_interval_ = false;
   std::vector<std::unique_ptr<Agent>> agents_;
   std::map<long, Round> rounds_;
   std::vector<std::shared_ptr<const Payload>> latest_;  // the server's latest theta^- per agent
@@ -206,12 +254,14 @@ class Federation {
   std::vector<EpisodeRecord> records_;
   std::vector<RoundRecord> round_log_;
   std::vector<ConsensusSample> consensus_;
+  std::vector<DetectionDecision> decisions_;
+  std::vector<char> flag_state_;
   FederationCounters counters_;
   Params initial_;
   Rng rng_server_;
   std::function<void(std::size_t)> episode_hook_;
   std::function<void(const AggregationView&)> aggregation_hook_;
-  std::uint32_t k_begin_, k_end_, k_send_, k_recv_, k_round_, k_eval_, k_lost_, k_timeout_;
+  std::uint32_t k_begin_, k_end_, k_send_, k_recv_, k_round_, k_eval_, k_lost_, k_timeout_, k_flag_;
 };
 
 }  // namespace fedrl

@@ -37,9 +37,13 @@ class Strategy {
   // Whether round k also aggregates the latest parameters of agents that did not communicate.
   virtual bool mixes_stale(long k) const = 0;
   // A cross-evaluation of round k is complete (its rewards appended to rewards[j], the rewards
-  // of agent j's policy): update the intervals.
-  virtual void on_evaluations(long k, const std::vector<std::vector<double>>& rewards,
-                              std::vector<int>& intervals) const = 0;
+  // of agent j's policy; evaluated[j]: j's policy got a report in this one, false where a message
+  // was lost): update the intervals. Returns the agents whose flag it decided (increasing id).
+  virtual std::vector<int> on_evaluations(long k, const std::vector<std::vector<double>>& rewards,
+                                          const std::vector<bool>& evaluated,
+                                          std::vector<int>& intervals) const = 0;
+  // Whether an agent with communication interval `interval` is flagged (after a decision).
+  virtual bool flags(int /*interval*/) const { return false; }
 
  protected:
   StrategyConfig cfg_;

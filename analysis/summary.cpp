@@ -41,27 +41,22 @@ Json config_object(const ParamSet& p) {
 std::string csv_number(double d) { return std::isfinite(d) ? fmt::format("{}", d) : "null"; }
 
 namespace {
-// The first adversary's detection latency (episodes or seconds); "" if none or never flagged.
-std::string detection_first(const RunResult& r, bool episodes) {
+// The first adversary's detection latency in episodes, seconds or rounds; "" if none or never
+// flagged for good.
+std::string detection_first(const RunResult& r, const std::string& what) {
   if (r.detection_adversaries.empty()) return "";
   const auto& d = r.detection_adversaries.front();
-  if (episodes) return d.latency_episodes ? std::to_string(*d.latency_episodes) : "";
+  if (what == "episodes") return d.latency_episodes ? std::to_string(*d.latency_episodes) : "";
+  if (what == "rounds") return d.latency_rounds ? std::to_string(*d.latency_rounds) : "";
+  if (what == "before") return d.detected_seconds ? (d.flagged_before_attack ? "1" : "0") : "";
   return d.latency_seconds ? csv_number(*d.latency_seconds) : "";
 }
-// 1 if every adversary ends flagged, 0 if not; "" without ComA or adversaries.
+// 1 if every adversary ends flagged, 0 if not; "" without detection or adversaries.
 std::string detection_all(const RunResult& r) {
-  if (!r.coma || r.detection_adversaries.empty()) return "";
+  if (!r.detection || r.detection_adversaries.empty()) return "";
   for (const auto& d : r.detection_adversaries)
-    if (!d.flagged_from_episode) return "0";
+    if (!d.detected_seconds) return "0";
   return "1";
-}
-// Honest false positives: total flagged episodes, or the number flagged at the end.
-std::string honest_flagged(const RunResult& r, bool at_end) {
-  if (!r.coma) return "";
-  long total = 0;
-  for (const auto& h : r.detection_honest)
-    total += at_end ? (h.flagged_at_end ? 1 : 0) : h.episodes_flagged;
-  return std::to_string(total);
 }
 }  // namespace
 
@@ -80,11 +75,14 @@ std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult&
           {"time_to_target_seconds", opt(r.time_to_target_seconds)},
           {"mean_comm_adversarial", opt(r.mean_comm_adversarial)},
           {"mean_comm_honest", opt(r.mean_comm_honest)},
-          {"detection_latency_episodes", detection_first(r, true)},
-          {"detection_latency_seconds", detection_first(r, false)},
+          {"detection_latency_episodes", detection_first(r, "episodes")},
+          {"detection_latency_seconds", detection_first(r, "seconds")},
+          {"detection_latency_rounds", detection_first(r, "rounds")},
+          {"detection_flagged_before_attack", detection_first(r, "before")},
           {"detection_all_flagged", detection_all(r)},
-          {"detection_honest_flagged_episodes", honest_flagged(r, false)},
-          {"detection_honest_flagged_at_end", honest_flagged(r, true)},
+          {"detection_false_alarm_rate", opt(r.false_alarm_rate)},
+          {"detection_honest_flagged_at_end",
+           r.detection ? std::to_string(r.honest_flagged_at_end) : std::string()},
           {"events", std::to_string(r.events)},
           {"messages", std::to_string(r.messages)},
           {"bytes", std::to_string(r.bytes)},
@@ -131,28 +129,39 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
     agents.push_back(std::move(o));
   }
   j["strategy"] = s.strategy;
-  if (!r.coma) {
+  if (!r.detection) {
     j["detection"] = nullptr;
   } else {
     Json d;
+    d["detector"] = r.detector;
+    d["response"] = r.response;
     Json& adv = d["adversaries"] = Json::array();
     for (const auto& a : r.detection_adversaries) {
       Json o;
       o["agent"] = a.agent;
-      o["flagged_from_episode"] = optional_json(a.flagged_from_episode);
-      o["flagged_from_seconds"] = optional_json(a.flagged_from_seconds);
-      o["latency_episodes"] = optional_json(a.latency_episodes);
+      o["attack_start_episode"] = a.attack_start_episode;
+      o["attack_start_round"] = optional_json(a.attack_start_round);
+      o["attack_start_seconds"] = optional_json(a.attack_start_seconds);
+      o["detected_round"] = optional_json(a.detected_round);
+      o["detected_seconds"] = optional_json(a.detected_seconds);
       o["latency_seconds"] = optional_json(a.latency_seconds);
+      o["latency_episodes"] = optional_json(a.latency_episodes);
+      o["latency_rounds"] = optional_json(a.latency_rounds);
+      o["flagged_before_attack"] = a.flagged_before_attack;
       adv.push_back(std::move(o));
     }
     Json& honest = d["honest"] = Json::array();
     for (const auto& h : r.detection_honest) {
       Json o;
       o["agent"] = h.agent;
-      o["episodes_flagged"] = h.episodes_flagged;
+      o["rounds_flagged"] = h.rounds_flagged;
       o["flagged_at_end"] = h.flagged_at_end;
       honest.push_back(std::move(o));
     }
+    d["false_alarm_rate"] = optional_json(r.false_alarm_rate);
+    d["honest_agent_rounds"] = r.honest_agent_rounds;
+    d["honest_flagged_at_end"] = r.honest_flagged_at_end;
+    d["decisions"] = r.decisions;
     d["mean_comm_interval_adversarial"] = optional_json(r.mean_comm_adversarial);
     d["mean_comm_interval_honest"] = optional_json(r.mean_comm_honest);
     d["cross_evaluations"] = r.cross_evals;
@@ -238,7 +247,8 @@ void write_outputs(const std::string& dir, const Scenario& s, const RunResult& r
   if (ec) throw std::runtime_error(dir + ": cannot create the output directory: " + ec.message());
   // episodes.csv first: summary.json's presence marks a complete run.
   write_file_atomic(dir + "/episodes.csv", episodes_csv(s, r));
-  if (r.coma) write_file_atomic(dir + "/intervals.csv", intervals_csv(s, r));
+  if (r.coma || r.response == "interval")
+    write_file_atomic(dir + "/intervals.csv", intervals_csv(s, r));
   write_file_atomic(dir + "/consensus.csv", consensus_csv(r));
   if (!r.events_csv.empty()) write_file_atomic(dir + "/events.csv", r.events_csv);
   if (!r.trajectories_svg.empty()) write_file_atomic(dir + "/trajectories.svg", r.trajectories_svg);

@@ -123,20 +123,24 @@ int cmd_run(const std::vector<std::string>& args) {
                *r.episode_at_target);
   if (r.retransmissions > 0 || r.lost > 0)
     fmt::print("  {:<20} {} retransmissions, {} lost\n", "network", r.retransmissions, r.lost);
-  if (r.coma && !r.detection_adversaries.empty()) {
+  if (r.detection) {
     for (const auto& d : r.detection_adversaries) {
-      if (d.flagged_from_episode)
-        fmt::print("  {:<20} agent {} flagged from episode {} (latency {} episodes, {:.3f} s)\n",
-                   "detection", d.agent, *d.flagged_from_episode, *d.latency_episodes,
-                   *d.latency_seconds);
+      if (!d.detected_seconds) {
+        fmt::print("  {:<20} agent {} not flagged at the end ({})\n", "detection", d.agent,
+                   r.detector);
+        continue;
+      }
+      fmt::print("  {:<20} agent {} flagged for good at {:.3f} s, round {} ({})\n", "detection",
+                 d.agent, *d.detected_seconds, *d.detected_round, r.detector);
+      if (d.latency_seconds)
+        fmt::print("  {:<20} {:.3f} s, {} episodes, {} rounds after its first attacking update{}\n",
+                   "latency", *d.latency_seconds, *d.latency_episodes, *d.latency_rounds,
+                   d.flagged_before_attack ? " (negative: flagged before it)" : "");
       else
-        fmt::print("  {:<20} agent {} not flagged at the end\n", "detection", d.agent);
+        fmt::print("  {:<20} it never sent an attacking update\n", "latency");
     }
-  }
-  if (r.coma) {
-    int at_end = 0;
-    for (const auto& h : r.detection_honest) at_end += h.flagged_at_end ? 1 : 0;
-    fmt::print("  {:<20} {} honest agents flagged at the end\n", "false positives", at_end);
+    fmt::print("  {:<20} {:.4f} of honest agent-rounds, {} honest agents flagged at the end\n",
+               "false alarms", r.false_alarm_rate.value_or(0.0), r.honest_flagged_at_end);
   }
   fmt::print("  {:<20} {:.3f} s\n", "wall time", r.wall_seconds);
   fmt::print("  {:<20} {} events, {} messages, {} bytes\n", "counts", r.events, r.messages,

@@ -10,6 +10,7 @@
 
 #include "agents/aggregator.hpp"
 #include "agents/attack.hpp"
+#include "agents/detector.hpp"
 #include "agents/strategy.hpp"
 #include "scenarios/files.hpp"
 #include "scenarios/input_error.hpp"
@@ -99,6 +100,12 @@ std::vector<ParamSpec> build_specs() {
                    std::nullopt, {}, true));
   v.push_back(spec("federation.reply_timeout", T::kDouble, 0.0, "s",
                    "an agent waiting longer for the server goes on alone (0: wait forever)", 0.0));
+  v.push_back(spec("federation.barrier_timeout", T::kDouble, 0.0, "s",
+                   "a cross-evaluation round (a barrier) closes this long after its first update "
+                   "with the updates that arrived, and decides with the reports that arrived this "
+                   "long after the longest evaluation can end (0: wait for every message; under "
+                   "network.transport = \"lossy\": federation.reply_timeout)",
+                   0.0));
   v.push_back(spec("federation.alpha_schedule", T::kString, std::string("linear"), "",
                    "linear: alpha decays from 1 to its floor at round alpha_t; constant: the floor",
                    std::nullopt, std::nullopt, {"linear", "constant"}));
@@ -179,6 +186,12 @@ std::vector<ParamSpec> build_specs() {
                    "an attacking adversary reports fake_eval_reward when it cross-evaluates"));
   v.push_back(spec("adversary.fake_eval_reward", T::kDouble, -1.0, "reward",
                    "the reward it reports (the paper's secondary attack)"));
+  v.push_back(spec("adversary.before_exchange", T::kString, std::string("initial"), "",
+                   "the honest mean an attack uses before the adversary's first exchange (all of "
+                   "ComA's pre-train): initial (nothing to recover: it shares the initial "
+                   "parameters) or own (its own parameters, trained honestly meanwhile if the "
+                   "attack does not train)",
+                   std::nullopt, std::nullopt, {"initial", "own"}));
   v.push_back(spec("adversary.sigma", T::kDouble, 1.0, "",
                    "random: standard deviation of the draw; noise: of the noise added", 0.0,
                    std::nullopt, {}, true));
@@ -212,6 +225,33 @@ std::vector<ParamSpec> build_specs() {
                    "geometric_median: stop when a step moves less than this times the estimate's "
                    "norm",
                    0.0, std::nullopt, {}, true));
+  v.push_back(spec("defense.detector", T::kString, std::string("none"), "",
+                   "online detector run at the server when a round closes (none: no detector; "
+                   "ComA's Alg. 3 still flags under federation.strategy = \"coma\")",
+                   std::nullopt, std::nullopt, detector_names()));
+  v.push_back(spec("defense.response", T::kString, std::string("exclude"), "",
+                   "what a detector's flag does: exclude (the agent's update enters no aggregate; "
+                   "it still gets replies) or interval (its interval becomes coma.high_comm, then "
+                   "doubles at each of its updates still flagged; back to coma.low_comm when "
+                   "cleared)",
+                   std::nullopt, std::nullopt, {"exclude", "interval"}));
+  v.push_back(spec("defense.cusum_kappa", T::kDouble, 3.0, "",
+                   "cusum: drift subtracted from each update's score (a typical update scores 1)",
+                   0.0));
+  v.push_back(spec("defense.cusum_h", T::kDouble, 10.0, "",
+                   "cusum: an agent is flagged while its sum S exceeds h", 0.0, std::nullopt, {},
+                   true));
+  v.push_back(spec("defense.reward_kappa", T::kDouble, 0.5, "reward",
+                   "reward_cusum: drift subtracted from each shortfall below the round's median "
+                   "report",
+                   0.0));
+  v.push_back(spec("defense.reward_h", T::kDouble, 3.0, "reward",
+                   "reward_cusum: an agent is flagged while its sum S exceeds h", 0.0, std::nullopt,
+                   {}, true));
+  v.push_back(spec("defense.eval_every", T::kInt, std::int64_t{0}, "rounds",
+                   "also cross-evaluate every round k with k % eval_every == 0 in which every "
+                   "agent communicates (a barrier), for reward_cusum (0: only the strategy's)",
+                   0.0));
   declare_network_params(v);
   declare_autonav_params(v);
   return v;
@@ -605,6 +645,7 @@ std::vector<std::array<std::string, 3>> components() {
   };
   add("federation.strategy", strategy_registry());
   add("defense.aggregator", aggregator_registry());
+  add("defense.detector", detector_registry());
   add("adversary.attack", attack_registry());
   return out;
 }

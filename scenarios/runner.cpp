@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <iterator>
+#include <set>
 #include <stdexcept>
 
 #include "agents/episode.hpp"
@@ -24,48 +25,90 @@ constexpr int kSvgPathsPerAgent = 4;  // evaluation paths drawn per agent in tra
 }  // namespace
 
 namespace {
-// Detection latency and false positives from the per-episode intervals (ComA-FedRL).
+// Detection (SPEC 11) from the server's flag decisions: when each adversary was flagged for good
+// against when it sent its first attacking update, and how often honest agents were flagged at
+// the server's round closes.
 void compute_detection(const Scenario& s, const Federation& fed, RunResult& r) {
-  r.coma = true;
+  r.detection = true;
+  r.detector = s.detector.name != "none" ? s.detector.name : "coma";
+  r.response = s.detector.name != "none" ? s.response : "interval";
   const int n = s.n_agents;
-  std::vector<std::vector<const EpisodeRecord*>> by_agent(n);
-  for (const auto& e : r.episodes) by_agent[e.agent].push_back(&e);
-  double adv_sum = 0, hon_sum = 0;
-  long adv_n = 0, hon_n = 0;
+  const auto& decisions = fed.decisions();
+  r.decisions = decisions.size();
+  std::vector<std::vector<const DetectionDecision*>> by_agent(static_cast<std::size_t>(n));
+  for (const auto& d : decisions) by_agent[static_cast<std::size_t>(d.agent)].push_back(&d);
+  std::vector<std::vector<Time>> ended(static_cast<std::size_t>(n));  // episode end times
+  for (const auto& e : r.episodes) ended[static_cast<std::size_t>(e.agent)].push_back(e.sim_time);
+  std::set<long> rounds;  // the rounds the server held
+  std::vector<Time> closes;
+  for (const auto& rr : r.rounds) {
+    rounds.insert(rr.round);
+    closes.push_back(rr.closed);
+  }
+  std::sort(closes.begin(), closes.end());
+  auto rounds_in = [&](long lo, long hi) {  // server rounds k with lo <= k <= hi
+    return hi < lo
+               ? 0L
+               : static_cast<long>(std::distance(rounds.lower_bound(lo), rounds.upper_bound(hi)));
+  };
+  long flagged_rounds = 0;
   for (int i = 0; i < n; ++i) {
-    const auto& eps = by_agent[i];  // in episode order
-    auto flagged = [&](const EpisodeRecord* e) {
-      return e->episode > s.coma.wait_train && e->interval != s.coma.low_comm;
-    };
-    for (const EpisodeRecord* e : eps) {
-      if (e->episode <= s.coma.wait_train) continue;
-      (fed.is_adversary(i) ? adv_sum : hon_sum) += e->interval;
-      ++(fed.is_adversary(i) ? adv_n : hon_n);
-    }
+    const auto& ds = by_agent[static_cast<std::size_t>(i)];
     if (fed.is_adversary(i)) {
       AdversaryDetection d;
       d.agent = i;
-      std::size_t from = eps.size();
-      while (from > 0 && flagged(eps[from - 1])) --from;
-      if (from < eps.size()) {
-        const int start = fed.attack_start(i);
-        d.flagged_from_episode = eps[from]->episode;
-        // The interval of episode k was set by the reply that ended episode k - 1.
-        const Time flagged_at = from > 0 ? eps[from - 1]->sim_time : 0;
-        const Time attack_at =
-            start > 1 && start - 2 < static_cast<int>(eps.size()) ? eps[start - 2]->sim_time : 0;
-        d.flagged_from_seconds = to_seconds(flagged_at);
-        d.latency_episodes = std::max(0, eps[from]->episode - start);
-        d.latency_seconds = std::max(0.0, to_seconds(flagged_at - attack_at));
+      d.attack_start_episode = fed.attack_start(i);
+      const std::optional<Time> sent = fed.attack_sent(i);
+      if (sent) {
+        d.attack_start_seconds = to_seconds(*sent);
+        d.attack_start_round = fed.attack_round(i);
+      }
+      // The decision from which it stays flagged: the one after its last clearing.
+      std::size_t from = ds.size();
+      while (from > 0 && ds[from - 1]->flagged) --from;
+      if (from < ds.size()) {
+        const DetectionDecision& at = *ds[from];
+        d.detected_round = at.round;
+        d.detected_seconds = to_seconds(at.time);
+        const auto& e = ended[static_cast<std::size_t>(i)];
+        const auto done = std::upper_bound(e.begin(), e.end(), at.time) - e.begin();
+        d.latency_episodes = static_cast<int>(done) - (d.attack_start_episode - 1);
+        d.flagged_before_attack = !sent || at.time < *sent;
+        if (sent) {
+          d.latency_seconds = to_seconds(at.time - *sent);
+          const long ka = *d.attack_start_round;
+          d.latency_rounds =
+              at.round >= ka ? rounds_in(ka, at.round) : -rounds_in(at.round, ka - 1);
+        }
       }
       r.detection_adversaries.push_back(d);
     } else {
       HonestDetection h;
       h.agent = i;
-      for (const EpisodeRecord* e : eps) h.episodes_flagged += flagged(e) ? 1 : 0;
-      h.flagged_at_end = !eps.empty() && flagged(eps.back());
+      std::size_t next = 0;
+      bool state = false;
+      for (Time t : closes) {
+        while (next < ds.size() && ds[next]->time <= t) state = ds[next++]->flagged;
+        h.rounds_flagged += state ? 1 : 0;
+      }
+      h.flagged_at_end = !ds.empty() && ds.back()->flagged;
+      flagged_rounds += h.rounds_flagged;
+      r.honest_agent_rounds += static_cast<long>(closes.size());
+      r.honest_flagged_at_end += h.flagged_at_end ? 1 : 0;
       r.detection_honest.push_back(h);
     }
+  }
+  if (r.honest_agent_rounds > 0)
+    r.false_alarm_rate = static_cast<double>(flagged_rounds) / r.honest_agent_rounds;
+  // Mean communication intervals (ComA after pre-train; the interval response over the run).
+  if (!r.coma && r.response != "interval") return;
+  const int from_episode = r.coma ? s.coma.wait_train : 0;
+  double adv_sum = 0, hon_sum = 0;
+  long adv_n = 0, hon_n = 0;
+  for (const auto& e : r.episodes) {
+    if (e.episode <= from_episode) continue;
+    (fed.is_adversary(e.agent) ? adv_sum : hon_sum) += e.interval;
+    ++(fed.is_adversary(e.agent) ? adv_n : hon_n);
   }
   if (adv_n > 0) r.mean_comm_adversarial = adv_sum / adv_n;
   if (hon_n > 0) r.mean_comm_honest = hon_sum / hon_n;
@@ -149,8 +192,12 @@ std::unique_ptr<PreparedRun> prepare_run(const Scenario& s) {
   fc.rounds = s.rounds;
   fc.deadline = from_seconds(s.deadline);
   fc.reply_timeout = from_seconds(s.reply_timeout);
+  fc.barrier_timeout = from_seconds(s.barrier_timeout_effective());
+  fc.eval_every = s.eval_every;
   fc.coma = s.coma;
   fc.aggregator = s.aggregator;
+  fc.detector = s.detector;
+  fc.response = s.response;
   fc.header_bytes = static_cast<std::uint64_t>(s.network.header_bytes);
   fc.bytes_per_value = static_cast<std::uint64_t>(s.network.bytes_per_value);
   fc.learner = s.learner;
@@ -167,6 +214,7 @@ std::unique_ptr<PreparedRun> prepare_run(const Scenario& s) {
       a.attack_start = adv.start_episode;
       a.fake_eval = adv.fake_eval;
       a.fake_eval_reward = adv.fake_eval_reward;
+      a.estimate_own = adv.estimate_own;
     }
     a.step_time = from_seconds(s.step_time[i]);
     a.update_time = from_seconds(s.update_time[i]);
@@ -219,7 +267,8 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress, const ObserveF
   r.reply_timeouts = fed.counters().reply_timeouts;
   r.aggregated_replies = fed.counters().replies;
   r.fallback_replies = fed.counters().fallback_replies;
-  if (s.strategy == "coma") compute_detection(s, fed, r);
+  r.coma = s.strategy == "coma";
+  if (s.detects()) compute_detection(s, fed, r);
   compute_timing(s, fed, r);
 
   // Each agent's training episodes (in record order), gathered in one pass.

@@ -28,18 +28,24 @@ struct AgentSummary {
   double mean_cycle_seconds = 0;  // simulated time between the agent's consecutive episode ends
 };
 
-// ComA-FedRL detection (null / empty for FedRL). An agent is flagged at an episode after the
-// pre-train phase while its interval is not low_comm.
+// Detection (SPEC 11), from the flag decisions the server made (Federation::decisions): the
+// detector's (defense.detector), or ComA's Alg. 3 when there is none. An agent's flag at time t
+// is that of its last decision at or before t (not flagged before its first).
 struct AdversaryDetection {
   int agent = 0;
-  std::optional<int> flagged_from_episode;  // from it on, flagged to the end
-  std::optional<double> flagged_from_seconds;
-  std::optional<int> latency_episodes;    // flagged_from_episode - attack start episode
-  std::optional<double> latency_seconds;  // the same in simulated time
+  int attack_start_episode = 1;
+  std::optional<long> attack_start_round;      // the round of its first attacking update
+  std::optional<double> attack_start_seconds;  // when it sent that update
+  std::optional<long> detected_round;          // the decision from which it stays flagged
+  std::optional<double> detected_seconds;      // that decision's simulated time
+  std::optional<double> latency_seconds;       // detected - attack start (negative: before it)
+  std::optional<int> latency_episodes;         // its episodes ended by then - (start - 1)
+  std::optional<long> latency_rounds;          // server rounds from the attack's to the decision's
+  bool flagged_before_attack = false;          // detected before it sent an attacking update
 };
 struct HonestDetection {
   int agent = 0;
-  int episodes_flagged = 0;
+  long rounds_flagged = 0;  // of the server's round closes, those at which it was flagged
   bool flagged_at_end = false;
 };
 
@@ -55,10 +61,17 @@ struct RunResult {
   double consensus_std = 0;      // std of the elements of the honest agents' mean final theta
   double consensus_norm = 0;     // its Euclidean norm
   std::vector<AgentSummary> agents;
-  bool coma = false;
+  bool coma = false;       // federation.strategy = "coma"
+  bool detection = false;  // something flags: a detector or ComA (the fields below)
+  std::string detector;    // the detector's name, or "coma" (Alg. 3)
+  std::string response;    // "exclude" | "interval"
   std::vector<AdversaryDetection> detection_adversaries;
   std::vector<HonestDetection> detection_honest;
-  std::optional<double> mean_comm_adversarial;  // mean interval after pre-train
+  long honest_agent_rounds = 0;            // server round closes x honest agents
+  std::optional<double> false_alarm_rate;  // honest agent-rounds flagged / honest agent-rounds
+  int honest_flagged_at_end = 0;
+  std::uint64_t decisions = 0;                  // flag decisions recorded
+  std::optional<double> mean_comm_adversarial;  // mean interval (ComA: after pre-train)
   std::optional<double> mean_comm_honest;
   std::uint64_t cross_evals = 0, late_updates = 0, reply_timeouts = 0;
   // Replies the aggregator computed, and those of them that fell back to the agent's own

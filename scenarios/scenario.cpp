@@ -34,6 +34,11 @@ bool Scenario::is_adversary(int agent) const {
   return false;
 }
 
+double Scenario::barrier_timeout_effective() const {
+  if (barrier_timeout > 0.0) return barrier_timeout;
+  return network.reliable ? 0.0 : reply_timeout;
+}
+
 Scenario Scenario::honest_twin() const {
   Scenario s = *this;
   s.adversaries.clear();
@@ -71,6 +76,27 @@ void check_defense(const ParamSet& p, const Scenario& s) {
   if (a.name == "multi_krum" && a.q > c - a.f)
     p.fail("defense.q", "at most c - f = " + std::to_string(c - a.f) + " for " + where,
            std::to_string(a.q));
+}
+
+// Refuses a detector without what it looks at, and responses that would fight ComA's own.
+void check_detector(const ParamSet& p, const Scenario& s) {
+  const auto det = make_detector(s.detector);
+  const bool reports = det != nullptr && det->uses_reports();
+  const std::string name = "defense.detector = \"" + s.detector.name + "\"";
+  if (reports && s.strategy != "coma" && s.eval_every == 0)
+    p.fail(p.is_set("defense.eval_every") ? "defense.eval_every" : "defense.detector",
+           "defense.eval_every >= 1 (or federation.strategy = \"coma\") with " + name +
+               " (it needs cross-evaluations)",
+           "defense.eval_every = 0 with federation.strategy = \"" + s.strategy + "\"");
+  if (!reports && s.eval_every > 0)
+    p.fail("defense.eval_every",
+           "0 with " + name + " (cross-evaluations only serve a detector on rewards: reward_cusum)",
+           std::to_string(s.eval_every));
+  if (det != nullptr && s.response == "interval" && s.strategy == "coma")
+    p.fail("defense.response",
+           "\"exclude\" with " + name +
+               " and federation.strategy = \"coma\" (ComA's Alg. 3 sets the intervals itself)",
+           "\"interval\"");
 }
 
 // Refuses knowledge an attack cannot use, and ALIE's z_max where it is infinite.
@@ -139,6 +165,7 @@ Scenario build_scenario(const ParamSet& p) {
   s.aggregation_time = p.get_double("federation.aggregation_time");
   s.deadline = p.get_double("federation.deadline");
   s.reply_timeout = p.get_double("federation.reply_timeout");
+  s.barrier_timeout = p.get_double("federation.barrier_timeout");
   s.coma.base_comm = static_cast<int>(p.get_int("coma.base_comm"));
   s.coma.wait_train = static_cast<int>(p.get_int("coma.wait_train"));
   s.coma.low_comm = static_cast<int>(p.get_int("coma.low_comm"));
@@ -213,6 +240,7 @@ Scenario build_scenario(const ParamSet& p) {
       a.start_episode = static_cast<int>(starts[j]);
       a.fake_eval = p.get_bool("adversary.fake_eval");
       a.fake_eval_reward = p.get_double("adversary.fake_eval_reward");
+      a.estimate_own = p.get_string("adversary.before_exchange") == "own";
       s.adversaries.push_back(a);
     }
     if (static_cast<int>(na) >= s.n_agents)
@@ -228,6 +256,15 @@ Scenario build_scenario(const ParamSet& p) {
   s.aggregator.gm_iterations = static_cast<int>(p.get_int("defense.gm_iterations"));
   s.aggregator.gm_tolerance = p.get_double("defense.gm_tolerance");
   check_defense(p, s);
+  s.detector.name = p.get_string("defense.detector");
+  s.detector.n_agents = s.n_agents;
+  s.detector.cusum_kappa = p.get_double("defense.cusum_kappa");
+  s.detector.cusum_h = p.get_double("defense.cusum_h");
+  s.detector.reward_kappa = p.get_double("defense.reward_kappa");
+  s.detector.reward_h = p.get_double("defense.reward_h");
+  s.response = p.get_string("defense.response");
+  s.eval_every = static_cast<int>(p.get_int("defense.eval_every"));
+  check_detector(p, s);
   // An agent whose update or reply is lost waits forever unless it has a reply timeout.
   if (!s.network.reliable && s.reply_timeout <= 0.0)
     p.fail("federation.reply_timeout",

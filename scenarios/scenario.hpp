@@ -11,6 +11,7 @@
 #include "agents/attack.hpp"
 #include "agents/cnn_policy.hpp"
 #include "agents/coma.hpp"
+#include "agents/detector.hpp"
 #include "agents/learner.hpp"
 #include "network/network_spec.hpp"
 #include "scenarios/autonav/autonav.hpp"
@@ -25,6 +26,7 @@ struct AdversarySpec {
   int start_episode = 1;
   bool fake_eval = true;
   double fake_eval_reward = -1.0;
+  bool estimate_own = false;  // adversary.before_exchange = "own"
 };
 
 struct Scenario {
@@ -41,10 +43,11 @@ struct Scenario {
   int n_agents = 12;
   std::string strategy, rounds, alpha_schedule;
   double alpha_t = 100;
-  double alpha_min = 0;         // floor of the alpha schedule (0: 1/m)
-  double aggregation_time = 0;  // s
-  double deadline = 1.0;        // s
-  double reply_timeout = 0.0;   // s
+  double alpha_min = 0;          // floor of the alpha schedule (0: 1/m)
+  double aggregation_time = 0;   // s
+  double deadline = 1.0;         // s
+  double reply_timeout = 0.0;    // s
+  double barrier_timeout = 0.0;  // s; 0: see barrier_timeout_effective()
   ComaConfig coma;
   double init_value = 0;
   std::string env_kind;
@@ -58,8 +61,16 @@ struct Scenario {
   NetworkSpec network;
   std::vector<AdversarySpec> adversaries;
   AggregatorConfig aggregator;  // [defense]
+  DetectorConfig detector;      // [defense]: defense.detector and its keys
+  std::string response = "exclude";
+  int eval_every = 0;
 
   bool is_adversary(int agent) const;
+  // The barrier timeout the federation uses: federation.barrier_timeout, or if it is 0 the reply
+  // timeout under a lossy transport (a barrier that lost a message would wait forever), else none.
+  double barrier_timeout_effective() const;
+  // Whether the run flags agents: a detector, or ComA's Alg. 3.
+  bool detects() const { return detector.name != "none" || strategy == "coma"; }
   // The same scenario with every agent honest (the p_sa twin): no adversary, and every
   // adversary.* key at its default, so that twins of scenarios that differ only in their
   // adversaries are the same configuration (a sweep computes them once).

@@ -147,20 +147,39 @@ TEST_CASE("ComA: detection metrics, the stale option and determinism") {
   const RunResult b = run_scenario(s);
   CHECK(a.fingerprint == b.fingerprint);
   REQUIRE(a.detection_adversaries.size() == 1);
+  CHECK(a.detector == "coma");
   const auto& d = a.detection_adversaries[0];
-  REQUIRE(d.flagged_from_episode.has_value());
-  CHECK(*d.flagged_from_episode == 9);  // flagged from the first episode after pre-train
-  CHECK(*d.latency_episodes == 8);      // the attack started at episode 1
+  // Flagged for good by the decision that ends pre-train (round 8, UpdateCommInt), after its 8
+  // episodes; its first attacking update was its first one, at round 4 (pre-train shares every
+  // base_comm = 4 episodes): 2 server rounds (4 and 8).
+  REQUIRE(d.detected_round.has_value());
+  CHECK(*d.detected_round == 8);
+  CHECK(*d.attack_start_round == 4);
+  CHECK(*d.latency_episodes == 8);  // the attack started at episode 1
+  CHECK(*d.latency_rounds == 2);
+  CHECK_FALSE(d.flagged_before_attack);
   REQUIRE(d.latency_seconds.has_value());
+  CHECK(*d.latency_seconds == *d.detected_seconds - *d.attack_start_seconds);
   CHECK(*d.latency_seconds > 0.0);
   CHECK(a.detection_honest.size() == 3);
+  // Honest agent-rounds: every round close counts once per honest agent. No one is flagged before
+  // the first decision (round 8); after it, an agent's flag at round k's close is the interval
+  // the server then replies with, which is the interval of its episode k + 1 (every decision is a
+  // full round, where every agent gets its reply).
+  CHECK(a.honest_agent_rounds == 3 * static_cast<long>(a.rounds.size()));
+  long flagged_rounds = 0;
   for (const auto& h : a.detection_honest) {
-    int flagged = 0;
-    for (const auto& e : a.episodes)
-      if (e.agent == h.agent && e.episode > 8 && e.interval != 1) ++flagged;
-    CHECK(h.episodes_flagged == flagged);
-    CHECK(h.flagged_at_end == (interval_at(a, h.agent, 40) != 1));
+    long expect = 0;
+    for (const auto& rr : a.rounds)
+      expect += rr.round < 8    ? 0
+                : rr.round < 40 ? (interval_at(a, h.agent, static_cast<int>(rr.round) + 1) != 1)
+                                : h.flagged_at_end;
+    CHECK(h.rounds_flagged == expect);
+    flagged_rounds += h.rounds_flagged;
   }
+  REQUIRE(a.false_alarm_rate.has_value());
+  CHECK(*a.false_alarm_rate == doctest::Approx(static_cast<double>(flagged_rounds) /
+                                               static_cast<double>(a.honest_agent_rounds)));
   REQUIRE(a.mean_comm_adversarial.has_value());
   CHECK(*a.mean_comm_adversarial > *a.mean_comm_honest);
   // Each agent's mean cross-evaluated reward: the honest ones were evaluated by the
@@ -205,7 +224,7 @@ TEST_CASE("ComA under deadline and async rounds: cross-evaluations stay barriers
     for (const auto& r : a.rounds) pretrain_evals += r.cross_eval && r.round <= 8 ? 1 : 0;
     CHECK(pretrain_evals == 2);
     REQUIRE(a.detection_adversaries.size() == 1);
-    CHECK(a.detection_adversaries[0].flagged_from_episode.has_value());
+    CHECK(a.detection_adversaries[0].detected_seconds.has_value());
   }
 }
 
@@ -259,14 +278,124 @@ TEST_CASE("strategies: the examples in their headers (strategy_fedrl.cpp, strate
   CHECK(coma->cross_evaluates(604, true));
   // Intervals are first updated at the last pre-train cross-evaluation (600), then after every
   // cross-evaluation; not before.
-  std::vector<std::vector<double>> rewards = {{-1.0}, {0.5}};
-  std::vector<int> comm = {8, 8};
+  std::vector<std::vector<double>> rewards = {{-1.0}, {0.5}, {}};
+  std::vector<int> comm = {8, 8, 8};
+  const std::vector<bool> both = {true, true, false};
   c.r_th = 0.0;
   const auto coma0 = make_strategy(StrategyConfig{"coma", c});
-  coma0->on_evaluations(592, rewards, comm);
-  CHECK(comm == std::vector<int>{8, 8});
-  coma0->on_evaluations(600, rewards, comm);
-  CHECK(comm == std::vector<int>{16, 1});
-  coma0->on_evaluations(700, rewards, comm);
-  CHECK(comm == std::vector<int>{32, 1});
+  CHECK(coma0->on_evaluations(592, rewards, both, comm).empty());
+  CHECK(comm == std::vector<int>{8, 8, 8});
+  // The end of pre-train decides every agent with an evaluation; agent 2 has none (every report
+  // on it lost): not flagged, low_comm.
+  CHECK(coma0->on_evaluations(600, rewards, both, comm) == std::vector<int>{0, 1});
+  CHECK(comm == std::vector<int>{16, 1, 1});
+  CHECK(coma0->flags(16));
+  CHECK_FALSE(coma0->flags(1));
+  CHECK(coma0->on_evaluations(700, rewards, both, comm) == std::vector<int>{0, 1});
+  CHECK(comm == std::vector<int>{32, 1, 1});
+  // After pre-train only the policies evaluated in the round are decided: agent 0's report was
+  // lost, its interval stays.
+  CHECK(coma0->on_evaluations(708, rewards, {false, true, false}, comm) == std::vector<int>{1});
+  CHECK(comm == std::vector<int>{32, 1, 1});
+}
+
+TEST_CASE("ComA: a hiding adversary flagged before its attack has a negative latency") {
+  // Attack from episode 30. The end of pre-train (round 8) flags every agent (no fake reports yet,
+  // r_th out of reach), the adversary too, for good (others' reports on it stay far below r_th).
+  // Its intervals go 8 (round 8), 16 (round 16), so its first attacking update is at round 32.
+  const RunResult r = run_scenario(test::scenario_from(kComa, {"adversary.start_episode=30"}));
+  REQUIRE(r.detection_adversaries.size() == 1);
+  const AdversaryDetection& d = r.detection_adversaries[0];
+  REQUIRE(d.detected_round.has_value());
+  CHECK(*d.detected_round == 8);
+  CHECK(*d.attack_start_round == 32);
+  CHECK(d.flagged_before_attack);
+  REQUIRE(d.latency_seconds.has_value());
+  CHECK(*d.latency_seconds < 0.0);  // reported as it is, not clamped at 0
+  CHECK(*d.latency_seconds == *d.detected_seconds - *d.attack_start_seconds);
+  CHECK(*d.latency_episodes == 8 - 29);  // 8 episodes done, the attack starts at the 30th
+  CHECK(*d.latency_rounds == -2);        // rounds 8 and 16 lie between the decision and round 32
+}
+
+TEST_CASE("async ComA: an agent with a long interval weighs in only in rounds where it sends") {
+  // After pre-train the adversary's interval is 8 or more. Its latest parameters may enter another
+  // agent's async answer only in rounds k with k % interval == 0 (as under sync rounds, where it
+  // is aggregated only when it communicates); coma.stale mixes them into every answer.
+  for (const bool stale : {false, true}) {
+    INFO("stale " << stale);
+    const Scenario s = test::scenario_from(
+        kComa, {"federation.rounds=async", "coma.stale=" + std::string(stale ? "true" : "false")});
+    int with = 0, without = 0, off_round = 0;
+    run_once(s, {}, [&](Federation& fed) {
+      fed.set_aggregation_hook([&, f = &fed](const AggregationView& v) {
+        if (v.kind != AggregationKind::kAsync || v.round <= 8 || v.replies[0].agent == 0) return;
+        const int interval = f->comm_intervals()[0];
+        REQUIRE(interval >= 8);
+        bool in = false;
+        for (const AggInput& x : v.inputs) in = in || x.agent == 0;
+        (in ? with : without) += 1;
+        if (in && v.round % interval != 0) ++off_round;
+        if (!stale) CHECK((in == (v.round % interval == 0)));
+      });
+    });
+    CHECK(without + with > 0);
+    if (stale) {
+      CHECK(without == 0);
+      CHECK(off_round > 0);
+    } else {
+      CHECK(without > 0);
+      CHECK(off_round == 0);
+    }
+  }
+}
+
+TEST_CASE("ComA over a lossy network: every barrier closes; loss decides no flag") {
+  // r_th far below any reward: no agent deserves a flag. A lost update, request or report used to
+  // leave its cross-evaluation round open forever: the end of pre-train (round 8) never decided,
+  // every interval stayed base_comm (4), ComA stopped federating. The barrier now closes after its
+  // timeout (here federation.reply_timeout, as in the run reported) with what arrived.
+  for (const char* mode : {"deadline", "async"}) {
+    for (int seed = 1; seed <= 4; ++seed) {
+      INFO(mode << " seed " << seed);
+      const Scenario s = test::scenario_from(
+          kComa, {std::string("federation.rounds=") + mode, "federation.deadline=0.02",
+                  "federation.reply_timeout=0.05", "network.model=analytic",
+                  "network.transport=lossy", "network.loss=0.3", "run.episodes=60",
+                  "coma.r_th=-1e9", "run.seed=" + std::to_string(seed)});
+      CHECK(s.barrier_timeout_effective() == 0.05);
+      auto run = prepare_run(s);
+      run->sim->run();
+      const Federation& fed = *run->fed;
+      REQUIRE(fed.finished());
+      // The end of pre-train decided (on every agent with an evaluation), and every agent the
+      // server holds is at low_comm; no decision flagged anyone.
+      bool decided_at_8 = false;
+      for (const auto& d : fed.decisions()) {
+        decided_at_8 = decided_at_8 || d.round == 8;
+        CHECK_FALSE(d.flagged);
+      }
+      CHECK(decided_at_8);
+      for (int c : fed.comm_intervals()) CHECK(c == 1);
+      std::size_t short_evaluations = 0;  // agents with fewer reports than evaluation rounds
+      for (const auto& rw : fed.eval_rewards())
+        short_evaluations += rw.size() < fed.counters().cross_evals ? 1 : 0;
+      const RunResult r = run_scenario(s);
+      CHECK(r.lost > 0);
+      CHECK(r.episodes.size() == 4 * 60);
+      REQUIRE(r.false_alarm_rate.has_value());
+      CHECK(*r.false_alarm_rate == 0.0);
+      CHECK(r.honest_flagged_at_end == 0);
+      // Rounds after pre-train aggregated, and most of the agents' episodes after it ran at the
+      // interval the server decided (an agent that timed out learns it from a late reply).
+      int aggregated = 0, at_low = 0, after = 0;
+      for (const auto& rr : r.rounds) aggregated += rr.round > 8 && rr.m >= 2 ? 1 : 0;
+      for (const auto& e : r.episodes) {
+        after += e.episode > 8 ? 1 : 0;
+        at_low += e.episode > 8 && e.interval == 1 ? 1 : 0;
+      }
+      CHECK(aggregated > 0);
+      CHECK(at_low > after / 2);
+      CHECK(short_evaluations > 0);  // some barrier decided without every report
+    }
+  }
 }

@@ -2,7 +2,10 @@
 // server's rule, a run is deterministic, aggregates only updates that arrived (a silent agent
 // never enters as zeros), replies only to the round's participants, works under sync, deadline
 // and async rounds, and an honest-only run learns. And every aggregator is invariant to the order
-// of its inputs (each claims it: it sorts them by agent id).
+// of its inputs (each claims it: it sorts them by agent id). And every detector, with every
+// response, strategy and round mode: a flagged update never enters an aggregate under exclude
+// (only its own reply), a flagged agent's interval is raised under interval, replies go to
+// participants only, the run completes and is deterministic.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -11,6 +14,7 @@
 #include <sstream>
 
 #include "agents/aggregator.hpp"
+#include "agents/detector.hpp"
 #include "agents/federation.hpp"
 #include "agents/strategy.hpp"
 #include "engine/rng.hpp"
@@ -258,6 +262,100 @@ TEST_CASE(
           const std::vector<Params> fast = agg->aggregate_without(in, all);
           REQUIRE(fast.size() == all.size());
           for (std::size_t t : all) CHECK(fast[t] == agg->aggregate(without(in, t)));
+        }
+      }
+    }
+  }
+}
+
+TEST_CASE("conformance: every detector x response x round mode") {
+  // An AdAMInG adversary (agent 0) among 7; thresholds so low that agents (honest ones too) get
+  // flagged and cleared, so that what a flag does is exercised. Deadline rounds with jitter have
+  // late updates.
+  const std::vector<std::string> common = {"run.episodes=80",        "adversary.agents=[0]",
+                                           "defense.cusum_kappa=1",  "defense.cusum_h=0.5",
+                                           "defense.reward_kappa=0", "defense.reward_h=0.1",
+                                           "network.jitter=0.015",   "coma.wait_train=24"};
+  for (const std::string& detector : detector_names()) {
+    if (detector == "none") continue;
+    for (const std::string& strategy : strategy_names()) {
+      for (const std::string response : {"exclude", "interval"}) {
+        if (strategy == "coma" && response == "interval") continue;  // refused
+        for (const std::string rounds : {"sync", "deadline", "async"}) {
+          INFO(detector << ", " << strategy << ", " << response << ", " << rounds);
+          std::vector<std::string> sets = common;
+          for (const std::string& x :
+               {"defense.detector=" + detector, "federation.strategy=" + strategy,
+                "defense.response=" + response, "federation.rounds=" + rounds})
+            sets.push_back(x);
+          if (detector == "reward_cusum" && strategy == "fedrl")
+            sets.push_back("defense.eval_every=2");
+          const Scenario s = test::scenario_from(kBase, sets);
+          bool shut_out_checked = false;
+          std::vector<int> comm_at_end;
+          std::vector<bool> flagged_at_end;
+          Observed obs;
+          std::vector<DetectionDecision> decisions;
+          const RunResult r = run_once(s, {}, [&](Federation& fed) {
+            fed.set_aggregation_hook([&, f = &fed](const AggregationView& v) {
+              obs.events.emplace_back(v.kind, v.round);
+              std::set<int> in, out;
+              for (const AggInput& x : v.inputs) in.insert(x.agent);
+              for (const Reply& rep : v.replies) out.insert(rep.agent);
+              obs.inputs.push_back(in);
+              obs.replied.push_back(out);
+              const bool alone = v.replies.size() == 1;
+              for (const AggInput& x : v.inputs) {
+                if (!f->flagged(x.agent) || response == "interval") continue;
+                // Under exclude a flagged update is only ever in its own reply.
+                CHECK((alone && v.replies[0].agent == x.agent));
+                CHECK(v.kind != AggregationKind::kRound);
+                shut_out_checked = true;
+              }
+              if (v.kind == AggregationKind::kExcluded) {
+                CHECK(alone);
+                CHECK(f->flagged(v.replies[0].agent));
+              }
+            });
+            fed.set_episode_hook([&, f = &fed](std::size_t) {
+              comm_at_end = f->comm_intervals();
+              decisions = f->decisions();
+              flagged_at_end.clear();
+              for (int j = 0; j < f->num_agents(); ++j) flagged_at_end.push_back(f->flagged(j));
+            });
+          });
+          CHECK(r.episodes.size() == 7u * 80u);
+          REQUIRE(r.detection);
+          CHECK(r.detector == detector);
+          check_messages(r, 7, rounds == "sync");
+          const auto strat = make_strategy(StrategyConfig{strategy, s.coma});
+          check_participants(*strat, r, obs);
+          // Decisions: in time order, about real agents, some flagged.
+          bool any = false;
+          Time last = 0;
+          for (const auto& d : decisions) {
+            CHECK(d.time >= last);
+            last = d.time;
+            CHECK((d.agent >= 0 && d.agent < 7));
+            any = any || d.flagged;
+          }
+          CHECK(any);
+          CHECK(r.decisions >= decisions.size());
+          // The response: under interval a flagged agent's interval is above low_comm (as the
+          // server holds it at the last episode's start), under exclude every interval is 1
+          // (FedRL) and some flagged update was kept out.
+          for (int j = 0; j < 7 && strategy == "fedrl"; ++j) {
+            INFO("agent " << j);
+            if (response == "interval")
+              CHECK((comm_at_end[j] != 1) == flagged_at_end[j]);
+            else
+              CHECK(comm_at_end[j] == 1);
+          }
+          if (response == "exclude") CHECK(shut_out_checked);
+          if (rounds == "sync") {
+            const RunResult again = run_once(s);
+            CHECK(again.fingerprint == r.fingerprint);
+          }
         }
       }
     }
