@@ -35,8 +35,8 @@ struct DetectorConfig {
   int n_agents = 0;
   double cusum_kappa = 3.0;   // cusum: drift subtracted from each score
   double cusum_h = 10.0;      // cusum: threshold
-  double reward_kappa = 0.5;  // reward_cusum: drift (reward units)
-  double reward_h = 3.0;      // reward_cusum: threshold (reward units)
+  double reward_kappa = 1.0;  // reward_cusum: drift (reward units)
+  double reward_h = 2.0;      // reward_cusum: threshold (reward units)
 };
 
 // One cross-evaluation report: the reward agent `evaluator` obtained with agent `owner`'s policy.

@@ -241,11 +241,11 @@ std::vector<ParamSpec> build_specs() {
   v.push_back(spec("defense.cusum_h", T::kDouble, 10.0, "",
                    "cusum: an agent is flagged while its sum S exceeds h", 0.0, std::nullopt, {},
                    true));
-  v.push_back(spec("defense.reward_kappa", T::kDouble, 0.5, "reward",
+  v.push_back(spec("defense.reward_kappa", T::kDouble, 1.0, "reward",
                    "reward_cusum: drift subtracted from each shortfall below the round's median "
                    "report",
                    0.0));
-  v.push_back(spec("defense.reward_h", T::kDouble, 3.0, "reward",
+  v.push_back(spec("defense.reward_h", T::kDouble, 2.0, "reward",
                    "reward_cusum: an agent is flagged while its sum S exceeds h", 0.0, std::nullopt,
                    {}, true));
   v.push_back(spec("defense.eval_every", T::kInt, std::int64_t{0}, "rounds",

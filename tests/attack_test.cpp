@@ -434,3 +434,45 @@ TEST_CASE("every registered attack changes the run it is in; random_action acts 
     }
   }
 }
+
+TEST_CASE(
+    "adversary.before_exchange = own: before its first exchange, the attack's honest mean is "
+    "its own honestly trained parameters") {
+  // Round 1 is every adversary's first share. The adversary's own parameters after one honest
+  // episode are agent 0's update in the honest twin (same seed, same streams).
+  const std::vector<std::string> base = {"federation.n_agents=4", "run.episodes=3",
+                                         "learner.lr=1.25", "federation.init_value=0.25"};
+  auto round1 = [&](std::vector<std::string> sets, int agent) {
+    sets.insert(sets.end(), base.begin(), base.end());
+    Params got;
+    run_once(test::scenario_from("", sets), {}, [&](Federation& fed) {
+      fed.set_aggregation_hook([&](const AggregationView& v) {
+        for (const AggInput& x : v.inputs)
+          if (v.round == 1 && x.agent == agent) got = *x.theta;
+      });
+    });
+    return got;
+  };
+  const Params own = round1({}, 0);
+  const Params initial = Params::Constant(own.size(), 0.25);
+  REQUIRE(own.size() > 0);
+  CHECK(own != initial);
+  const std::vector<std::string> adv = {"adversary.agents=[0]", "adversary.lambda=2"};
+  auto with = [&](const std::string& attack, const std::string& before) {
+    std::vector<std::string> s = adv;
+    s.push_back("adversary.attack=" + attack);
+    s.push_back("adversary.before_exchange=" + before);
+    return round1(s, 0);
+  };
+  // Default: nothing to recover, the initial parameters (SPEC 3), whatever the attack.
+  CHECK(with("adaming", "initial") == initial);
+  CHECK(with("random", "initial") == initial);
+  // own: AdAMInG sends -lambda * own; Random a draw norm-matched to lambda * ||own||.
+  CHECK((with("adaming", "own") + 2.0 * own).cwiseAbs().maxCoeff() < 1e-12);
+  CHECK(with("random", "own").norm() == doctest::Approx(2.0 * own.norm()).epsilon(1e-12));
+  // OppositeGoal trains its own way: it shares its own (opposite) parameters scaled to
+  // lambda * ||its own||, i.e. 2x them.
+  const Params og = with("opposite_goal", "own");
+  CHECK(og.norm() > 0.0);
+  CHECK(og != initial);
+}

@@ -157,3 +157,34 @@ TEST_CASE("a defense that cannot work with the scenario's rounds is refused, nam
             .find("defense.aggregator: expected a string (one of \"mean\", \"median\"") !=
         std::string::npos);
 }
+
+TEST_CASE("a detector without what it looks at, or a response that fights ComA, is refused") {
+  CHECK(load_error("", {"defense.detector=reward_cusum"}) ==
+        "--set: defense.detector: expected defense.eval_every >= 1 (or federation.strategy = "
+        "\"coma\") with defense.detector = \"reward_cusum\" (it needs cross-evaluations), found "
+        "defense.eval_every = 0 with federation.strategy = \"fedrl\"");
+  CHECK(load_error("[defense]\ndetector = \"reward_cusum\"\neval_every = 0\n") ==
+        "test.toml:3: defense.eval_every: expected defense.eval_every >= 1 (or "
+        "federation.strategy = \"coma\") with defense.detector = \"reward_cusum\" (it needs "
+        "cross-evaluations), found defense.eval_every = 0 with federation.strategy = \"fedrl\"");
+  CHECK(load_error("", {"defense.detector=reward_cusum", "defense.eval_every=4"}) == "");
+  CHECK(load_error("", {"defense.detector=reward_cusum", "federation.strategy=coma"}) == "");
+  CHECK(load_error("[defense]\ndetector = \"cusum\"\neval_every = 2\n") ==
+        "test.toml:3: defense.eval_every: expected 0 with defense.detector = \"cusum\" "
+        "(cross-evaluations only serve a detector on rewards: reward_cusum), found 2");
+  CHECK(load_error("[federation]\nstrategy = \"coma\"\n[defense]\ndetector = \"cusum\"\n"
+                   "response = \"interval\"\n") ==
+        "test.toml:5: defense.response: expected \"exclude\" with defense.detector = \"cusum\" and "
+        "federation.strategy = \"coma\" (ComA's Alg. 3 sets the intervals itself), found "
+        "\"interval\"");
+  CHECK(load_error("", {"defense.detector=cusum", "defense.response=interval"}) == "");
+  CHECK(load_error("", {"defense.detector=nope"})
+            .find("defense.detector: expected a string (one of "
+                  "\"none\", \"cusum\", \"reward_cusum\")") != std::string::npos);
+  // The barrier timeout: as set, else the reply timeout under a lossy transport, else none.
+  CHECK(scenario_from("").barrier_timeout_effective() == 0.0);
+  CHECK(scenario_from("", {"federation.barrier_timeout=0.7"}).barrier_timeout_effective() == 0.7);
+  CHECK(scenario_from("", {"network.transport=lossy", "federation.reply_timeout=0.3",
+                           "federation.rounds=deadline"})
+            .barrier_timeout_effective() == 0.3);
+}
