@@ -46,7 +46,8 @@ add_library(fedrl_core STATIC
   agents/aggregator_norm_clipping.cpp
   agents/detector.cpp agents/detector_cusum.cpp agents/detector_reward_cusum.cpp
   scenarios/params.cpp scenarios/params_network.cpp scenarios/scenario.cpp scenarios/environments.cpp
-  scenarios/runner.cpp scenarios/sweep.cpp scenarios/worker.cpp scenarios/bench.cpp scenarios/gridworld/gridworld.cpp
+  scenarios/files.cpp scenarios/runner.cpp scenarios/sweep.cpp scenarios/worker.cpp scenarios/bench.cpp
+  scenarios/gridworld/gridworld.cpp
   agents/cnn_policy.cpp scenarios/params_autonav.cpp scenarios/autonav/autonav.cpp
   scenarios/autonav/trajectory_svg.cpp
   analysis/metrics.cpp analysis/json.cpp analysis/summary.cpp)

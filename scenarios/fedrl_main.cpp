@@ -6,13 +6,17 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <iostream>
 #include <limits>
 #include <string>
 #include <thread>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "analysis/summary.hpp"
@@ -41,7 +45,7 @@ constexpr CommandInfo kRun = {
     "run", "fedrl run SCENARIO [--set key=value]... [--seed N] [--out DIR] [--quiet]",
     "run a scenario: DIR/summary.json, episodes.csv and a summary table"};
 constexpr CommandInfo kSweep = {
-    "sweep", "fedrl sweep SWEEP [--jobs N] [--out DIR] [--quiet]",
+    "sweep", "fedrl sweep SWEEP [--jobs N] [--shard I/N] [--merge | --list] [--out DIR] [--quiet]",
     "run a sweep's configurations x seeds: DIR/results.csv and aggregate.csv"};
 constexpr CommandInfo kReport = {"report", "fedrl report DIR... [--out REPORT_DIR]",
                                  "the paper's figures and tables from run and sweep directories"};
@@ -87,17 +91,23 @@ int cmd_run(const std::vector<std::string>& args) {
       .positional("scenario", "a scenario file");
   if (!cl.parse(args)) return 0;
   const std::string path = cl.arguments().front();
-  std::vector<std::string> overrides = cl.all("set");
-  if (cl.has("seed"))
-    overrides.push_back(fmt::format(
-        "run.seed={}", cl.integer("seed", 0, std::numeric_limits<std::int64_t>::max())));
-  std::string out = cl.has("out") ? cl.get("out") : "";
+  fedrl::ParamSet params = fedrl::ParamSet::from_file(path);
+  for (const std::string& o : cl.all("set")) params.apply_override(o);
+  if (cl.has("seed"))  // after every --set, blamed on --seed
+    params.apply_override(
+        fmt::format("run.seed={}", cl.integer("seed", 0, std::numeric_limits<std::int64_t>::max())),
+        fedrl::ParamOrigin{"--seed", 0});
   const bool quiet = cl.has("quiet");
-  const fedrl::Scenario s = fedrl::load_scenario(path, overrides);
-  if (out.empty()) out = "runs/" + fedrl::file_stem(path);
+  const fedrl::Scenario s = fedrl::build_scenario(params);
+  // The output directory is made ready (and found writable) before the run; a run that fails
+  // leaves no directory it created.
+  fedrl::OutputDir out(cl.has("out") ? cl.get("out") : "runs/" + fedrl::file_stem(path),
+                       cl.has("out") ? "--out" : "the output directory");
   Progress progress(quiet);
-  const fedrl::RunResult r = fedrl::run_scenario(s, [&](double f) { progress(f); });
-  fedrl::write_outputs(out, s, r);
+  const fedrl::RunResult r = fedrl::run_scenario(
+      s, quiet ? fedrl::ProgressFn{} : fedrl::ProgressFn([&](double f) { progress(f); }));
+  fedrl::write_outputs(out.path(), s, r);
+  out.keep();
 
   int n_adv = static_cast<int>(s.adversaries.size());
   fmt::print("fedrl run {} (seed {})\n", path, s.seed);
@@ -114,7 +124,11 @@ int cmd_run(const std::vector<std::string>& args) {
   if (r.baseline_mean_safe_flight)
     fmt::print("  {:<20} {:.2f} m\n", "baseline MSF", *r.baseline_mean_safe_flight);
   if (r.p_sa) fmt::print("  {:<20} {:.2f}%\n", "p_sa", 100 * *r.p_sa);
-  fmt::print("  {:<20} {:.4f}\n", "consensus std", r.consensus_std);
+  // Parameters can outgrow the doubles (an attack at lambda = n - 1 does): no NaN is printed.
+  if (std::isfinite(r.consensus_std))
+    fmt::print("  {:<20} {:.4f}\n", "consensus std", r.consensus_std);
+  else
+    fmt::print("  {:<20} overflow (the parameters outgrew the doubles)\n", "consensus std");
   fmt::print("  {:<20} {:.3f} s\n", "simulated time", r.sim_time_seconds);
   if (r.mean_round_period_seconds)
     fmt::print("  {:<20} {:.4f} s\n", "mean round period", *r.mean_round_period_seconds);
@@ -146,25 +160,66 @@ int cmd_run(const std::vector<std::string>& args) {
   fmt::print("  {:<20} {} events, {} messages, {} bytes\n", "counts", r.events, r.messages,
              r.bytes);
   fmt::print("  {:<20} {}\n", "fingerprint", r.fingerprint);
-  fmt::print("  {:<20} {}/summary.json, {}/episodes.csv\n", "outputs", out, out);
+  fmt::print("  {:<20} {}/summary.json, {}/episodes.csv\n", "outputs", out.path(), out.path());
   return 0;
+}
+
+// --shard I/N: 0 <= I < N.
+std::pair<int, int> shard_option(const CommandLine& cl) {
+  constexpr std::int64_t kMaxShards = 1000000;
+  const std::string& text = cl.get("shard");
+  const auto slash = text.find('/');
+  std::int64_t i = -1, n = 0;
+  auto whole = [](const std::string& t, std::int64_t& v) {
+    const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    return !t.empty() && ec == std::errc() && end == t.data() + t.size();
+  };
+  if (slash == std::string::npos || !whole(text.substr(0, slash), i) ||
+      !whole(text.substr(slash + 1), n) || n < 1 || n > kMaxShards || i < 0 || i >= n)
+    throw UsageError("sweep", fedrl::input_message(
+                                  "--shard", 0, "",
+                                  fmt::format("I/N, integers with 0 <= I < N <= {}", kMaxShards),
+                                  fmt::format("\"{}\"", text)));
+  return {static_cast<int>(i), static_cast<int>(n)};
 }
 
 int cmd_sweep(const std::vector<std::string>& args) {
   CommandLine cl = command_line(kSweep);
   cl.value("jobs", "N", "a number", "worker threads (default: the number of cores)")
+      .value("shard", "I/N", "I/N",
+             "run only the runs whose index is I mod N, into the same DIR/runs/ layout, and write "
+             "no table (one task of a sweep spread over machines that share DIR)")
+      .flag("merge",
+            "run nothing: write DIR/results.csv and aggregate.csv from the finished runs; exit 3, "
+            "naming the runs not finished, if any is missing")
+      .flag("list",
+            "run nothing: print the runs (of --shard's, if given) as TSV: run, config, seed, state "
+            "(done, missing, stale), dir, label")
       .value("out", "DIR", "a directory", "output directory (default: runs/<sweep name>)")
       .flag("quiet", "no progress on stderr and no table")
       .positional("sweep file", "a sweep file");
   if (!cl.parse(args)) return 0;
+  if (cl.has("merge") && cl.has("list"))
+    throw UsageError("sweep", "--merge and --list exclude each other");
+  if (cl.has("merge") && cl.has("shard"))
+    throw UsageError("sweep", "--merge writes the whole sweep's tables: no --shard with it");
   const std::string path = cl.arguments().front();
   fedrl::SweepOptions opt;
   opt.jobs = cl.has("jobs") ? static_cast<int>(cl.integer("jobs", 1, 256))
                             : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (cl.has("shard")) std::tie(opt.shard, opt.shards) = shard_option(cl);
   if (cl.has("out")) opt.out = cl.get("out");
   opt.quiet = cl.has("quiet");
   const fedrl::SweepPlan plan = fedrl::load_sweep(path);
-  if (opt.out.empty()) opt.out = "runs/" + fedrl::file_stem(path);
+  if (opt.out.empty()) {
+    opt.out = "runs/" + fedrl::file_stem(path);
+    opt.out_option = "the output directory";
+  }
+  if (cl.has("list")) {
+    fmt::print("{}", fedrl::sweep_list_tsv(plan, opt));
+    return 0;
+  }
+  if (cl.has("merge")) return fedrl::merge_sweep(plan, opt);
   fedrl::run_sweep(plan, opt);
   return 0;
 }

@@ -3,8 +3,16 @@
 // with summary.json, episodes.csv and row.csv; rerunning into DIR reuses every finished run whose
 // resolved configuration is unchanged. DIR/results.csv (one row per run) and DIR/aggregate.csv
 // (per configuration and metric X: X_mean, X_std, X_n and X_ci95 over the seeds that gave a
-// value) are rewritten atomically after every finished run, so a sweep killed at any moment loses
-// no finished run and leaves no broken row.
+// value) are rewritten atomically as runs finish (at most about once a second) and at the end, so
+// a sweep killed at any moment loses no finished run and leaves no broken row.
+//
+// Beyond one machine: a shard (--shard I/N) runs only the runs whose index is I mod N into the
+// same DIR/runs/ layout and writes no table, so N shards on machines sharing DIR (a network file
+// system) never write one file at once; every file goes to a temporary name unique to its host and
+// process and is renamed into place (write_file_atomic), which needs no lock. Each shard computes
+// the honest twins its runs need (a twin shared with another shard's run is computed by both, with
+// the same result). merge_sweep then writes results.csv and aggregate.csv byte for byte as one
+// machine running the whole sweep would.
 //
 // Sweep file (TOML):
 //   scenario = "gridworld-adaming.toml"     # relative to the sweep file
@@ -18,7 +26,9 @@
 //   "federation.n_agents" = 8
 #pragma once
 
+#include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "scenarios/params.hpp"
@@ -34,27 +44,78 @@ struct SweepRun {
   long seed = 1;
 };
 
-struct SweepPlan {
-  std::string file;
-  std::string scenario;  // resolved path
-  std::vector<std::string> swept_keys;
-  std::vector<SweepRun> runs;
-  int configs = 0;
+// One assignment of the sweep file ([set], a [[case]] or a [grid] value) and its line.
+struct SweepAssign {
+  std::string key, text;  // text: the value in TOML syntax
+  int line = 0;
 };
 
-// Parses and expands a sweep file; validates every override against the scenario (InputError).
+// A sweep, expanded lazily: run i is configuration i / seeds.size() (case x grid point, in
+// odometer order, last grid key fastest) with seed seeds[i % seeds.size()]. Nothing per run is
+// held, so a sweep of any number of seeds costs the memory of one.
+struct SweepPlan {
+  struct Case {
+    std::string label;
+    std::vector<SweepAssign> sets;
+  };
+  std::string file;
+  std::string scenario;      // resolved path
+  ParamSet scenario_params;  // the scenario file, read once
+  std::vector<std::string> swept_keys;
+  std::vector<long> seeds;
+  int seeds_line = 0;
+  std::vector<SweepAssign> base;  // [set]
+  std::vector<Case> cases;        // [[case]] (one empty case without)
+  std::vector<std::pair<std::string, std::vector<SweepAssign>>> grid;
+  int configs = 0;
+
+  std::size_t size() const { return static_cast<std::size_t>(configs) * seeds.size(); }
+  SweepRun run(std::size_t i) const;
+  // Run i's parameters: the scenario file, then the sweep's overrides, each blamed on its line.
+  ParamSet params(std::size_t i) const;
+};
+
+// Parses a sweep file and validates all of it before any run: every override against the
+// scenario, every configuration's whole scenario (the cross-key checks), the seeds (distinct;
+// run.seed is refused in [set], [[case]] and [grid]). Throws InputError naming the sweep file's
+// line.
 SweepPlan load_sweep(const std::string& path);
 
 struct SweepOptions {
   int jobs = 1;
   std::string out;
+  std::string out_option = "--out";  // where `out` came from, for messages
   bool quiet = false;
+  // A shard (shards >= 1): only the runs whose index is shard mod shards, and no tables written.
+  // shards = 0: the whole sweep.
+  int shard = 0;
+  int shards = 0;
 };
 
-// Runs the plan; returns the number of runs executed (not reused). Throws on I/O errors. Runs that
-// need a process of their own (simgrid) run in worker processes (scenarios/worker.hpp), with the
-// same results.
+// Whether run `index` is one of opt's selection (its shard's, or any without a shard).
+bool in_selection(std::size_t index, const SweepOptions& opt);
+
+// Runs the plan's selection; returns the number of runs executed (not reused). Throws on I/O
+// errors. Each run's scenario is built when a worker takes it. Runs that need a process of their
+// own (simgrid) run in worker processes (scenarios/worker.hpp), with the same results. Without a
+// shard it rewrites results.csv and aggregate.csv at most about once a second and at the end (each
+// run's row.csv is written as it finishes) and prints a table per configuration (unless quiet); a
+// shard writes only its runs' folders.
 int run_sweep(const SweepPlan& plan, const SweepOptions& opt);
+
+// merge_sweep's result when runs are missing (fedrl sweep --merge's exit code).
+constexpr int kSweepIncomplete = 3;
+
+// Writes opt.out's results.csv and aggregate.csv from the finished runs' row.csv files and prints
+// the table (unless quiet), running nothing; returns 0. If any run of the plan is not finished
+// (for its current configuration), names those runs on stderr, writes nothing and returns
+// kSweepIncomplete. Throws on I/O errors.
+int merge_sweep(const SweepPlan& plan, const SweepOptions& opt);
+
+// The selection's runs as TSV, a header line then one line per run in index order: run (index),
+// config, seed, state (done; missing: no row.csv; stale: a row.csv of another configuration or
+// unreadable), dir (the run's folder relative to opt.out) and label. Reads opt.out, writes nothing.
+std::string sweep_list_tsv(const SweepPlan& plan, const SweepOptions& opt);
 
 // A digest of the resolved configuration (every key's value): equal for equal scenarios. A
 // finished run's row.csv carries it, so a rerun reuses only runs whose configuration is unchanged.

@@ -67,7 +67,7 @@ expect_error unknown-key "unknown.toml:2: federation.n_agent: expected a declare
 printf '[federation]\nn_agents = 1\n' >"$work/few.toml"
 expect_error few-agents "few.toml:2: federation.n_agents: expected an integer in [2, 100000], found 1" run "$work/few.toml"
 printf '[timing]\nstep_time = -1.0\n' >"$work/neg.toml"
-expect_error negative-time "neg.toml:2: timing.step_time: expected a number or an array of numbers >= 0, found -1.0" run "$work/neg.toml"
+expect_error negative-time "neg.toml:2: timing.step_time: expected a number or an array of numbers in [0, 9223372036], found -1.0" run "$work/neg.toml"
 printf '[learner]\nlr = nan\n' >"$work/nan.toml"
 expect_error non-finite "nan.toml:2: learner.lr: expected a finite number >= 0, found nan" run "$work/nan.toml"
 printf '[learner]\ngamma = "high"\n' >"$work/type.toml"
@@ -78,7 +78,7 @@ printf '[adversary]\nagents = [12]\n' >"$work/adv.toml"
 expect_error adversary-index "adv.toml:2: adversary.agents: expected agent indices in [0, 11], found 12" run "$work/adv.toml"
 expect_error set-range "--set: federation.n_agents: expected an integer in [2, 100000], found 0" run "$small" --set federation.n_agents=0
 expect_error set-unknown "--set: run.sede: expected a declared key (did you mean 'run.seed'?)" run "$small" --set run.sede=3
-expect_error missing-file "nosuch.toml: cannot open the scenario file" run "$work/nosuch.toml"
+expect_error missing-file "nosuch.toml: expected a scenario file (a readable regular file), found nothing (no such file or directory)" run "$work/nosuch.toml"
 { echo '# bad maze'; for i in 1 2 3 4 5 6 7 8 9; do echo '..........'; done; echo 'S........?'; } >"$work/bad_maze.txt"
 printf '[federation]\nn_agents = 2\n[env]\nmazes = ["bad_maze.txt"]\n' >"$work/maze.toml"
 expect_error bad-maze "bad_maze.txt:11: expected a cell character '.', 'X', 'S' or 'G' (column 10), found '?'" run "$work/maze.toml"
@@ -124,6 +124,15 @@ expect_usage sweep-bad-jobs '--jobs: expected an integer in [1, 256], found "0"'
 expect_usage sweep-jobs-word '--jobs: expected an integer in [1, 256], found "two"' sweep sweep "$sw" --jobs=two
 expect_usage sweep-no-file "sweep needs a sweep file" sweep sweep
 expect_usage sweep-two-files "more than one sweep file given ($sw, $sw)" sweep sweep "$sw" "$sw"
+shard_expected='--shard: expected I/N, integers with 0 <= I < N <= 1000000, found'
+expect_usage sweep-shard-past "$shard_expected \"3/3\"" sweep sweep "$sw" --shard 3/3
+expect_usage sweep-shard-no-n "$shard_expected \"1\"" sweep sweep "$sw" --shard 1
+expect_usage sweep-shard-negative "$shard_expected \"-1/2\"" sweep sweep "$sw" --shard=-1/2
+expect_usage sweep-shard-zero "$shard_expected \"0/0\"" sweep sweep "$sw" --shard 0/0
+expect_usage sweep-shard-word "$shard_expected \"1/three\"" sweep sweep "$sw" --shard 1/three
+expect_usage sweep-shard-missing "--shard needs I/N" sweep sweep "$sw" --shard
+expect_usage sweep-merge-list "--merge and --list exclude each other" sweep sweep "$sw" --merge --list
+expect_usage sweep-merge-shard "--merge writes the whole sweep's tables: no --shard with it" sweep sweep "$sw" --merge --shard 0/2
 expect_usage report-unknown-option "unknown option --frobnicate" report report "$work" --frobnicate
 expect_usage report-missing-value "--out needs a directory" report report "$work" --out
 expect_usage report-no-dir "report needs run or sweep directories" report report
@@ -150,7 +159,7 @@ help_lists() {  # COMMAND OPTION...: fedrl COMMAND --help (and fedrl help COMMAN
   ok
 }
 help_lists run --set --seed --out --quiet --help
-help_lists sweep --jobs --out --quiet --help
+help_lists sweep --jobs --shard --merge --list --out --quiet --help
 help_lists report --out --help
 help_lists explain --markdown --help
 help_lists bench --quick --help
@@ -192,6 +201,52 @@ if [[ -f $work/sw3/results.csv ]]; then
 else ok; fi
 "$fedrl" sweep "$sweep" --out "$work/sw3" --quiet >/dev/null 2>&1
 cmp -s "$work/sw3/results.csv" "$work/sw2/results.csv" && ok || bad "resumed sweep differs"
+# Shards: --shard I/N runs the runs whose index is I mod N and writes no table; --merge writes the
+# tables of one machine's run once every run is there, and before that exits 3 naming the missing
+# runs and writes nothing; --list says which runs are done. (tests/cluster_e2e.sh: the same under
+# Slurm and GNU parallel.)
+"$fedrl" sweep "$sweep" --list --out "$work/sh" >"$work/stdout" 2>"$work/stderr"
+printf 'run\tconfig\tseed\tstate\tdir\tlabel\n0\t0\t1\tmissing\truns/c000/seed-1\tattack=adaming\n1\t0\t2\tmissing\truns/c000/seed-2\tattack=adaming\n2\t1\t1\tmissing\truns/c001/seed-1\tattack=random\n3\t1\t2\tmissing\truns/c001/seed-2\tattack=random\n' >"$work/want"
+cmp -s "$work/stdout" "$work/want" && [[ ! -e $work/sh ]] && ok || { bad "--list of a sweep not run (or it wrote $work/sh)"; cat "$work/stdout" "$work/stderr"; }
+"$fedrl" sweep "$sweep" --shard 1/3 --out "$work/sh" >"$work/stdout" 2>/dev/null || bad "--shard 1/3 failed"
+grep -q "shard 1/3: 1 of 4 runs in $work/sh/runs (1 run now, 0 reused)" "$work/stdout" && ok || { bad "--shard 1/3 output"; cat "$work/stdout"; }
+[[ -f $work/sh/runs/c000/seed-2/row.csv && $(find "$work/sh" -name row.csv | wc -l) -eq 1 ]] && ok || bad "--shard 1/3 ran other runs than run 1"
+[[ ! -e $work/sh/results.csv && ! -e $work/sh/aggregate.csv ]] && ok || bad "a shard wrote the tables"
+"$fedrl" sweep "$sweep" --list --shard 0/3 --out "$work/sh" >"$work/stdout"
+[[ $(cut -f1,4 "$work/stdout" | tr '\t\n' ': ') == "run:state 0:missing 3:missing " ]] && ok || { bad "--list --shard 0/3"; cat "$work/stdout"; }
+"$fedrl" sweep "$sweep" --shard 0/3 --out "$work/sh" --quiet >/dev/null 2>&1 || bad "--shard 0/3 failed"
+"$fedrl" sweep "$sweep" --merge --out "$work/sh" >"$work/stdout" 2>"$work/stderr"
+rc=$?
+[[ $rc -eq 3 && ! -e $work/sh/results.csv && ! -e $work/sh/aggregate.csv && ! -s $work/stdout ]] &&
+  grep -qx "fedrl sweep: $work/sh: 1 of 4 runs are not finished, no table written:" "$work/stderr" &&
+  grep -qx "  run 2 (c001 seed 1, attack=random): no row.csv" "$work/stderr" && [[ $(grep -c '^  run ' "$work/stderr") -eq 1 ]] &&
+  ok || { bad "--merge with run 2 missing: exit $rc"; cat "$work/stderr"; }
+# A row.csv of another configuration (the sweep file changed since) is not a finished run.
+cp "$work/sh/runs/c000/seed-1/row.csv" "$work/row.keep"
+sed -i '2s/,[0-9a-f]\{32\}$/,00000000000000000000000000000000/' "$work/sh/runs/c000/seed-1/row.csv"
+"$fedrl" sweep "$sweep" --merge --out "$work/sh" >/dev/null 2>"$work/stderr"
+[[ $? -eq 3 ]] && grep -qx "  run 0 (c000 seed 1, attack=adaming): its row.csv is of another configuration or unreadable" "$work/stderr" &&
+  "$fedrl" sweep "$sweep" --list --out "$work/sh" | grep -qxP '0\t0\t1\tstale\truns/c000/seed-1\tattack=adaming' && ok || { bad "a stale row.csv"; cat "$work/stderr"; }
+cp "$work/row.keep" "$work/sh/runs/c000/seed-1/row.csv"
+"$fedrl" sweep "$sweep" --shard 2/3 --out "$work/sh" --quiet >/dev/null 2>&1 || bad "--shard 2/3 failed"
+"$fedrl" sweep "$sweep" --merge --out "$work/sh" >"$work/stdout" 2>"$work/stderr" && ok || { bad "--merge of a complete sweep: exit $?"; cat "$work/stderr"; }
+cmp -s "$work/sh/results.csv" "$work/sw2/results.csv" && cmp -s "$work/sh/aggregate.csv" "$work/sw2/aggregate.csv" && ok || bad "merged tables differ from one machine's"
+grep -q "^  attack=random  " "$work/stdout" && ok || bad "--merge printed no table"
+[[ $("$fedrl" sweep "$sweep" --list --out "$work/sh" | cut -f4 | tr '\n' ' ') == "state done done done done " ]] && ok || bad "--list of a finished sweep"
+# Once every run is there, the plain command runs nothing and writes the same tables.
+rm "$work/sh/results.csv" "$work/sh/aggregate.csv"
+"$fedrl" sweep "$sweep" --out "$work/sh" 2>"$work/stderr" >/dev/null
+grep -q '0 to run, 4 reused' "$work/stderr" && cmp -s "$work/sh/results.csv" "$work/sw2/results.csv" && cmp -s "$work/sh/aggregate.csv" "$work/sw2/aggregate.csv" && ok || bad "the plain command after the shards"
+# Two shards at once into one folder (as tasks on two machines sharing it); no temporary file left.
+"$fedrl" sweep "$sweep" --shard 0/2 --jobs 1 --out "$work/sh2" --quiet >/dev/null 2>&1 &
+p0=$!
+"$fedrl" sweep "$sweep" --shard 1/2 --jobs 1 --out "$work/sh2" --quiet >/dev/null 2>&1
+r1=$?
+wait $p0
+r0=$?
+"$fedrl" sweep "$sweep" --merge --out "$work/sh2" --quiet >/dev/null 2>&1
+[[ $r0 -eq 0 && $r1 -eq 0 ]] && cmp -s "$work/sh2/results.csv" "$work/sw2/results.csv" && cmp -s "$work/sh2/aggregate.csv" "$work/sw2/aggregate.csv" && ok || bad "two concurrent shards and --merge"
+[[ -z $(find "$work/sh" "$work/sh2" "$work/sw2" -name '*.tmp*') ]] && ok || bad "temporary files left: $(find "$work/sh" "$work/sh2" "$work/sw2" -name '*.tmp*')"
 # aggregate.csv counts, per metric, the seeds that gave a value: X_n is the number of results.csv
 # cells of the configuration that are not empty, X_ci95 is empty below 2. The paper's n = 4 Random
 # point: p_sa exists in 1 of 5 seeds (the other honest twins win nothing), and the table says so.
@@ -237,6 +292,24 @@ p3=$(grep '"params_fingerprint"' "$work/net-simgrid/summary.json")
 t1=$(grep '"sim_time_seconds"' "$work/net-ideal/summary.json")
 t2=$(grep '"sim_time_seconds"' "$work/net-analytic/summary.json")
 [[ "$t1" != "$t2" ]] && ok || bad "the analytic network did not change the clock"
+
+# No input makes fedrl print NaN: parameters that outgrow the doubles (an absurd learning rate, or
+# an attack at lambda = n - 1) are reported as an overflow, and the run is still a run.
+"$fedrl" run "$small" --set learner.lr=1e300 --set run.episodes=3 --out "$work/overflow" >"$work/stdout" 2>&1
+rc=$?
+[[ $rc -eq 0 ]] && grep -q '^  consensus std        overflow (the parameters outgrew the doubles)$' "$work/stdout" &&
+  ! grep -qiw 'nan' "$work/stdout" && grep -q '"consensus_std": null' "$work/overflow/summary.json" && ok ||
+  { bad "overflowing parameters: exit $rc"; cat "$work/stdout"; }
+"$fedrl" run "$small" --set federation.alpha_min=1 --set federation.alpha_t=1e-310 --set run.episodes=3 \
+  --out "$work/alpha" >"$work/stdout" 2>&1
+grep -qE '^  consensus std        [0-9]+\.[0-9]{4}$' "$work/stdout" && ok || { bad "alpha_min = 1, alpha_t = 1e-310"; cat "$work/stdout"; }
+# fedrl run reports progress per episode, not per 100 ms of simulated time: an outage of 1e9 s
+# (1e10 slices of 100 ms before) is one jump of the clock. The limit only catches a hang.
+timeout 60 "$fedrl" run "$small" --set network.model=analytic --set 'network.outages="agent:1@0-1e9"' \
+  --set run.episodes=3 --out "$work/idle" >"$work/stdout" 2>&1
+rc=$?
+[[ $rc -eq 0 ]] && grep -qE '^  simulated time       1000000000\.[0-9]+ s$' "$work/stdout" && ok ||
+  { bad "a run with a 1e9 s outage: exit $rc"; cat "$work/stdout"; }
 
 # The README's scenario reference is exactly what fedrl explain --markdown prints.
 missing=0
