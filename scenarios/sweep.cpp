@@ -1,6 +1,7 @@
 #include "scenarios/sweep.hpp"
 
 #include <fmt/core.h>
+#include <fmt/ostream.h>
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -49,11 +50,11 @@ std::string node_text(const toml::node& n) {
            node_text(v);
     return o + "}";
   }
-  std::ostringstream o;  // a date, a time or a date-time, in TOML syntax
-  if (auto v = n.as_date()) o << v->get();
-  if (auto v = n.as_time()) o << v->get();
-  if (auto v = n.as_date_time()) o << v->get();
-  return o.str();
+  // A date, a time or a date-time, in TOML syntax (toml++ prints them to a stream).
+  if (auto v = n.as_date()) return fmt::format("{}", fmt::streamed(v->get()));
+  if (auto v = n.as_time()) return fmt::format("{}", fmt::streamed(v->get()));
+  if (auto v = n.as_date_time()) return fmt::format("{}", fmt::streamed(v->get()));
+  return "";
 }
 
 int line_of(const toml::node& n) { return static_cast<int>(n.source().begin.line); }
@@ -251,21 +252,67 @@ SweepPlan load_sweep(const std::string& path) {
     for (auto&& [k, v] : *sn->as_table())
       plan.base.push_back(assign("[set]", std::string(k.str()), v, line_of(v)));
   }
+  // Cases grouped by their `axis` (in order of first appearance): the cases of one axis are
+  // alternatives, the axes are crossed with each other (and then with the grid).
+  struct Axis {
+    std::string name;
+    std::vector<SweepPlan::Case> cases;
+  };
+  std::vector<Axis> axes;
   if (const toml::node* cn = t.get("case")) {
     if (!cn->is_array_of_tables())
       sweep_error(path, *cn, "case", "an array of tables ([[case]])", node_text(*cn));
     for (std::size_t i = 0; i < cn->as_array()->size(); ++i) {
       SweepPlan::Case c;
+      std::string axis;
       for (auto&& [k, v] : *cn->as_array()->get(i)->as_table()) {
         if (k.str() == "label") {
           c.label = v.is_string() ? v.as_string()->get() : node_text(v);
           continue;
         }
+        if (k.str() == "axis") {
+          if (!v.is_string() || v.as_string()->get().empty())
+            sweep_error(path, v, "case.axis", "a non-empty string naming the case's axis",
+                        node_text(v));
+          axis = v.as_string()->get();
+          continue;
+        }
         c.sets.push_back(assign("[[case]]", std::string(k.str()), v, line_of(v)));
       }
       if (c.label.empty()) c.label = fmt::format("case{}", i);
-      plan.cases.push_back(std::move(c));
+      auto ax =
+          std::find_if(axes.begin(), axes.end(), [&](const Axis& a) { return a.name == axis; });
+      if (ax == axes.end()) ax = axes.insert(axes.end(), Axis{axis, {}});
+      ax->cases.push_back(std::move(c));
     }
+  }
+  // A key set by the cases of two axes would be set twice in one run, the later silently winning.
+  for (std::size_t a = 0; a < axes.size(); ++a)
+    for (const auto& c : axes[a].cases)
+      for (const auto& s : c.sets)
+        for (std::size_t b = 0; b < a; ++b)
+          for (const auto& d : axes[b].cases)
+            for (const auto& o : d.sets)
+              if (o.key == s.key)
+                throw InputError(input_message(
+                    path, s.line, s.key,
+                    fmt::format("a key of one case axis only (axis \"{}\" sets it)", axes[b].name),
+                    fmt::format("axis \"{}\" sets it too", axes[a].name)));
+  // plan.cases: every combination of one case per axis (odometer order, the first axis slowest),
+  // labelled by the cases of the axes that have more than one, its keys in axis order.
+  std::size_t combos = 1;
+  for (const auto& ax : axes) combos *= ax.cases.size();
+  for (std::size_t cc = 0; !axes.empty() && cc < combos; ++cc) {
+    SweepPlan::Case c;
+    std::size_t rem = cc, stride = combos;
+    for (const auto& ax : axes) {
+      stride /= ax.cases.size();
+      const SweepPlan::Case& pick = ax.cases[rem / stride];
+      rem %= stride;
+      if (ax.cases.size() > 1) c.label += (c.label.empty() ? "" : " ") + pick.label;
+      c.sets.insert(c.sets.end(), pick.sets.begin(), pick.sets.end());
+    }
+    plan.cases.push_back(std::move(c));
   }
   if (plan.cases.empty()) plan.cases.push_back(SweepPlan::Case{});
   if (const toml::node* gn = t.get("grid")) {
