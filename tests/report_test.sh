@@ -91,6 +91,42 @@ printf 'scenario = "%s/scenarios/paper/gridworld-adaming.toml"\nseeds = 5\n[grid
 grep -E '^\| attack=random n_agents=4 \|.*\| 5 \| 100\.00% \(n = 1\) \|' "$work/report-n4/report.md" >/dev/null ||
   { bad "report.md does not say n = 1 of 5 seeds for the n = 4 Random p_sa:"; grep 'n_agents=4' "$work/report-n4/report.md"; }
 
+# Detection curves: a hand-made sweep over defense.cusum_h whose figures are worked out by hand.
+# h = 5: latencies 10, 20 episodes (0.1, 0.3 s) and one seed that never detects, false alarms 1%,
+# 2%, 3%: detected 2/3, medians 15 and 0.20, mean 2.00%. h = 10: 30, 40, 80 (0.5, 0.6, 1.3 s),
+# false alarms 0, 0, 0.6%: 3/3, 40, 0.60 (the means would be 50, 0.80), 0.20%.
+det=$work/det
+"$py" - "$det" <<'PY' || bad "could not write the hand-made detection sweep"
+import json, os, sys
+out = sys.argv[1]
+cells = [("5.0", [(10, 0.1, 0.01), (20, 0.3, 0.02), (None, None, 0.03)]),
+         ("10.0", [(30, 0.5, 0.0), (40, 0.6, 0.0), (80, 1.3, 0.006)])]
+agg, res = ["config,label,defense.cusum_h,seeds"], ["run,config,label,defense.cusum_h,seed"]
+for i, (h, seeds) in enumerate(cells):
+    agg.append(f"{i},h{h},{h},{len(seeds)}")
+    for s, (le, ls, fa) in enumerate(seeds, 1):
+        res.append(f"{len(res) - 1},{i},h{h},{h},{s}")
+        run = os.path.join(out, "runs", "c%03d" % i, "seed-%d" % s)
+        os.makedirs(run)
+        cfg = {"federation": {"strategy": "fedrl", "n_agents": 12}, "env": {"kind": "gridworld"},
+               "defense": {"detector": "cusum", "cusum_h": float(h)}, "network": {"model": "ideal"},
+               "adversary": {"agents": [0], "attack": ["adaming"], "lambda": [1.0],
+                             "start_episode": [1]}}
+        d = {"adversaries": [{"agent": 0, "latency_episodes": le, "latency_seconds": ls}],
+             "false_alarm_rate": fa}
+        json.dump({"config": cfg, "detection": d}, open(os.path.join(run, "summary.json"), "w"))
+open(os.path.join(out, "aggregate.csv"), "w").write("\n".join(agg) + "\n")
+open(os.path.join(out, "results.csv"), "w").write("\n".join(res) + "\n")
+PY
+"$fedrl" report "$det" --out "$work/report-det" >/dev/null 2>"$work/stderr" ||
+  { bad "fedrl report on the hand-made detection sweep"; cat "$work/stderr"; }
+for want in '| cusum | cusum_h = 5.0 | 1 | 2/3 | 15 | 0.20 | 2.00% |' \
+            '| cusum | cusum_h = 10.0 | 1 | 3/3 | 40 | 0.60 | 0.20% |' \
+            '(fig-detection-curves-det-ideal-network.png)'; do
+  grep -qF -- "$want" "$work/report-det/report.md" ||
+    { bad "hand-made detection sweep: report.md lacks '$want'"; grep -F '| cusum' "$work/report-det/report.md"; }
+done
+
 # The attack x defense grid. (1) Hand-made sweep outputs whose answers are worked out by hand
 # (p_sa; win ratio under attack; the honest twin's win ratio):
 #   mean (FedRL): AdAMInG 0.90, 0.08; alie* 0.10, 0.72; twin 0.80

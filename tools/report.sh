@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs the paper's GridWorld sweeps (scenarios/paper/sweep-*.toml, ComA ones included when they
-# exist) and the attack x defense grid (scenarios/defenses/sweep-grid.toml) into runs/ and builds
-# the report from them into report/. Prints the path of report/report.md.
+# exist), the attack x defense grid (scenarios/defenses/sweep-grid.toml) and the detector sweeps
+# (scenarios/detection/sweep-{detectors,curves}.toml) into runs/ and builds the report from them
+# into report/. Prints the path of report/report.md.
 # Usage: tools/report.sh [--jobs N] [--fedrl BINARY]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,7 +21,8 @@ dirs=()
 for sweep in scenarios/paper/sweep-performance-fedrl.toml scenarios/paper/sweep-lambda-n.toml \
              scenarios/paper/sweep-vary-lr.toml scenarios/paper/sweep-vary-lr-multiadv.toml \
              scenarios/paper/sweep-vary-n.toml scenarios/paper/sweep-coma*.toml \
-             scenarios/defenses/sweep-grid.toml; do
+             scenarios/defenses/sweep-grid.toml scenarios/detection/sweep-detectors.toml \
+             scenarios/detection/sweep-curves.toml; do
   [ -e "$sweep" ] || continue  # the ComA glob matches nothing until those sweeps exist
   name=$(basename "$sweep" .toml)
   name=${name#sweep-}
