@@ -616,10 +616,12 @@ Metrics write_run(const std::string& dir, const Scenario& s, const RunResult& r)
 void print_table(const SweepPlan& plan, const std::vector<Row>& rows, const std::string& out) {
   fmt::print("fedrl sweep {}: {} runs, results in {}/results.csv and aggregate.csv\n", plan.file,
              plan.size(), out);
-  fmt::print("  {:<48} {:>6} {:>18} {:>18} {:>3}\n", "configuration", "seeds", "win ratio", "p_sa",
-             "n");
-  bool any_psa = false, partial = false;
   const std::size_t seeds = plan.seeds.size();
+  std::size_t width = 48;  // the label column: at least 48, as wide as the longest label
+  for (int c = 0; c < plan.configs; ++c) width = std::max(width, plan.run(c * seeds).label.size());
+  fmt::print("  {:<{}} {:>6} {:>18} {:>18} {:>3}\n", "configuration", width, "seeds", "win ratio",
+             "p_sa", "n");
+  bool any_psa = false, partial = false;
   for (int c = 0; c < plan.configs; ++c) {
     const std::string label = plan.run(c * seeds).label;
     const SampleStats wr = sample_stats(metric_values(plan, rows, c, "win_ratio"));
@@ -629,8 +631,8 @@ void print_table(const SweepPlan& plan, const std::vector<Row>& rows, const std:
     if (ps.n > 1) psa = fmt::format("{:6.2f}% +- {:5.2f}", 100 * ps.mean, 100 * ps.std);
     any_psa = any_psa || ps.n > 0;
     partial = partial || ps.n < seeds;
-    fmt::print("  {:<48} {:6} {:8.4f} +- {:6.4f} {:>18} {:3}\n", label, seeds, wr.mean, wr.std, psa,
-               ps.n);
+    fmt::print("  {:<{}} {:6} {:8.4f} +- {:6.4f} {:>18} {:3}\n", label, width, seeds, wr.mean,
+               wr.std, psa, ps.n);
   }
   if (any_psa && partial)
     fmt::print("  n: the seeds with a p_sa (it is undefined where the honest twin scores 0)\n");
