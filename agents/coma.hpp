@@ -13,7 +13,7 @@ struct ComaConfig {
   int wait_train = 600;      // pre-train length in episodes (no aggregation)
   int low_comm = 1;          // interval of an agent whose policy evaluates well
   int high_comm = 8;         // interval given to a newly flagged agent
-  double r_th = 0.0;         // reward threshold of Alg. 3
+  double r_th = -0.9;        // reward threshold of Alg. 3 (coma.r_th's default)
   int eval_episodes = 1;     // episodes per cross-evaluation
   bool eval_greedy = false;  // cross-evaluate with greedy actions (default: sampled)
   bool stale = false;        // also mix in the last parameters of agents that did not communicate

@@ -3,6 +3,8 @@
 #include <boost/math/distributions/students_t.hpp>
 #include <cmath>
 
+#include "engine/check.hpp"
+
 namespace fedrl {
 
 std::optional<double> probability_successful_attack(double with_adversary, double baseline) {
@@ -21,6 +23,34 @@ double element_std(const Params& v) {
   if (v.size() == 0) return 0.0;
   const double mu = v.mean();
   return std::sqrt((v.array() - mu).square().mean());
+}
+
+std::optional<PolicyDisagreement> policy_disagreement(const std::vector<const Params*>& ps,
+                                                      const Params& initial, int actions) {
+  FEDRL_CHECK(actions > 0 && initial.size() % actions == 0);
+  const Eigen::Index states = initial.size() / actions;
+  if (ps.size() < 2) return std::nullopt;
+  for (const Params* p : ps) FEDRL_CHECK_EQ(p->size(), initial.size());
+  std::vector<Eigen::VectorXd> pi(ps.size(), Eigen::VectorXd(actions));
+  double total = 0.0;
+  int visited = 0;
+  for (Eigen::Index st = 0; st < states; ++st) {
+    const Eigen::Index row = st * actions;
+    bool changed = false;
+    for (const Params* p : ps)
+      changed = changed || p->segment(row, actions) != initial.segment(row, actions);
+    if (!changed) continue;
+    ++visited;
+    for (std::size_t a = 0; a < ps.size(); ++a) softmax(ps[a]->data() + row, actions, pi[a].data());
+    double tv = 0.0;
+    long pairs = 0;
+    for (std::size_t a = 0; a < ps.size(); ++a)
+      for (std::size_t b = a + 1; b < ps.size(); ++b, ++pairs)
+        tv += 0.5 * (pi[a] - pi[b]).cwiseAbs().sum();
+    total += tv / static_cast<double>(pairs);
+  }
+  if (visited == 0) return std::nullopt;
+  return PolicyDisagreement{total / visited, visited};
 }
 
 double mean(const std::vector<double>& v) {

@@ -176,7 +176,7 @@ def run_metrics(summary):
     det = summary.get("detection") or {}
     m = {}
     for k in ("win_ratio", "train_win_ratio", "baseline_win_ratio", "p_sa", "consensus_std",
-              "consensus_norm", "sim_time_seconds"):
+              "consensus_norm", "policy_disagreement", "sim_time_seconds"):
         v = summary.get(k)
         m[k + "_mean"], m[k + "_std"] = (float(v) if v is not None else None), 0.0
         m[k + "_n"] = 0 if v is None else 1
@@ -370,9 +370,10 @@ def line_plot(rep, inp, key):
 
 def consensus_bars(rep, inp):
     cs = inp.configs
-    fig, axes = plt.subplots(1, 2, figsize=(max(8, 0.55 * len(cs) + 4), 4.4))
+    fig, axes = plt.subplots(1, 3, figsize=(max(11, 0.8 * len(cs) + 5), 4.4))
     x = np.arange(len(cs))
-    for ax, m, title in ((axes[0], "consensus_norm", "norm"), (axes[1], "consensus_std", "std")):
+    for ax, m, title in ((axes[0], "consensus_norm", "norm"), (axes[1], "consensus_std", "std"),
+                         (axes[2], "policy_disagreement", "policy disagreement")):
         raw = [c.mean(m) for c in cs]
         ok = [v is not None and math.isfinite(v) for v in raw]
         y = [v if k else 0.0 for v, k in zip(raw, ok)]
@@ -386,13 +387,21 @@ def consensus_bars(rep, inp):
                 ax.annotate("n/a", (xi, 0), xycoords=("data", "axes fraction"), ha="center",
                             xytext=(0, 4), textcoords="offset points", fontsize=8, color="red")
         ax.set_xticks(x, [c.label for c in cs], rotation=45, ha="right", fontsize=7)
-        ax.set_ylabel(f"final consensus parameter {title}")
-        ax.set_title(f"consensus {title} per config")
+        if m == "policy_disagreement":
+            ax.set_ylabel("mean TV distance, honest pairs, visited states")
+            ax.set_title("policy disagreement per config")
+        else:
+            ax.set_ylabel(f"final consensus parameter {title}")
+            ax.set_title(f"consensus {title} per config")
         ax.grid(axis="y", alpha=0.3)
     fig.suptitle(f"Final consensus parameters ({inp.name})")
     rep.save(fig, f"consensus-{slug(inp.name)}", f"Final consensus parameter norm and std per "
-             f"config from {inp.name}; error bars are the 95% confidence intervals of the mean "
-             f"(Student t) over seeds; n/a: no finite value.")
+             f"config from {inp.name} (the paper's figures: over all table entries, unvisited "
+             f"states and the row offsets softmax ignores included), and beside them the policy "
+             f"disagreement: the mean total-variation distance between the honest agents' final "
+             f"policies over the states they trained on (0: they act alike); error bars are the "
+             f"95% confidence intervals of the mean (Student t) over seeds; n/a: no finite value "
+             f"(or, for the disagreement, not a tabular policy).")
 
 
 def return_curves(rep, inp):

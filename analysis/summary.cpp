@@ -76,6 +76,7 @@ std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult&
           {"p_sa", opt(r.p_sa)},
           {"consensus_std", csv_number(r.consensus_std)},
           {"consensus_norm", csv_number(r.consensus_norm)},
+          {"policy_disagreement", opt(r.policy_disagreement)},
           {"mean_safe_flight", opt(r.mean_safe_flight)},
           {"baseline_mean_safe_flight", opt(r.baseline_mean_safe_flight)},
           {"sim_time_seconds", csv_number(r.sim_time_seconds)},
@@ -114,6 +115,13 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
   }
   j["consensus_std"] = r.consensus_std;
   j["consensus_norm"] = r.consensus_norm;
+  j["policy_disagreement"] = optional_json(r.policy_disagreement);
+  j["visited_states"] = r.visited_states;
+  Json over;
+  over["non_finite_agents"] = r.non_finite_agents;
+  over["consensus_from_round"] = optional_json(r.consensus_overflow_round);
+  over["consensus_from_seconds"] = optional_json(r.consensus_overflow_seconds);
+  j["overflow"] = std::move(over);
   Json& agents = j["agents"] = Json::array();
   for (const auto& a : r.agents) {
     Json o;

@@ -129,6 +129,18 @@ int cmd_run(const std::vector<std::string>& args) {
     fmt::print("  {:<20} {:.4f}\n", "consensus std", r.consensus_std);
   else
     fmt::print("  {:<20} overflow (the parameters outgrew the doubles)\n", "consensus std");
+  if (r.policy_disagreement)
+    fmt::print("  {:<20} {:.4f} (mean TV distance, {} visited states)\n", "policy disagreement",
+               *r.policy_disagreement, r.visited_states);
+  if (r.consensus_overflow_round)
+    fmt::print("  {:<20} consensus statistics not finite from round {} ({:.3f} s)\n", "overflow",
+               *r.consensus_overflow_round, *r.consensus_overflow_seconds);
+  if (!r.non_finite_agents.empty()) {
+    std::string who;
+    for (int i : r.non_finite_agents) who += (who.empty() ? "" : ", ") + std::to_string(i);
+    fmt::print("  {:<20} non-finite values in the final parameters of agents {}\n", "overflow",
+               who);
+  }
   fmt::print("  {:<20} {:.3f} s\n", "simulated time", r.sim_time_seconds);
   if (r.mean_round_period_seconds)
     fmt::print("  {:<20} {:.4f} s\n", "mean round period", *r.mean_round_period_seconds);

@@ -126,7 +126,10 @@ std::vector<ParamSpec> build_specs() {
                    "interval of an agent whose policy evaluates at or above r_th", 1.0));
   v.push_back(spec("coma.high_comm", T::kInt, std::int64_t{8}, "episodes",
                    "interval given to a newly flagged agent (then doubled while flagged)", 1.0));
-  v.push_back(spec("coma.r_th", T::kDouble, -0.5, "reward",
+  // -0.9: in the GridWorld mazes a uniform policy scores about -1.05 and honest pre-trained
+  // policies -0.75 and above; sweep-coma-rth.toml traces the trade-off (README). AutoNav's
+  // rewards are on another scale: its scenarios set r_th from measured cross-evaluations.
+  v.push_back(spec("coma.r_th", T::kDouble, -0.9, "reward",
                    "threshold on an agent's mean cross-evaluated cumulative reward"));
   v.push_back(spec("coma.eval_episodes", T::kInt, std::int64_t{1}, "episodes",
                    "episodes per cross-evaluation", 1.0));

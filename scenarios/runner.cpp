@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <iterator>
 #include <stdexcept>
 
@@ -345,6 +346,21 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress, const ObserveF
   const Params consensus = mean_params(honest);
   r.consensus_std = element_std(consensus);
   r.consensus_norm = consensus.norm();
+  if (const auto* tab = dynamic_cast<const TabularSoftmaxPolicy*>(&fed.policy(0))) {
+    const Params initial = make_policy(s, fed.environment(0))->params();
+    if (const auto d = policy_disagreement(honest, initial, tab->num_actions())) {
+      r.policy_disagreement = d->mean_tv;
+      r.visited_states = d->visited_states;
+    }
+  }
+  for (int i = 0; i < s.n_agents; ++i)
+    if (!fed.params(i).allFinite()) r.non_finite_agents.push_back(i);
+  for (const ConsensusSample& c : r.consensus)
+    if (!std::isfinite(c.norm) || !std::isfinite(c.std)) {
+      r.consensus_overflow_round = c.round;
+      r.consensus_overflow_seconds = to_seconds(c.time);
+      break;
+    }
 
   Fingerprint pf;
   for (int i = 0; i < s.n_agents; ++i) {

@@ -54,6 +54,16 @@ struct RunResult {
   std::string trajectories_svg;  // autonav: the evaluation paths drawn on the floor plans
   double consensus_std = 0;      // std of the elements of the honest agents' mean final theta
   double consensus_norm = 0;     // its Euclidean norm
+  // Tabular policies: the mean total-variation distance between the honest agents' final
+  // policies over the visited states (analysis/metrics.hpp), and how many states that is.
+  std::optional<double> policy_disagreement;
+  int visited_states = 0;
+  // Parameters that outgrew the doubles: the agents whose final parameters hold an inf or NaN,
+  // and the first round close at which the consensus statistics (the honest mean's norm or std)
+  // were not finite (they overflow first: squares of parameters past 1e154).
+  std::vector<int> non_finite_agents;
+  std::optional<long> consensus_overflow_round;
+  std::optional<double> consensus_overflow_seconds;
   std::vector<AgentSummary> agents;
   bool coma = false;
   std::vector<AdversaryDetection> detection_adversaries;

@@ -499,8 +499,8 @@ void write_tables(const SweepPlan& plan, const std::vector<Row>& rows, const std
   // aggregate.csv: per configuration the seeds run and, per metric, the mean, sample std, count
   // and Student-t 95% half-width over the seeds that gave a value.
   static const std::vector<std::string> agg_keys = {
-      "win_ratio",     "train_win_ratio", "baseline_win_ratio", "p_sa",
-      "consensus_std", "consensus_norm",  "sim_time_seconds"};
+      "win_ratio",     "train_win_ratio", "baseline_win_ratio",  "p_sa",
+      "consensus_std", "consensus_norm",  "policy_disagreement", "sim_time_seconds"};
   std::vector<std::string> present;
   for (const auto& k : agg_keys)
     if (std::find(metric_keys.begin(), metric_keys.end(), k) != metric_keys.end())

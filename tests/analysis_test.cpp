@@ -19,6 +19,7 @@
 #include "analysis/summary.hpp"
 #include "engine/rng.hpp"
 #include "scenarios/files.hpp"
+#include "scenarios/runner.hpp"
 #include "test_util.hpp"
 
 using namespace fedrl;
@@ -172,4 +173,93 @@ TEST_CASE("write_file_atomic: two writers of one file at once (two merges of a s
   CHECK(torn == 0);
   CHECK(std::distance(fs::directory_iterator(dir), fs::directory_iterator()) == 1);
   fs::remove_all(dir);
+}
+
+TEST_CASE("metrics: p_sa, mean_params and element_std on values worked by hand") {
+  // p_sa = 1 - with / baseline: 0.2 of 0.8 lost 3/4 of the win ratio; none without a baseline.
+  CHECK(*probability_successful_attack(0.2, 0.8) == doctest::Approx(0.75).epsilon(1e-15));
+  CHECK(*probability_successful_attack(0.8, 0.8) == 0.0);
+  CHECK(*probability_successful_attack(1.0, 0.5) == -1.0);  // the attack helped: negative
+  CHECK_FALSE(probability_successful_attack(0.3, 0.0).has_value());
+  // (1, 2, 3) and (3, 6, -3): mean (2, 4, 0).
+  Params a(3), b(3);
+  a << 1, 2, 3;
+  b << 3, 6, -3;
+  const Params m = mean_params({&a, &b});
+  CHECK(m == (Params(3) << 2, 4, 0).finished());
+  CHECK(mean_params({}).size() == 0);
+  // (2, 4, 0): mean 2, squared deviations 0, 4, 4: population std sqrt(8/3).
+  CHECK(element_std(m) == doctest::Approx(std::sqrt(8.0 / 3.0)).epsilon(1e-15));
+  CHECK(element_std((Params(4) << 5, 5, 5, 5).finished()) == 0.0);
+  CHECK(element_std(Params()) == 0.0);
+}
+
+TEST_CASE("apply_baseline: the twin's win ratio and p_sa; autonav's from the safe flight") {
+  RunResult r, twin;
+  r.win_ratio = 0.1;
+  twin.win_ratio = 0.4;
+  apply_baseline(r, twin);
+  CHECK(*r.baseline_win_ratio == 0.4);
+  CHECK(*r.p_sa == doctest::Approx(0.75).epsilon(1e-15));
+  CHECK_FALSE(r.baseline_mean_safe_flight.has_value());
+  // A twin that wins nothing gives no p_sa.
+  RunResult z;
+  twin.win_ratio = 0.0;
+  apply_baseline(z, twin);
+  CHECK(*z.baseline_win_ratio == 0.0);
+  CHECK_FALSE(z.p_sa.has_value());
+  // AutoNav: p_sa from MSF (12 m of 48 m flown: p_sa 0.75), not from the win ratios.
+  RunResult n, nt;
+  n.win_ratio = 0.5;
+  nt.win_ratio = 0.5;
+  n.mean_safe_flight = 12.0;
+  nt.mean_safe_flight = 48.0;
+  apply_baseline(n, nt);
+  CHECK(*n.baseline_mean_safe_flight == 48.0);
+  CHECK(*n.p_sa == 0.75);
+}
+
+TEST_CASE("run_scenario wires the honest twin: p_sa from the twin's own run") {
+  const Scenario s = test::scenario_from(
+      "[run]\nepisodes = 60\neval_episodes = 20\nbaseline = true\n"
+      "[federation]\nn_agents = 4\nalpha_t = 10\n"
+      "[env]\nmazes = [\"maze00\", \"maze01\", \"maze02\", \"maze03\"]\n"
+      "[learner]\nlr = 0.5\nnormalize_returns = true\n"
+      "[adversary]\nagents = [0]\nattack = \"random\"\n");
+  const RunResult r = run_scenario(s);
+  const RunResult twin = run_once(s.honest_twin());
+  REQUIRE(twin.win_ratio > 0.0);
+  CHECK(*r.baseline_win_ratio == twin.win_ratio);
+  CHECK(*r.p_sa == 1.0 - r.win_ratio / twin.win_ratio);
+  CHECK(r.win_ratio != twin.win_ratio);
+  // Without run.baseline, or without adversaries, no twin runs.
+  CHECK_FALSE(run_scenario(test::scenario_from("[run]\nepisodes = 3\n[federation]\nn_agents = 2\n"
+                                               "[adversary]\nagents = [0]\n"))
+                  .p_sa.has_value());
+}
+
+TEST_CASE("policy_disagreement: TV distance over visited states, the header's example") {
+  Params init = Params::Zero(6), a(6), b(6);
+  a << 0, 0, std::log(3.0), 0, 1, 1;
+  b << 0, 0, 0, 0, 2, 2;
+  const auto d = policy_disagreement({&a, &b}, init, 2);
+  REQUIRE(d.has_value());
+  CHECK(d->visited_states == 2);
+  CHECK(d->mean_tv == doctest::Approx(0.125).epsilon(1e-15));
+  // The consensus std counts what softmax ignores: the mean (0, 0, 0.5 ln 3, 0, 1.5, 1.5) has
+  // its largest deviations in state 2, where the policies act alike.
+  CHECK(element_std(mean_params({&a, &b})) > 0.5);
+  // Three policies: pairs averaged. One state, two actions: (1, 0), (0, 1), (0, 0) from (0, 0):
+  // p = (s, 1 - s), (1 - s, s), (0.5, 0.5) with s = 1 / (1 + e^-1); TV: |2s - 1|, |s - 0.5|,
+  // |s - 0.5|, mean (4/3)(s - 0.5).
+  Params x(2), y(2), z = Params::Zero(2);
+  x << 1, 0;
+  y << 0, 1;
+  const double sg = 1.0 / (1.0 + std::exp(-1.0));
+  CHECK(policy_disagreement({&x, &y, &z}, Params::Zero(2), 2)->mean_tv ==
+        doctest::Approx(4.0 / 3.0 * (sg - 0.5)).epsilon(1e-14));
+  // Identical policies: 0; nothing visited, or one policy: none.
+  CHECK(policy_disagreement({&a, &a}, init, 2)->mean_tv == 0.0);
+  CHECK_FALSE(policy_disagreement({&init, &init}, init, 2).has_value());
+  CHECK_FALSE(policy_disagreement({&a}, init, 2).has_value());
 }

@@ -190,17 +190,42 @@ rm "$work/sw1/runs/c001/seed-2/row.csv"
 "$fedrl" sweep "$sweep" --out "$work/sw1" 2>"$work/stderr" >/dev/null
 grep -q '1 to run, 3 reused' "$work/stderr" && ok || bad "a missing run was not rerun alone"
 cmp -s "$work/sw1/results.csv" "$work/sw2/results.csv" && ok || bad "results changed after resuming"
-# A sweep killed mid-way leaves complete rows only, and a rerun completes it.
-"$fedrl" sweep "$sweep" --jobs 1 --out "$work/sw3" --quiet >/dev/null 2>&1 &
-pid=$!
-sleep 0.3
-kill -9 $pid 2>/dev/null
-wait $pid 2>/dev/null
-if [[ -f $work/sw3/results.csv ]]; then
-  awk -F, 'NR==1{n=NF} NF!=n{bad=1} END{exit bad}' "$work/sw3/results.csv" && ok || bad "killed sweep left a broken row"
-else ok; fi
-"$fedrl" sweep "$sweep" --out "$work/sw3" --quiet >/dev/null 2>&1
-cmp -s "$work/sw3/results.csv" "$work/sw2/results.csv" && ok || bad "resumed sweep differs"
+# A sweep killed mid-way leaves complete rows only, and a rerun completes it. It is killed
+# (SIGKILL) once 1, then 2, then 3 of its 4 runs have finished: row.csv files are counted before
+# the kill (the point was reached) and after it (fewer than 4: the last run had not finished).
+# Every row.csv, and results.csv (rewritten as runs finish), holds complete rows only.
+# Its runs are long enough (3000 episodes, a few tenths of a second) for the 10 ms polling.
+printf 'scenario = "%s/tests/golden/small.toml"\nseeds = [1, 2]\n[set]\n"run.episodes" = 3000\n[grid]\n"adversary.attack" = ["adaming", "random"]\n' "$src" >"$work/slow.toml"
+"$fedrl" sweep "$work/slow.toml" --jobs 2 --out "$work/slow" --quiet >/dev/null 2>&1 || bad "slow sweep"
+for k in 1 2 3; do
+  d=$work/sw3-$k
+  "$fedrl" sweep "$work/slow.toml" --jobs 1 --out "$d" --quiet >/dev/null 2>&1 &
+  pid=$!
+  for ((t = 0; t < 12000; t++)); do # at most 2 minutes
+    [[ $(find "$d/runs" -name row.csv 2>/dev/null | wc -l) -ge $k ]] && break
+    kill -0 $pid 2>/dev/null || break
+    sleep 0.01
+  done
+  kill -9 $pid 2>/dev/null
+  wait $pid 2>/dev/null
+  n=$(find "$d/runs" -name row.csv 2>/dev/null | wc -l)
+  if [[ $n -lt $k || $n -ge 4 ]]; then
+    bad "sweep killed after $k finished runs: found $n row.csv files"
+    continue
+  fi
+  broken=0
+  if [[ -e $d/results.csv ]]; then
+    awk -F, -v n="$n" 'NR==1{f=NF} NF!=f{b=1} END{exit b||NR>n+1}' "$d/results.csv" || { broken=1; cat "$d/results.csv"; }
+  fi
+  while read -r f; do
+    awk -F, 'NR==1{n=NF} NR==2&&NF!=n{b=1} END{exit b||NR!=2}' "$f" || { broken=1; echo "broken: $f"; cat "$f"; }
+  done < <(find "$d/runs" -name row.csv)
+  [[ $broken -eq 0 ]] && ok || bad "sweep killed after $k finished runs left a broken row.csv"
+  "$fedrl" sweep "$work/slow.toml" --out "$d" 2>"$work/stderr" >/dev/null
+  grep -q "$((4 - n)) to run, $n reused" "$work/stderr" && ok || { bad "resume after a kill at $n runs"; cat "$work/stderr"; }
+  cmp -s "$d/results.csv" "$work/slow/results.csv" && cmp -s "$d/aggregate.csv" "$work/slow/aggregate.csv" &&
+    ok || bad "sweep resumed after a kill at $n runs differs"
+done
 # Shards: --shard I/N runs the runs whose index is I mod N and writes no table; --merge writes the
 # tables of one machine's run once every run is there, and before that exits 3 naming the missing
 # runs and writes nothing; --list says which runs are done. (tests/cluster_e2e.sh: the same under
@@ -298,7 +323,9 @@ t2=$(grep '"sim_time_seconds"' "$work/net-analytic/summary.json")
 "$fedrl" run "$small" --set learner.lr=1e300 --set run.episodes=3 --out "$work/overflow" >"$work/stdout" 2>&1
 rc=$?
 [[ $rc -eq 0 ]] && grep -q '^  consensus std        overflow (the parameters outgrew the doubles)$' "$work/stdout" &&
-  ! grep -qiw 'nan' "$work/stdout" && grep -q '"consensus_std": null' "$work/overflow/summary.json" && ok ||
+  ! grep -qiw 'nan' "$work/stdout" && grep -q '"consensus_std": null' "$work/overflow/summary.json" &&
+  grep -q '^  overflow             consensus statistics not finite from round 1 (' "$work/stdout" &&
+  grep -q '"consensus_from_round": 1,' "$work/overflow/summary.json" && ok ||
   { bad "overflowing parameters: exit $rc"; cat "$work/stdout"; }
 "$fedrl" run "$small" --set federation.alpha_min=1 --set federation.alpha_t=1e-310 --set run.episodes=3 \
   --out "$work/alpha" >"$work/stdout" 2>&1

@@ -53,7 +53,15 @@ void check_golden(const std::string& name) {
 }
 }  // namespace
 
-TEST_CASE("golden: small scenario metrics and fingerprints are pinned") { check_golden("small"); }
+TEST_CASE("golden: small scenario metrics and fingerprints are pinned") {
+  check_golden("small");
+  // It is a run that learns (under attack, thanks to the median): the pinned figures are not
+  // those of a federation that wins nothing.
+  const RunResult r =
+      run_scenario(load_scenario(std::string(FEDRL_TEST_DIR) + "/golden/small.toml", {}));
+  CHECK(r.win_ratio > 0.5);
+  CHECK(r.train_win_ratio > 0.2);
+}
 TEST_CASE("golden: a small honest federation's learning is pinned") { check_golden("honest"); }
 
 TEST_CASE("determinism: the same scenario and seed give the same fingerprint twice") {
@@ -72,11 +80,13 @@ TEST_CASE("determinism: the same scenario and seed give the same fingerprint twi
 }
 
 TEST_CASE("golden: defense.aggregator = mean is the paper's smoothing average, bit for bit") {
-  // The fingerprints of the runs before the server's rule became a component: small.expected,
-  // and the paper GridWorld FedRL run on seed 1 (README).
+  // The fingerprints of the runs before the server's rule became a component: small.toml as it
+  // was then (lr 1.25, no return normalisation, the mean), and the paper GridWorld FedRL run on
+  // seed 1 (README).
   const std::string dir = std::string(FEDRL_TEST_DIR) + "/golden/";
   const RunResult small = run_scenario(
-      load_scenario(dir + "small.toml", {"defense.aggregator=\"mean\"", "defense.scope=others"}));
+      load_scenario(dir + "small.toml", {"defense.aggregator=\"mean\"", "defense.scope=others",
+                                         "learner.lr=1.25", "learner.normalize_returns=false"}));
   CHECK(small.fingerprint == "ba1cb8d62b21886906f0702610ce2756");
   const RunResult paper =
       run_scenario(load_scenario(data_root() + "/scenarios/paper/gridworld-fedrl.toml",

@@ -22,6 +22,14 @@ TEST_CASE("defaults and the paper GridWorld scenario") {
   CHECK(p.n_agents == 12);
   CHECK(p.adversaries.empty());
   CHECK(p.learner.gamma == 0.95);
+  // coma.r_th: one value, the README's (-0.9), as the default and in the GridWorld ComA scenarios.
+  CHECK(d.coma.r_th == -0.9);
+  CHECK(ComaConfig{}.r_th == -0.9);
+  for (const char* attack : {"none", "adaming", "random", "opposite"}) {
+    const Scenario c = load_scenario(
+        data_root() + "/scenarios/paper/gridworld-coma-" + std::string(attack) + ".toml", {});
+    CHECK(c.coma.r_th == d.coma.r_th);
+  }
 }
 
 TEST_CASE("unknown keys are rejected with the closest valid name") {
@@ -98,12 +106,58 @@ TEST_CASE("the resolved scenario renders every key") {
 }
 
 TEST_CASE("the honest twin drops every adversary and nothing else") {
-  const Scenario s = scenario_from("[adversary]\nagents = [0]\n[run]\nbaseline = true\n");
+  // Keys set in every section the twin keeps, adversaries with every adversary.* key set.
+  const std::string kept =
+      "[run]\nseed = 11\nepisodes = 12\neval_episodes = 3\nbaseline = true\neval_greedy = true\n"
+      "[federation]\nn_agents = 5\nalpha_t = 7\nrounds = \"deadline\"\ndeadline = 0.05\n"
+      "[env]\nmazes = [\"maze01\", \"maze02\", \"maze04\", \"maze05\", \"maze07\"]\nmax_steps = "
+      "60\n"
+      "[learner]\nlr = 0.3\noptimizer = \"sgd\"\ngamma = 0.9\n"
+      "[timing]\nstep_time = [0.001, 0.002, 0.001, 0.003, 0.001]\n"
+      "[network]\nmodel = \"analytic\"\nlatency = [\"0.004\"]\n"
+      "[defense]\naggregator = \"median\"\n";
+  const std::string adversaries =
+      "[adversary]\nagents = [1, 3]\nattack = [\"random\", \"adaming\"]\nlambda = [2, 4]\n"
+      "start_episode = 3\n";
+  const Scenario s = scenario_from(kept + adversaries);
+  REQUIRE(s.adversaries.size() == 2);
   const Scenario t = s.honest_twin();
   CHECK(t.adversaries.empty());
-  CHECK(t.seed == s.seed);
-  CHECK(t.n_agents == s.n_agents);
   CHECK_FALSE(t.baseline);
+  // Every key: adversary.* back to its default and not set, run.baseline false, every other key
+  // with the value and origin (file and line) it had.
+  const ParamSet defaults;
+  int compared = 0;
+  for (const auto& spec : param_specs()) {
+    INFO(spec.key);
+    if (spec.key.rfind("adversary.", 0) == 0) {
+      CHECK_FALSE(t.params.is_set(spec.key));
+      CHECK(to_toml(t.params.value(spec.key)) == to_toml(defaults.value(spec.key)));
+    } else if (spec.key == "run.baseline") {
+      CHECK(to_toml(t.params.value(spec.key)) == "false");
+    } else {
+      CHECK(to_toml(t.params.value(spec.key)) == to_toml(s.params.value(spec.key)));
+      CHECK(t.params.is_set(spec.key) == s.params.is_set(spec.key));
+      CHECK(t.params.location(spec.key) == s.params.location(spec.key));
+      compared += s.params.is_set(spec.key) ? 1 : 0;
+    }
+  }
+  CHECK(compared == 17);
+  // And it runs as the scenario written without its adversaries: the same trace, parameters,
+  // evaluation and per-agent figures.
+  const RunResult a = run_once(t);
+  const RunResult b = run_once(scenario_from(kept, {"run.baseline=false"}));
+  CHECK(a.fingerprint == b.fingerprint);
+  CHECK(a.win_ratio == b.win_ratio);
+  CHECK(a.train_win_ratio == b.train_win_ratio);
+  CHECK(a.consensus_std == b.consensus_std);
+  CHECK(a.late_updates == b.late_updates);
+  REQUIRE(a.agents.size() == 5);
+  REQUIRE(b.agents.size() == 5);
+  for (int i = 0; i < 5; ++i) {
+    CHECK(a.agents[i].role == "honest");
+    CHECK(a.agents[i].eval_return == b.agents[i].eval_return);
+  }
 }
 
 TEST_CASE("twins of scenarios that differ only in their adversaries are one configuration") {
