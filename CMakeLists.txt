@@ -31,7 +31,7 @@ find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h REQUIRED)
 
 add_library(fedrl_core STATIC
   engine/simulation.cpp engine/rng.cpp engine/trace.cpp engine/process.cpp
-  network/network_model.cpp network/factory.cpp network/link_params.cpp
+  network/network_model.cpp network/factory.cpp network/link_params.cpp network/availability.cpp
   network/analytic_network.cpp network/simgrid_module.cpp network/platform_scan.cpp
   agents/policy.cpp agents/learner.cpp agents/aggregation.cpp agents/episode.cpp
   agents/federation.cpp agents/coma.cpp agents/attack.cpp agents/attack_random.cpp
@@ -44,7 +44,7 @@ add_library(fedrl_core STATIC
   agents/aggregator_trimmed_mean.cpp agents/aggregator_krum.cpp agents/aggregator_multi_krum.cpp
   agents/aggregator_geometric_median.cpp agents/aggregator_centered_clipping.cpp
   agents/aggregator_norm_clipping.cpp
-  scenarios/params.cpp scenarios/params_network.cpp scenarios/scenario.cpp scenarios/environments.cpp
+  scenarios/params.cpp scenarios/params_network.cpp scenarios/traces.cpp scenarios/scenario.cpp scenarios/environments.cpp
   scenarios/files.cpp scenarios/runner.cpp scenarios/sweep.cpp scenarios/worker.cpp scenarios/bench.cpp
   scenarios/gridworld/gridworld.cpp
   agents/cnn_policy.cpp scenarios/params_autonav.cpp scenarios/autonav/autonav.cpp

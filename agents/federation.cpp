@@ -139,6 +139,11 @@ void Federation::start() {
 }
 
 void Federation::begin_episode(int i) {
+  const Time online = cfg_.availability.online_at(i, sim_.now());
+  if (online > sim_.now()) {  // offline: the episode begins when the agent is back
+    sim_.schedule_at(online, [this, i] { begin_episode(i); });
+    return;
+  }
   Agent& a = *agents_[i];
   const int k = ++a.episode;
   sim_.trace().record(sim_.now(), k_begin_, i, k);
@@ -164,7 +169,7 @@ void Federation::begin_episode(int i) {
   records_.push_back(rec);
   const std::size_t idx = records_.size() - 1;
   if (episode_hook_) episode_hook_(records_.size());
-  sim_.schedule_in(duration, [this, i, idx] {
+  sim_.schedule_at(cfg_.availability.finish(i, sim_.now(), duration), [this, i, idx] {
     records_[idx].sim_time = sim_.now();
     end_episode(i);
   });
@@ -415,7 +420,8 @@ void Federation::on_eval_request(int i, const Message& m) {
   res->reward = attacking(a) && a.fake_eval ? a.fake_eval_reward : total / episodes;
   sim_.trace().record(sim_.now(), k_eval_, i, p.target, steps);
   const long k = m.round;
-  sim_.schedule_in(a.step_time * steps, [this, i, k, res = std::move(res)]() mutable {
+  const Time done = cfg_.availability.finish(i, sim_.now(), mul_time(a.step_time, steps));
+  sim_.schedule_at(done, [this, i, k, res = std::move(res)]() mutable {
     send(i, kServerNode, kEvalResult, k, std::move(res));
   });
 }

@@ -12,6 +12,9 @@
 //  - async: each update is answered at once by the aggregator over the agent's update and the
 //    latest parameters the server holds from the others (m = agents it holds parameters of).
 // Cross-evaluation rounds are barriers in every mode: the server waits for all n.
+// Availability (FederationConfig::availability): an offline agent neither trains nor sends; its
+// messages wait in the network as during an outage, so the modes treat it as an outage (sync
+// and cross-evaluation barriers wait for it, deadline rounds close without it, async goes on).
 // A missing update is never aggregated as zeros: only received parameters enter an aggregate.
 // Omniscient adversaries (adversary.knowledge = "omniscient"): the adversary's message leaves at
 // its episode end like any update (same simulated size); its content is computed when the server
@@ -39,6 +42,7 @@
 #include "engine/rng.hpp"
 #include "engine/simulation.hpp"
 #include "engine/time.hpp"
+#include "network/availability.hpp"
 
 namespace fedrl {
 
@@ -62,6 +66,9 @@ struct FederationConfig {
   LearnerConfig learner;
   ComaConfig coma;
   AggregatorConfig aggregator;
+  // When agents are offline (network.availability_trace): an offline agent begins no episode,
+  // and its episodes and cross-evaluations in progress pause until it is back online.
+  Availability availability;
 };
 
 struct AgentSetup {

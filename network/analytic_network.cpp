@@ -19,6 +19,7 @@ struct AnalyticNetwork::Transfer {
 AnalyticNetwork::AnalyticNetwork(const NetworkSpec& spec, int n_agents, std::uint64_t seed)
     : NetworkModel(n_agents),
       outages_(spec.outages),
+      availability_(spec.availability),
       reliable_(spec.reliable),
       rto_(from_seconds(spec.retransmit_timeout)) {
   FEDRL_CHECK_EQ(spec.latency.size(), static_cast<std::size_t>(n_agents));
@@ -29,7 +30,7 @@ AnalyticNetwork::AnalyticNetwork(const NetworkSpec& spec, int n_agents, std::uin
   for (int i = 0; i < n_agents; ++i)
     for (bool up : {true, false}) {
       Link l;
-      l.p = draw_link(spec.latency[i], spec.bandwidth[i], seed, i, up);
+      l.p = draw_link(spec.latency[i], spec.link_bandwidth(i, up), seed, i, up);
       FEDRL_CHECK(l.p.bandwidth > 0);
       l.jitter = spec.jitter[i];
       l.loss = spec.loss[i];
@@ -61,7 +62,9 @@ void AnalyticNetwork::attempt(Simulation& sim, std::shared_ptr<Transfer> t) {
       l.p.latency + jitter + static_cast<double>(t->msg.wire_bytes) / l.p.bandwidth;
   const Time start = sim.now();
   const Time arrival = add_time(start, from_seconds(seconds));
-  const auto outage = outage_overlap(outages_, t->agent, t->up, start, arrival);
+  auto outage = outage_overlap(outages_, t->agent, t->up, start, arrival);
+  if (const auto off = availability_.overlap(t->agent, start, arrival))
+    outage = std::max(outage.value_or(*off), *off);  // its agent offline: as an outage
   if (!dropped && !outage) {
     sim.schedule_at(arrival, [this, t] {
       count_delivered(t->msg);

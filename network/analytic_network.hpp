@@ -7,13 +7,15 @@
 // attempt is, under the reliable transport, resent at max(t + retransmit_timeout, end of the
 // overlapping outage) and counted in stats().retransmissions (delivery is late but certain);
 // under the lossy transport on_lost is called at t + d. Draws: per link, per attempt, jitter
-// then loss, from the stream (seed, agent, "net.msg.up" | "net.msg.down").
+// then loss, from the stream (seed, agent, "net.msg.up" | "net.msg.down"). An offline window of
+// the agent (spec.availability) is an outage of both of its links.
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
 #include "engine/rng.hpp"
+#include "network/availability.hpp"
 #include "network/link_params.hpp"
 #include "network/network_model.hpp"
 
@@ -44,6 +46,7 @@ class AnalyticNetwork final : public NetworkModel {
 
   std::vector<Link> links_;  // 2 * agent (uplink), 2 * agent + 1 (downlink)
   std::vector<Outage> outages_;
+  Availability availability_;
   bool reliable_ = true;
   Time rto_ = 0;
 };

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "network/availability.hpp"
 #include "network/link_params.hpp"
 
 namespace fedrl {
@@ -22,13 +23,15 @@ struct NetworkSpec {
   int bytes_per_value = 4;
 
   // analytic and simgrid: per-agent access links (same parameters for up and down).
-  std::vector<Dist> latency;        // s, one per agent (drawn once per link)
-  std::vector<Dist> bandwidth;      // bytes/s, one per agent (drawn once per link)
-  std::vector<double> jitter;       // s, per message extra delay uniform in [0, jitter)
-  std::vector<double> loss;         // probability that one transmission attempt is lost
-  bool reliable = true;             // reliable: retransmit after a timeout; lossy: on_lost
-  double retransmit_timeout = 0.2;  // s, from an attempt's start to its resend
+  std::vector<Dist> latency;         // s, one per agent (drawn once per link)
+  std::vector<Dist> bandwidth;       // bytes/s, one per agent (drawn once per link)
+  std::vector<Dist> bandwidth_down;  // downlinks' bytes/s if not those of `bandwidth` (empty)
+  std::vector<double> jitter;        // s, per message extra delay uniform in [0, jitter)
+  std::vector<double> loss;          // probability that one transmission attempt is lost
+  bool reliable = true;              // reliable: retransmit after a timeout; lossy: on_lost
+  double retransmit_timeout = 0.2;   // s, from an attempt's start to its resend
   std::vector<Outage> outages;
+  Availability availability;  // agents' offline windows (analytic only)
 
   // simgrid only.
   double server_bandwidth = 1.25e9;    // bytes/s of the shared server link (generated star)
@@ -40,6 +43,11 @@ struct NetworkSpec {
   // Not a scenario key: at most this many maestro comms in flight, beyond which transfers go
   // through actors (network/README.md); the tests set 0 to run every comm through actors.
   int simgrid_direct_comms = 1000;
+
+  // Agent i's uplink (up) or downlink bandwidth.
+  const Dist& link_bandwidth(int i, bool up) const {
+    return up || bandwidth_down.empty() ? bandwidth[i] : bandwidth_down[i];
+  }
 };
 
 // Throws InputError for a second simgrid network in one process (see network/README.md).

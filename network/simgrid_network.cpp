@@ -116,8 +116,8 @@ struct SimgridNetwork::Impl {
     for (int i = 0; i < n; ++i) {
       const std::string name = fmt::format("agent-{}", i);
       auto* h = zone->create_host(name, 1e9);
-      const LinkDraw u = draw_link(spec.latency[i], spec.bandwidth[i], seed, i, true);
-      const LinkDraw d = draw_link(spec.latency[i], spec.bandwidth[i], seed, i, false);
+      const LinkDraw u = draw_link(spec.latency[i], spec.link_bandwidth(i, true), seed, i, true);
+      const LinkDraw d = draw_link(spec.latency[i], spec.link_bandwidth(i, false), seed, i, false);
       FEDRL_CHECK(u.bandwidth > 0 && d.bandwidth > 0);
       auto* up = zone->create_link(name + "-up", u.bandwidth)->set_latency(u.latency);
       auto* down = zone->create_link(name + "-down", d.bandwidth)->set_latency(d.latency);

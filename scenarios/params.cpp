@@ -162,6 +162,15 @@ std::vector<ParamSpec> build_specs() {
                    "time of one environment step, per agent (a single value: every agent)", 0.0));
   v.push_back(spec("timing.update_time", T::kDoubleList, DL{0.002}, "s",
                    "time of one local training update, per agent", 0.0));
+  v.push_back(spec("timing.device_trace", T::kString, std::string(""), "",
+                   "device capacity trace (CSV, relative to the scenario): per client step and "
+                   "update time, upload and download bandwidth, latency; overrides "
+                   "timing.step_time, timing.update_time, network.latency and network.bandwidth "
+                   "(setting them too is refused); empty: none"));
+  v.push_back(spec("timing.trace_mapping", T::kStringList, SL{"by_index"}, "",
+                   "which trace client each agent is: by_index (agent i: the i-th client), "
+                   "seeded_sample (n distinct clients drawn from the run seed) or n_agents client "
+                   "ids"));
   // adversaries
   v.push_back(spec("adversary.agents", T::kIntList, IL{}, "",
                    "indices of the adversarial agents (empty: none)", 0.0));

@@ -51,6 +51,14 @@ void declare_network_params(std::vector<ParamSpec>& v) {
                         "outage windows, each \"agent:I@A-B\", \"uplink:I@A-B\", "
                         "\"downlink:I@A-B\" or \"server@A-B\" (A < B in s of simulated time); "
                         "analytic or simgrid"));
+  v.push_back(make_spec("network.availability_trace", T::kString, std::string(""), "",
+                        "availability trace (CSV, relative to the scenario): per client offline "
+                        "windows, during which the agent neither trains nor sends and its links "
+                        "carry nothing; analytic only; empty: none"));
+  v.push_back(make_spec("network.availability_period", T::kDouble, 0.0, "s",
+                        "the availability trace repeats with this period (every window ends by "
+                        "it); 0: it happens once",
+                        0.0));
   v.push_back(make_spec("network.server_bandwidth", T::kDouble, 1.25e9, "bytes/s",
                         "simgrid star: bandwidth of the server link every transfer crosses", 0.0,
                         std::nullopt, {}, true));
@@ -194,7 +202,9 @@ void check_transfer_times(const ParamSet& p, const NetworkSpec& n, std::uint64_t
     const std::vector<std::pair<std::string, double>> terms = {
         {"network.latency", n.latency[i].max_value()},
         {"network.jitter", n.jitter[i]},
-        {"network.bandwidth", bytes / n.bandwidth[i].min_value()},
+        {"network.bandwidth",
+         bytes / std::min(n.bandwidth[i].min_value(),
+                          n.link_bandwidth(static_cast<int>(i), false).min_value())},
         {"network.server_latency", star ? n.server_latency : 0.0},
         {"network.server_bandwidth", star ? bytes / n.server_bandwidth : 0.0}};
     double total = 0.0;

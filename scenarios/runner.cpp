@@ -154,6 +154,7 @@ std::unique_ptr<PreparedRun> prepare_run(const Scenario& s) {
   fc.header_bytes = static_cast<std::uint64_t>(s.network.header_bytes);
   fc.bytes_per_value = static_cast<std::uint64_t>(s.network.bytes_per_value);
   fc.learner = s.learner;
+  fc.availability = s.network.availability;
 
   std::vector<AgentSetup> setups;
   for (int i = 0; i < s.n_agents; ++i) {

@@ -11,6 +11,7 @@
 #include "engine/time.hpp"
 #include "scenarios/environments.hpp"
 #include "scenarios/input_error.hpp"
+#include "scenarios/traces.hpp"
 
 #ifndef FEDRL_SOURCE_DIR
 #define FEDRL_SOURCE_DIR "."
@@ -217,6 +218,7 @@ Scenario build_scenario(const ParamSet& p) {
       per_entity(p, "timing.update_time", p.get_double_list("timing.update_time"), n, "agent");
 
   s.network = build_network_spec(p, s.n_agents);
+  apply_traces(p, s);  // timing.device_trace, network.availability_trace
   check_episode_times(p, s);
 
   const auto& advs = p.get_int_list("adversary.agents");

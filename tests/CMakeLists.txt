@@ -4,7 +4,7 @@ add_executable(fedrl_tests
   main.cpp engine_test.cpp gridworld_test.cpp learner_test.cpp aggregation_test.cpp
   scenario_test.cpp attack_test.cpp coma_test.cpp golden_test.cpp autonav_test.cpp
   cnn_policy_test.cpp network_test.cpp rounds_test.cpp analysis_test.cpp conformance_test.cpp
-  aggregator_test.cpp input_test.cpp)
+  aggregator_test.cpp input_test.cpp trace_test.cpp)
 target_include_directories(fedrl_tests PRIVATE ${DOCTEST_INCLUDE_DIR})
 target_link_libraries(fedrl_tests PRIVATE $<LINK_LIBRARY:WHOLE_ARCHIVE,fedrl_core>)
 # The SimGrid tests load the simgrid module as fedrl does (dlopen, named by FEDRL_SIMGRID_MODULE).
@@ -18,6 +18,9 @@ add_test(NAME e2e COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e.sh $<TARGET_FILE:
 # The corpus of bad inputs (tests/bad/): each exits 2 with its message and writes nothing.
 add_test(NAME bad-inputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs.sh $<TARGET_FILE:fedrl>
          ${CMAKE_SOURCE_DIR})
+# tools/convert_fedscale_traces.py on pickles with FedScale's structure, and a run on its output.
+add_test(NAME convert-traces COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/convert_traces_test.sh
+         $<TARGET_FILE:fedrl> ${CMAKE_SOURCE_DIR})
 # The report (analysis/report.py through fedrl report): needs matplotlib/numpy for /usr/bin/python3.
 add_test(NAME report COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_test.sh $<TARGET_FILE:fedrl>
          ${CMAKE_SOURCE_DIR})

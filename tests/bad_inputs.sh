@@ -123,5 +123,9 @@ bad lossy-set '--set: network.transport: expected "reliable" unless federation.r
 bad sweep-cross 'bad/sweep-cross.toml:5: network.transport: expected "reliable" with federation.rounds = "sync", found "lossy"' sweep bad/sweep-cross.toml
 bad seed-option '--seed: expected an integer >= 0, found "-3"' run $S --seed=-3
 
+# Trace files (tests/bad/traces/, each checked in tests/trace_test.cpp): FILE:LINE:COLUMN inside.
+bad trace-overlap 'bad/trace-overlap.toml:4: network.availability_trace: bad/traces/overlapping-windows.csv:5:3: offline_from_s: expected windows of one client that do not overlap' run bad/trace-overlap.toml
+bad trace-negative 'timing.device_trace: golden/../bad/traces/negative-time.csv:4:3: step_time_s: expected a duration in [0, 9223372036] s, found -0.5' run $S --set timing.device_trace='"../bad/traces/negative-time.csv"' --set network.model=analytic
+
 echo "bad inputs: $pass passed, $fail failed"
 [[ $fail -eq 0 ]]

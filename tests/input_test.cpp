@@ -26,20 +26,7 @@ using test::load_error;
 namespace {
 namespace fs = std::filesystem;
 
-// A fresh directory for one test, removed at its end.
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    char tmpl[] = "/tmp/fedrl-input-test-XXXXXX";
-    path = ::mkdtemp(tmpl);
-  }
-  ~TempDir() { fs::remove_all(path); }
-  std::string file(const std::string& name, const std::string& text) const {
-    const std::string p = (path / name).string();
-    std::ofstream(p) << text;
-    return p;
-  }
-};
+using test::TempDir;
 
 constexpr const char* kSmall =
     "[federation]\nn_agents = 2\n[run]\nepisodes = 3\neval_episodes = 1\n";

@@ -1,6 +1,10 @@
 // Helpers shared by the unit tests.
 #pragma once
 
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -9,6 +13,24 @@
 #include "scenarios/scenario.hpp"
 
 namespace fedrl::test {
+
+// A fresh directory for one test, removed at its end.
+struct TempDir {
+  std::filesystem::path path;
+  TempDir() {
+    char tmpl[] = "/tmp/fedrl-test-XXXXXX";
+    path = ::mkdtemp(tmpl);
+  }
+  ~TempDir() { std::filesystem::remove_all(path); }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  // Writes `text` to the file `name` in it; its path.
+  std::string file(const std::string& name, const std::string& text) const {
+    const std::string p = (path / name).string();
+    std::ofstream(p) << text;
+    return p;
+  }
+};
 
 // A scenario from TOML text plus overrides (as `fedrl run --set` would apply them).
 inline Scenario scenario_from(const std::string& toml, const std::vector<std::string>& sets = {}) {

@@ -1,0 +1,386 @@
+#include "scenarios/traces.hpp"
+
+#include <fmt/core.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <numeric>
+#include <sstream>
+
+#include "engine/rng.hpp"
+#include "scenarios/input_error.hpp"
+#include "scenarios/scenario.hpp"
+
+namespace fedrl {
+
+namespace {
+
+struct Field {
+  std::string text;
+  int column = 1;  // of its first character, from 1
+};
+
+// A CSV file with a header: rows of fields, each with its line and column, checked against the
+// header's columns. Blank lines and lines beginning with '#' are skipped.
+class Csv {
+ public:
+  Csv(std::string path, std::vector<std::string> columns)
+      : path_(std::move(path)), columns_(std::move(columns)) {
+    std::ifstream in(path_, std::ios::binary);
+    if (!in)
+      throw InputError(fmt::format("{}: expected a readable trace file, found none there", path_));
+    std::stringstream ss;
+    ss << in.rdbuf();
+    text_ = ss.str();
+  }
+
+  // Reads the next row into `row`; false at the end. The first call reads the header too.
+  bool next(std::vector<Field>& row) {
+    std::vector<Field> f;
+    while (read_line(f)) {
+      if (!header_done_) {
+        read_header(f);
+        continue;
+      }
+      if (f.size() != columns_.size())
+        fail(f.size() > columns_.size() ? f[columns_.size()].column : line_end_, "",
+             fmt::format("{} fields (the header's columns)", columns_.size()),
+             fmt::format("{} fields", f.size()));
+      row.resize(columns_.size());
+      for (std::size_t c = 0; c < columns_.size(); ++c) row[c] = f[order_[c]];
+      return true;
+    }
+    if (!header_done_) fail(1, "", "a header line naming the columns " + joined(), "an empty file");
+    return false;
+  }
+
+  int line() const { return line_; }
+  const std::string& path() const { return path_; }
+
+  [[noreturn]] void fail(int column, const std::string& name, const std::string& expected,
+                         const std::string& found) const {
+    throw InputError(fmt::format("{}:{}:{}: {}{}expected {}, found {}", path_, line_, column, name,
+                                 name.empty() ? "" : ": ", expected, found));
+  }
+  // Column c (in the constructor's order) of a row.
+  [[noreturn]] void fail(const std::vector<Field>& row, std::size_t c, const std::string& expected,
+                         const std::string& found) const {
+    fail(row[c].column, columns_[c], expected, found);
+  }
+
+  // Column c of the row as a number: a decimal floating-point literal, finite.
+  double number(const std::vector<Field>& row, std::size_t c) const {
+    const std::string& t = row[c].text;
+    const bool chars = !t.empty() && t.find_first_not_of("0123456789+-.eE") == std::string::npos;
+    char* end = nullptr;
+    errno = 0;
+    const double v = chars ? std::strtod(t.c_str(), &end) : 0.0;
+    if (!chars || end != t.c_str() + t.size() || !std::isfinite(v) || errno == ERANGE)
+      fail(row, c, "a finite decimal number", "\"" + t + "\"");
+    return v;
+  }
+
+ private:
+  bool read_line(std::vector<Field>& f) {
+    while (pos_ < text_.size()) {
+      std::size_t end = text_.find('\n', pos_);
+      if (end == std::string::npos) end = text_.size();
+      std::string s = text_.substr(pos_, end - pos_);
+      pos_ = end + 1;
+      ++line_;
+      if (!s.empty() && s.back() == '\r') s.pop_back();
+      const std::size_t first = s.find_first_not_of(" \t");
+      if (first == std::string::npos || s[first] == '#') continue;
+      f.clear();
+      std::size_t start = 0;
+      for (;;) {
+        const std::size_t comma = std::min(s.find(',', start), s.size());
+        std::size_t b = start, e = comma;
+        while (b < e && (s[b] == ' ' || s[b] == '\t')) ++b;
+        while (e > b && (s[e - 1] == ' ' || s[e - 1] == '\t')) --e;
+        f.push_back(Field{s.substr(b, e - b), static_cast<int>(b) + 1});
+        if (comma == s.size()) break;
+        start = comma + 1;
+      }
+      line_end_ = static_cast<int>(s.size()) + 1;
+      return true;
+    }
+    return false;
+  }
+
+  void read_header(const std::vector<Field>& f) {
+    header_done_ = true;
+    order_.assign(columns_.size(), f.size());
+    for (std::size_t j = 0; j < f.size(); ++j) {
+      const auto it = std::find(columns_.begin(), columns_.end(), f[j].text);
+      if (it == columns_.end())
+        fail(f[j].column, "", "a header of the columns " + joined(),
+             "the column \"" + f[j].text + "\"");
+      const auto c = static_cast<std::size_t>(it - columns_.begin());
+      if (order_[c] != f.size())
+        fail(f[j].column, "", "a header naming each column once",
+             "the column \"" + f[j].text + "\" twice");
+      order_[c] = j;
+    }
+    for (std::size_t c = 0; c < columns_.size(); ++c)
+      if (order_[c] == f.size())
+        fail(1, "", "a header of the columns " + joined(), "no column \"" + columns_[c] + "\"");
+  }
+
+  std::string joined() const {
+    std::string s;
+    for (const auto& c : columns_) {
+      if (!s.empty()) s += ", ";
+      s += c;
+    }
+    return s;
+  }
+
+  std::string path_, text_;
+  std::vector<std::string> columns_;
+  std::vector<std::size_t> order_;  // column c is field order_[c] of a row
+  std::size_t pos_ = 0;
+  int line_ = 0, line_end_ = 1;
+  bool header_done_ = false;
+};
+
+void check_client_id(const Csv& csv, const std::vector<Field>& row) {
+  const std::string& t = row[0].text;
+  const bool ok = !t.empty() && std::all_of(t.begin(), t.end(), [](char ch) {
+    return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == '.' ||
+           ch == ':';
+  });
+  if (!ok) csv.fail(row, 0, "a client id of letters, digits and _ - . :", "\"" + t + "\"");
+}
+
+// A time of the trace: a number in [0, the clock's range].
+Time trace_time(const Csv& csv, const std::vector<Field>& row, std::size_t c) {
+  const double v = csv.number(row, c);
+  if (!(v >= 0 && v <= kClockMaxSeconds))
+    csv.fail(row, c, fmt::format("a time in [0, {}] s (the clock's range)", kClockMaxSeconds),
+             row[c].text);
+  return from_seconds(v);
+}
+
+// A time in s as read (15 s, not 15.000000000000002 as to_seconds would print it).
+double seconds(Time t) { return static_cast<double>(t) / 1e9; }
+
+std::string resolve(const ParamSet& p, const std::string& path) {
+  return !path.empty() && path[0] == '/' ? path : p.dir() + "/" + path;
+}
+
+// Runs `f`, prefixing an InputError with the scenario key's location.
+template <class F>
+auto under_key(const ParamSet& p, const std::string& key, F f) {
+  try {
+    return f();
+  } catch (const InputError& e) {
+    throw InputError(fmt::format("{}: {}: {}", p.location(key), key, e.what()));
+  }
+}
+
+}  // namespace
+
+DeviceTrace load_device_trace(const std::string& path) {
+  Csv csv(path, {"client_id", "step_time_s", "update_time_s", "upload_bytes_per_s",
+                 "download_bytes_per_s", "latency_s"});
+  DeviceTrace t;
+  std::vector<Field> row;
+  std::vector<int> lines;
+  while (csv.next(row)) {
+    check_client_id(csv, row);
+    DeviceRow d;
+    d.client = row[0].text;
+    for (std::size_t c : {1, 2, 5}) {
+      const double v = csv.number(row, c);
+      if (!(v >= 0 && v <= kClockMaxSeconds))
+        csv.fail(row, c, fmt::format("a duration in [0, {}] s", kClockMaxSeconds), row[c].text);
+      (c == 1 ? d.step_time : c == 2 ? d.update_time : d.latency) = v;
+    }
+    for (std::size_t c : {3, 4}) {
+      const double v = csv.number(row, c);
+      if (!(v > 0)) csv.fail(row, c, "a bandwidth > 0 (bytes/s)", row[c].text);
+      (c == 3 ? d.upload : d.download) = v;
+    }
+    const auto [it, fresh] = t.index.emplace(d.client, t.rows.size());
+    if (!fresh)
+      csv.fail(row, 0, "one row per client",
+               fmt::format("\"{}\" again (first at line {})", d.client, lines[it->second]));
+    t.rows.push_back(std::move(d));
+    lines.push_back(csv.line());
+  }
+  return t;
+}
+
+AvailabilityTrace load_availability_trace(const std::string& path, double period) {
+  Csv csv(path, {"client_id", "offline_from_s", "offline_to_s"});
+  const Time P = from_seconds(period);
+  AvailabilityTrace t;
+  std::vector<Field> row;
+  std::vector<std::vector<std::pair<OfflineWindow, int>>> cols;  // window, its from column
+  while (csv.next(row)) {
+    check_client_id(csv, row);
+    const Time from = trace_time(csv, row, 1), to = trace_time(csv, row, 2);
+    if (!(to > from))
+      csv.fail(row, 2, fmt::format("a time > offline_from_s ({})", row[1].text), row[2].text);
+    if (P > 0 && to > P)
+      csv.fail(row, 2,
+               fmt::format("a time <= network.availability_period ({} s: windows repeat with it)",
+                           period),
+               row[2].text);
+    const auto [it, fresh] = t.index.emplace(row[0].text, t.clients.size());
+    if (fresh) {
+      t.clients.push_back(row[0].text);
+      t.first_line.push_back(csv.line());
+      cols.emplace_back();
+    }
+    cols[it->second].push_back({OfflineWindow{from, to, csv.line()}, row[1].column});
+  }
+  for (std::size_t c = 0; c < cols.size(); ++c) {
+    auto& w = cols[c];
+    std::stable_sort(w.begin(), w.end(),
+                     [](const auto& a, const auto& b) { return a.first.from < b.first.from; });
+    Time online = 0;  // online time in a period
+    for (std::size_t j = 0; j < w.size(); ++j) {
+      if (j > 0 && w[j].first.from < w[j - 1].first.to) {
+        const auto& [a, b] = std::minmax(w[j - 1], w[j], [](const auto& x, const auto& y) {
+          return x.first.line < y.first.line;
+        });
+        throw InputError(fmt::format(
+            "{}:{}:{}: offline_from_s: expected windows of one client that do not overlap, found "
+            "[{}, {}) s of \"{}\", which overlaps [{}, {}) s of line {}",
+            path, b.first.line, b.second, seconds(b.first.from), seconds(b.first.to), t.clients[c],
+            seconds(a.first.from), seconds(a.first.to), a.first.line));
+      }
+      online += w[j].first.from - (j > 0 ? w[j - 1].first.to : 0);
+    }
+    if (P > 0 && online + (P - w.back().first.to) == 0)
+      throw InputError(
+          fmt::format("{}:{}:1: client_id: expected a client online for some of every period "
+                      "(network.availability_period = {} s), found \"{}\" offline for all of it",
+                      path, t.first_line[c], period, t.clients[c]));
+    t.windows.emplace_back();
+    for (const auto& x : w) t.windows.back().push_back(x.first);
+  }
+  return t;
+}
+
+std::vector<std::size_t> map_agents_to_clients(const ParamSet& p,
+                                               const std::vector<std::string>& clients, int n,
+                                               std::uint64_t seed) {
+  const std::string key = "timing.trace_mapping";
+  const auto& m = p.get_string_list(key);
+  const auto count = static_cast<std::size_t>(n);
+  std::vector<std::size_t> out;
+  if (m.size() == 1 && (m[0] == "by_index" || m[0] == "seeded_sample")) {
+    if (clients.size() < count)
+      p.fail(key,
+             fmt::format("a trace of at least federation.n_agents = {} clients for \"{}\", or a "
+                         "list of {} client ids",
+                         n, m[0], n),
+             fmt::format("{} clients", clients.size()));
+    out.resize(clients.size());
+    std::iota(out.begin(), out.end(), std::size_t{0});
+    if (m[0] == "seeded_sample") {  // a partial Fisher-Yates shuffle
+      Rng rng = Rng::stream(seed, 0, "trace.mapping");
+      for (std::size_t j = 0; j < count; ++j)
+        std::swap(out[j], out[j + rng.uniform_int(out.size() - j)]);
+    }
+    out.resize(count);
+    return out;
+  }
+  if (m.size() != count)
+    p.fail(key, fmt::format("\"by_index\", \"seeded_sample\" or {} client ids (one per agent)", n),
+           fmt::format("{} values", m.size()));
+  std::unordered_map<std::string, std::size_t> index;
+  for (std::size_t j = 0; j < clients.size(); ++j) index.emplace(clients[j], j);
+  for (const std::string& id : m) {
+    const auto it = index.find(id);
+    if (it == index.end())
+      p.fail(key, "client ids of the trace", fmt::format("\"{}\", which it does not list", id));
+    out.push_back(it->second);
+  }
+  return out;
+}
+
+void apply_traces(const ParamSet& p, Scenario& s) {
+  const std::string& device = p.get_string("timing.device_trace");
+  const std::string& avail = p.get_string("network.availability_trace");
+  const double period = p.get_double("network.availability_period");
+  if (device.empty() && avail.empty()) {
+    if (p.is_set("timing.trace_mapping"))
+      p.fail("timing.trace_mapping",
+             "no mapping without timing.device_trace or network.availability_trace",
+             to_toml(p.value("timing.trace_mapping")));
+    if (period > 0)
+      p.fail("network.availability_period", "0 without network.availability_trace",
+             fmt::format("{}", period));
+    return;
+  }
+  const std::size_t n = static_cast<std::size_t>(s.n_agents);
+  if (!device.empty())
+    for (const char* k :
+         {"timing.step_time", "timing.update_time", "network.latency", "network.bandwidth"})
+      if (p.is_set(k))
+        p.fail(k,
+               fmt::format("no value with timing.device_trace (the trace gives every agent's "
+                           "step_time_s, update_time_s, upload_bytes_per_s, "
+                           "download_bytes_per_s and latency_s)"),
+               to_toml(p.value(k)));
+  if (!avail.empty() && s.network.model != "analytic")
+    p.fail("network.availability_trace",
+           "no trace with network.model = \"" + s.network.model +
+               "\" (availability traces need \"analytic\": ideal has no links, simgrid does not "
+               "take them yet)",
+           "\"" + avail + "\"");
+  DeviceTrace dt;
+  AvailabilityTrace at;
+  if (!device.empty())
+    dt = under_key(p, "timing.device_trace", [&] { return load_device_trace(resolve(p, device)); });
+  if (!avail.empty())
+    at = under_key(p, "network.availability_trace",
+                   [&] { return load_availability_trace(resolve(p, avail), period); });
+  // The clients: the device trace's; without one, the availability trace's.
+  std::vector<std::string> clients;
+  if (!device.empty()) {
+    for (const DeviceRow& r : dt.rows) clients.push_back(r.client);
+    for (std::size_t c = 0; c < at.clients.size(); ++c)
+      if (dt.index.count(at.clients[c]) == 0)
+        throw InputError(
+            fmt::format("{}: network.availability_trace: {}:{}:1: client_id: expected a client of "
+                        "timing.device_trace ({}), found \"{}\"",
+                        p.location("network.availability_trace"), resolve(p, avail),
+                        at.first_line[c], resolve(p, device), at.clients[c]));
+  } else {
+    clients = at.clients;
+  }
+  const std::vector<std::size_t> map = map_agents_to_clients(p, clients, s.n_agents, s.seed);
+  if (!device.empty()) {
+    s.network.bandwidth_down.assign(n, Dist{});
+    for (std::size_t i = 0; i < n; ++i) {
+      const DeviceRow& r = dt.rows[map[i]];
+      s.step_time[i] = r.step_time;
+      s.update_time[i] = r.update_time;
+      s.network.latency[i] = Dist{Dist::Kind::kConst, r.latency, 0.0};
+      s.network.bandwidth[i] = Dist{Dist::Kind::kConst, r.upload, 0.0};
+      s.network.bandwidth_down[i] = Dist{Dist::Kind::kConst, r.download, 0.0};
+    }
+  }
+  if (!avail.empty()) {
+    Availability& a = s.network.availability;
+    a.period = from_seconds(period);
+    a.offline.assign(n, {});
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto it = at.index.find(clients[map[i]]);
+      if (it == at.index.end()) continue;  // always online
+      for (const OfflineWindow& w : at.windows[it->second]) {
+        a.offline[i].emplace_back(w.from, w.to);
+      }
+    }
+  }
+}
+
+}  // namespace fedrl
