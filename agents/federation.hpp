@@ -25,6 +25,10 @@
 // decides with the reports that arrived that long after the longest an evaluation can take
 // (coma.eval_episodes x max_steps x the slowest step_time) from its requests; a policy whose
 // report was lost is not judged on it.
+// Availability (FederationConfig::availability): an offline agent neither trains nor sends; its
+// messages wait in the network as during an outage, so the modes treat it as an outage (sync
+// and cross-evaluation barriers wait for it unless a barrier timeout closes them, deadline
+// rounds close without it, async goes on).
 // A missing update is never aggregated as zeros: only received parameters enter an aggregate.
 // Omniscient adversaries (adversary.knowledge = "omniscient"): the adversary's message leaves at
 // its episode end like any update (same simulated size); its content is computed when the server
@@ -53,6 +57,7 @@
 #include "engine/rng.hpp"
 #include "engine/simulation.hpp"
 #include "engine/time.hpp"
+#include "network/availability.hpp"
 
 namespace fedrl {
 
@@ -80,6 +85,9 @@ struct FederationConfig {
   AggregatorConfig aggregator;
   DetectorConfig detector;           // name "none": no detector
   std::string response = "exclude";  // "exclude" | "interval"
+  // When agents are offline (network.availability_trace): an offline agent begins no episode,
+  // and its episodes and cross-evaluations in progress pause until it is back online.
+  Availability availability;
 };
 
 struct AgentSetup {
