@@ -85,9 +85,14 @@ OutputDir::OutputDir(std::string path, const std::string& option) : path_(std::m
       continue;
     }
     if (errno != ENOENT) refuse(p, std::strerror(errno));
-    if (::mkdir(p.c_str(), 0777) != 0)
-      refuse(p, fmt::format("cannot be created: {}", std::strerror(errno)));
-    created_.push_back(p);
+    if (::mkdir(p.c_str(), 0777) == 0) {
+      created_.push_back(p);
+      continue;
+    }
+    // Another process (a shard on another machine) may have created it since the stat.
+    const int err = errno;
+    if (err == EEXIST && ::stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) continue;
+    refuse(p, fmt::format("cannot be created: {}", std::strerror(err)));
   }
   // Permissions do not tell (root ignores them; a file system may be read-only): write a file.
   const std::string probe = fmt::format("{}/.fedrl-probe-{}", path_, ::getpid());
