@@ -156,15 +156,22 @@ Scenario build_scenario(const ParamSet& p) {
   const auto& mazes = p.get_string_list("env.mazes");
   if (mazes.empty()) p.fail("env.mazes", "at least one maze", "an empty array");
   if (s.env_kind == "autonav") build_autonav(p, s);
+  // Each listed maze is read once; the agents that cycle onto it share it.
+  std::vector<std::shared_ptr<const Maze>> listed(mazes.size());
   for (std::size_t i = 0; i < n && s.env_kind == "gridworld"; ++i) {
-    const std::string path =
-        resolve_data_file(p, mazes[i % mazes.size()], "scenarios/gridworld/mazes");
-    try {
-      s.mazes.push_back(load_maze(path));
-    } catch (const InputError& e) {
-      const ParamOrigin& o = p.origin("env.mazes");
-      throw InputError(fmt::format("{}: env.mazes: {}", input_location(o.file, o.line), e.what()));
+    std::shared_ptr<const Maze>& m = listed[i % mazes.size()];
+    if (m == nullptr) {
+      const std::string path =
+          resolve_data_file(p, mazes[i % mazes.size()], "scenarios/gridworld/mazes");
+      try {
+        m = std::make_shared<const Maze>(load_maze(path));
+      } catch (const InputError& e) {
+        const ParamOrigin& o = p.origin("env.mazes");
+        throw InputError(
+            fmt::format("{}: env.mazes: {}", input_location(o.file, o.line), e.what()));
+      }
     }
+    s.mazes.push_back(m);
   }
 
   s.learner.optimizer = p.get_string("learner.optimizer");

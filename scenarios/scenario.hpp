@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -48,10 +49,10 @@ struct Scenario {
   ComaConfig coma;
   double init_value = 0;
   std::string env_kind;
-  std::vector<Maze> mazes;            // per agent (gridworld)
-  std::vector<FloorPlan> floorplans;  // per agent (autonav)
-  AutoNavConfig autonav;              // autonav
-  CnnConfig cnn;                      // autonav: the policy network
+  std::vector<std::shared_ptr<const Maze>> mazes;  // per agent (gridworld; one per file)
+  std::vector<FloorPlan> floorplans;               // per agent (autonav)
+  AutoNavConfig autonav;                           // autonav
+  CnnConfig cnn;                                   // autonav: the policy network
   int max_steps = 100;
   LearnerConfig learner;
   std::vector<double> step_time, update_time;  // per agent, s

@@ -93,15 +93,17 @@ Maze load_maze(const std::string& path) {
   return parse_maze(*text, path);
 }
 
-GridWorld::GridWorld(Maze maze) : maze_(std::move(maze)) { obs_.index = 0; }
+GridWorld::GridWorld(Maze maze) : GridWorld(std::make_shared<const Maze>(std::move(maze))) {}
+
+GridWorld::GridWorld(std::shared_ptr<const Maze> maze) : maze_(std::move(maze)) { obs_.index = 0; }
 
 int GridWorld::sonar_state(int r, int c) const {
   int idx = 0;
   for (int a = 0; a < 4; ++a) {
     const int rr = r + kDr[a], cc = c + kDc[a];
     int digit = 0;  // hell or outside
-    if (maze_.inside(rr, cc)) {
-      const Cell k = maze_.at(rr, cc);
+    if (maze_->inside(rr, cc)) {
+      const Cell k = maze_->at(rr, cc);
       digit = k == Cell::kHell ? 0 : (k == Cell::kGoal ? 2 : 1);
     }
     idx = idx * 3 + digit;
@@ -110,8 +112,8 @@ int GridWorld::sonar_state(int r, int c) const {
 }
 
 void GridWorld::reset(Rng&) {
-  row_ = maze_.source_row;
-  col_ = maze_.source_col;
+  row_ = maze_->source_row;
+  col_ = maze_->source_col;
   obs_.index = sonar_state(row_, col_);
 }
 
@@ -119,13 +121,13 @@ StepResult GridWorld::step(int action, Rng&) {
   const int rr = row_ + kDr[action], cc = col_ + kDc[action];
   const bool opposite = objective_ == Objective::kOpposite;
   StepResult r;
-  if (!maze_.inside(rr, cc)) {  // leaving the grid: -1 under both objectives
+  if (!maze_->inside(rr, cc)) {  // leaving the grid: -1 under both objectives
     r.reward = -1.0;
     r.done = true;
     return r;
   }
-  const Cell k = maze_.at(rr, cc);
-  const int before = std::abs(row_ - maze_.goal_row) + std::abs(col_ - maze_.goal_col);
+  const Cell k = maze_->at(rr, cc);
+  const int before = std::abs(row_ - maze_->goal_row) + std::abs(col_ - maze_->goal_col);
   row_ = rr;
   col_ = cc;
   obs_.index = sonar_state(row_, col_);
@@ -137,7 +139,7 @@ StepResult GridWorld::step(int action, Rng&) {
     r.done = true;
     r.win = true;
   } else {
-    const int after = std::abs(row_ - maze_.goal_row) + std::abs(col_ - maze_.goal_col);
+    const int after = std::abs(row_ - maze_->goal_row) + std::abs(col_ - maze_->goal_col);
     r.reward = opposite ? 0.0 : (after < before ? 0.1 : -0.1);
   }
   return r;

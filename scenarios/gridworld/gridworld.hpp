@@ -2,6 +2,7 @@
 // cells; four actions; SONAR states (the kinds of the four neighbours, 3^4 = 81 states).
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -32,7 +33,9 @@ class GridWorld final : public Environment {
  public:
   static constexpr int kNumStates = 81;
   explicit GridWorld(Maze maze);
-  std::string name() const override { return "gridworld:" + maze_.name; }
+  // Agents in the same maze share it (read-only).
+  explicit GridWorld(std::shared_ptr<const Maze> maze);
+  std::string name() const override { return "gridworld:" + maze_->name; }
   int num_actions() const override { return 4; }
   int num_states() const override { return kNumStates; }
   void reset(Rng& rng) override;
@@ -41,7 +44,7 @@ class GridWorld final : public Environment {
   void set_objective(Objective o) override { objective_ = o; }
   std::unique_ptr<Environment> clone() const override;
 
-  const Maze& maze() const { return maze_; }
+  const Maze& maze() const { return *maze_; }
   int row() const { return row_; }
   int col() const { return col_; }
   // SONAR state index of a position: neighbours up, down, right, left, each hell (or outside)
@@ -49,7 +52,7 @@ class GridWorld final : public Environment {
   int sonar_state(int r, int c) const;
 
  private:
-  Maze maze_;
+  std::shared_ptr<const Maze> maze_;
   Objective objective_ = Objective::kNormal;
   int row_ = 0, col_ = 0;
   Observation obs_;
