@@ -89,11 +89,11 @@ std::vector<Reply> Aggregator::replies(AggInputs inputs, const SmoothingWeights&
   inputs = sorted_by_agent(std::move(inputs));
   const int m = static_cast<int>(inputs.size());
   FEDRL_CHECK_EQ(w.m, m);
-  std::vector<std::size_t> at;  // the targets' indices in inputs
+  std::vector<std::size_t> at;  // the targets' indices in inputs (in agent order)
   for (int id : targets) {
-    const auto it = std::find_if(inputs.begin(), inputs.end(),
-                                 [id](const AggInput& x) { return x.agent == id; });
-    FEDRL_CHECK(it != inputs.end());
+    const auto it = std::lower_bound(inputs.begin(), inputs.end(), id,
+                                     [](const AggInput& x, int v) { return x.agent < v; });
+    FEDRL_CHECK(it != inputs.end() && it->agent == id);
     at.push_back(static_cast<std::size_t>(it - inputs.begin()));
   }
   std::vector<Reply> out;

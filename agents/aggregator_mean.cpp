@@ -28,9 +28,10 @@ class MeanAggregator final : public Aggregator {
     for (const AggInput& x : inputs) in.emplace_back(x.agent, x.theta);
     std::vector<std::pair<int, Params>> all = smoothing_average(std::move(in), w);
     std::vector<Reply> out;
-    for (int id : targets) {
-      auto it = std::find_if(all.begin(), all.end(), [id](const auto& p) { return p.first == id; });
-      FEDRL_CHECK(it != all.end());
+    for (int id : targets) {  // `all` is in agent order
+      auto it = std::lower_bound(all.begin(), all.end(), id,
+                                 [](const auto& p, int v) { return p.first < v; });
+      FEDRL_CHECK(it != all.end() && it->first == id);
       out.push_back(Reply{id, std::move(it->second), w, false});
     }
     return out;
