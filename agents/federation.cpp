@@ -97,6 +97,8 @@ Federation::Federation(Simulation& sim, NetworkModel& net, FederationConfig cfg,
     agents_.push_back(std::move(a));
   }
   latest_.resize(n);
+  // Every agent records each of its episodes: reserved once, so the log never moves.
+  records_.reserve(static_cast<std::size_t>(n) * static_cast<std::size_t>(cfg_.episodes));
   comm_.assign(n, initial_comm);
   rewards_.resize(n);
   initial_ = agents_.front()->policy->params();
@@ -132,6 +134,13 @@ std::vector<int> Federation::expected(long k) const {
   for (int i = 0; i < num_agents(); ++i)
     if (strategy_->communicates(comm_[i], k)) out.push_back(i);
   return out;
+}
+
+bool Federation::all_expected(long k) {
+  const auto [it, fresh] = all_expected_.try_emplace(k, true);
+  for (int i = 0; i < num_agents() && fresh && it->second; ++i)
+    it->second = strategy_->communicates(comm_[i], k);
+  return it->second;
 }
 
 void Federation::start() {
@@ -198,7 +207,7 @@ void Federation::end_episode(int i) {
     a.last_sent = payload->theta;
   } else {
     payload->theta = a.policy->params();
-    a.last_sent = payload->theta;
+    if (a.attack != nullptr) a.last_sent = payload->theta;  // only attacks read it
   }
   a.waiting = true;
   a.wait_round = k;
@@ -262,28 +271,31 @@ void Federation::on_update(const Message& m) {
   auto p = std::static_pointer_cast<const Payload>(m.payload);
   if (!p->deferred) latest_[i] = p;
   auto it = rounds_.find(k);
-  const std::vector<int> exp = it == rounds_.end() ? expected(k) : it->second.expected;
-  if (std::find(exp.begin(), exp.end(), i) == exp.end()) {
+  // Whether round k expects agent i (a round's expected list is in agent order).
+  const bool expects = it == rounds_.end() ? strategy_->communicates(comm_[i], k)
+                                           : std::binary_search(it->second.expected.begin(),
+                                                                it->second.expected.end(), i);
+  if (!expects) {
     // Possible only after a lost reply left the agent with a stale interval (lossy transport):
     // answer with its own parameters and its current interval, so it resynchronises.
     ++counters_.late_updates;
-    std::vector<const Params*> held;
-    for (int j = 0; j < num_agents(); ++j)
+    std::vector<const Params*> held;  // what an omniscient adversary sees
+    for (int j = 0; j < num_agents() && p->deferred; ++j)
       if (j != i && !is_adversary(j) && latest_[j]) held.push_back(&latest_[j]->theta);
     reply(i, k, fill(i, p, held)->theta, SmoothingWeights{1.0, 0.0, 1});
     return;
   }
   if (it == rounds_.end()) {
-    Round r;
-    r.k = k;
-    r.expected = exp;
-    r.opened = sim_.now();
-    r.cross_eval =
-        strategy_->cross_evaluates(k, static_cast<int>(r.expected.size()) == num_agents());
-    if (cfg_.rounds == "async" && !r.cross_eval) {
+    const bool cross_eval = strategy_->cross_evaluates(k, all_expected(k));
+    if (cfg_.rounds == "async" && !cross_eval) {
       answer_async(i, k, p);
       return;
     }
+    Round r;
+    r.k = k;
+    r.expected = expected(k);
+    r.opened = sim_.now();
+    r.cross_eval = cross_eval;
     it = rounds_.emplace(k, std::move(r)).first;
     Round& nr = it->second;
     if (cfg_.rounds == "deadline" && !nr.cross_eval) {
@@ -427,6 +439,7 @@ void Federation::on_eval_result(const Message& m) {
   if (static_cast<int>(r.results.size()) < num_agents()) return;
   for (const auto& [j, reward] : r.results) rewards_[j].push_back(reward);
   strategy_->on_evaluations(r.k, rewards_, comm_);
+  all_expected_.clear();  // the intervals may have changed
   finish_round(r.k);
 }
 
@@ -464,7 +477,7 @@ void Federation::finish_round(long k) {
 }
 
 void Federation::answer_late(int i, Round& r, std::shared_ptr<const Payload> p) {
-  p = fill(i, std::move(p), honest_updates(r.got));
+  if (p->deferred) p = fill(i, std::move(p), honest_updates(r.got));
   AggInputs inputs;
   for (const auto& [id, q] : r.got) inputs.push_back(AggInput{id, &q->theta});
   inputs.push_back(AggInput{i, &p->theta});
@@ -522,7 +535,7 @@ void Federation::on_reply(int i, const Message& m) {
   const auto& p = *std::static_pointer_cast<const Payload>(m.payload);
   if (p.has_theta) {
     a.exchanged = true;
-    a.last_received = p.theta;
+    if (a.attack != nullptr) a.last_received = p.theta;  // only attacks read it
     a.last_weights = p.weights;
     // Everyone continues from theta^+, except an OppositeGoal-like adversary that is (about
     // to be) attacking: it keeps training its own parameters.

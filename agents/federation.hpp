@@ -140,6 +140,9 @@ class Federation {
   const Policy& policy(int i) const;
   Environment& environment(int i);
   const std::vector<EpisodeRecord>& episodes() const { return records_; }
+  // Moves the episode records out (episodes() is empty afterwards): a run's result keeps them
+  // without a second copy.
+  std::vector<EpisodeRecord> take_episodes() { return std::move(records_); }
   const std::vector<RoundRecord>& rounds() const { return round_log_; }
   const FederationConfig& config() const { return cfg_; }
   const FederationCounters& counters() const { return counters_; }
@@ -167,6 +170,8 @@ class Federation {
   void end_episode(int i);
   void next_or_finish(int i);
   std::vector<int> expected(long k) const;
+  // Whether every agent communicates in round k (cached per round until the intervals change).
+  bool all_expected(long k);
   bool attacking(const Agent& a) const;
 
   void send(int src, int dst, int kind, long round, std::shared_ptr<const Payload> payload);
@@ -202,6 +207,7 @@ class Federation {
   std::map<long, Round> rounds_;
   std::vector<std::shared_ptr<const Payload>> latest_;  // the server's latest theta^- per agent
   std::vector<int> comm_;                               // the server's intervals
+  std::map<long, bool> all_expected_;                   // all_expected(k), for these intervals
   std::vector<std::vector<double>> rewards_;            // r[j]: cross-evaluated rewards
   std::vector<EpisodeRecord> records_;
   std::vector<RoundRecord> round_log_;

@@ -211,7 +211,7 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress, const ObserveF
   r.bytes = ns.bytes;
   r.retransmissions = ns.retransmissions;
   r.lost = ns.lost;
-  r.episodes = fed.episodes();
+  r.episodes = fed.take_episodes();
   r.rounds = fed.rounds();
   r.consensus = fed.consensus();
   r.cross_evals = fed.counters().cross_evals;
