@@ -34,12 +34,15 @@ void Learner::gradient(const Policy& policy, const Trajectory& traj, Params& gra
 }
 
 void Learner::update(Policy& policy, const Trajectory& traj) {
-  Params grad;
+  // One scratch gradient per thread serves every learner on it (no allocation per episode).
+  thread_local Params grad;
   gradient(policy, traj, grad);
-  apply(policy.params(), std::move(grad));
+  step(policy.params(), grad);
 }
 
-void Learner::apply(Params& theta, Params grad) {
+void Learner::apply(Params& theta, Params grad) { step(theta, grad); }
+
+void Learner::step(Params& theta, Params& grad) {
   FEDRL_CHECK_EQ(theta.size(), grad.size());
   if (cfg_.clip_norm > 0.0) {
     const double norm = grad.norm();
@@ -53,15 +56,31 @@ void Learner::apply(Params& theta, Params grad) {
   if (m_.size() != theta.size()) {
     m_ = Params::Zero(theta.size());
     v_ = Params::Zero(theta.size());
+    reached_.assign(static_cast<std::size_t>(theta.size()), false);
   }
+  for (Eigen::Index i = 0; i < grad.size(); ++i)
+    if (grad[i] != 0.0) reached_[static_cast<std::size_t>(i)] = true;  // NaN counts as reached
   ++step_;
   const double b1 = cfg_.adam_beta1, b2 = cfg_.adam_beta2;
   const double c1 = 1.0 - std::pow(b1, static_cast<double>(step_));
   const double c2 = 1.0 - std::pow(b2, static_cast<double>(step_));
+  const double lr = cfg_.learning_rate, eps = cfg_.adam_epsilon;
+  // A coordinate no nonzero gradient has reached yet (a tabular state the agent never visited):
+  // its gradient, m and v are all +0 (zeros added to +0 stay +0), so m and v stay +0 and the step
+  // below is (lr * +0) / eps = lr * +0. Adding that is its whole update: the same bits, without
+  // reading m and v or dividing.
+  // That needs 0 / c1 = +0 and sqrt(0 / c2) + eps = eps > 0: c1, c2 and eps positive (betas in
+  // [0, 1)); otherwise every coordinate takes the full formula.
+  const bool skip_unreached = c1 > 0.0 && c2 > 0.0 && eps > 0.0;
+  const double unreached_step = lr * 0.0;
   for (Eigen::Index i = 0; i < theta.size(); ++i) {
+    if (skip_unreached && !reached_[static_cast<std::size_t>(i)]) {
+      theta[i] += unreached_step;
+      continue;
+    }
     m_[i] = b1 * m_[i] + (1.0 - b1) * grad[i];
     v_[i] = b2 * v_[i] + (1.0 - b2) * grad[i] * grad[i];
-    theta[i] += cfg_.learning_rate * (m_[i] / c1) / (std::sqrt(v_[i] / c2) + cfg_.adam_epsilon);
+    theta[i] += lr * (m_[i] / c1) / (std::sqrt(v_[i] / c2) + eps);
   }
 }
 

@@ -44,8 +44,11 @@ class Learner {
   void apply(Params& theta, Params grad);
 
  private:
+  void step(Params& theta, Params& grad);  // apply(); grad is clipped in place
+
   LearnerConfig cfg_;
   Params m_, v_;
+  std::vector<bool> reached_;  // Adam: coordinates some nonzero gradient has reached
   long step_ = 0;
 };
 
