@@ -1,5 +1,6 @@
 #include "analysis/summary.hpp"
 
+#include <fmt/compile.h>
 #include <fmt/core.h>
 #include <unistd.h>
 
@@ -188,12 +189,29 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
   return json_text(j);
 }
 
+namespace {
+// csv_number(d) appended to out, without a string per value (episodes.csv has a row per
+// agent-episode: 10 million at 100,000 agents x 100 episodes).
+void append_number(std::string& out, double d) {
+  if (std::isfinite(d))
+    fmt::format_to(std::back_inserter(out), FMT_COMPILE("{}"), d);
+  else
+    out += "null";
+}
+}  // namespace
+
 std::string episodes_csv(const Scenario&, const RunResult& r) {
   std::string out = "episode,agent,return,steps,win,progress,sim_time,interval\n";
-  for (const auto& e : r.episodes)
-    fmt::format_to(std::back_inserter(out), "{},{},{},{},{},{},{},{}\n", e.episode, e.agent,
-                   csv_number(e.total_reward), e.steps, e.win ? 1 : 0, csv_number(e.progress),
-                   csv_number(to_seconds(e.sim_time)), e.interval);
+  out.reserve(out.size() + 48 * r.episodes.size());
+  for (const auto& e : r.episodes) {
+    fmt::format_to(std::back_inserter(out), FMT_COMPILE("{},{},"), e.episode, e.agent);
+    append_number(out, e.total_reward);
+    fmt::format_to(std::back_inserter(out), FMT_COMPILE(",{},{},"), e.steps, e.win ? 1 : 0);
+    append_number(out, e.progress);
+    out += ',';
+    append_number(out, to_seconds(e.sim_time));
+    fmt::format_to(std::back_inserter(out), FMT_COMPILE(",{}\n"), e.interval);
+  }
   return out;
 }
 
