@@ -45,7 +45,8 @@ add_library(fedrl_core STATIC
   agents/aggregator_geometric_median.cpp agents/aggregator_centered_clipping.cpp
   agents/aggregator_norm_clipping.cpp
   scenarios/params.cpp scenarios/params_network.cpp scenarios/scenario.cpp scenarios/environments.cpp
-  scenarios/runner.cpp scenarios/sweep.cpp scenarios/worker.cpp scenarios/bench.cpp scenarios/gridworld/gridworld.cpp
+  scenarios/files.cpp scenarios/runner.cpp scenarios/sweep.cpp scenarios/worker.cpp scenarios/bench.cpp
+  scenarios/gridworld/gridworld.cpp
   agents/cnn_policy.cpp scenarios/params_autonav.cpp scenarios/autonav/autonav.cpp
   scenarios/autonav/trajectory_svg.cpp
   analysis/metrics.cpp analysis/json.cpp analysis/summary.cpp)
@@ -82,7 +83,7 @@ install(TARGETS fedrl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS fedrl_simgrid LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/fedrl)
 install(DIRECTORY scenarios/gridworld/mazes DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/scenarios/gridworld)
 install(DIRECTORY scenarios/autonav/floorplans DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/scenarios/autonav)
-install(DIRECTORY scenarios/paper scenarios/examples DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/scenarios)
+install(DIRECTORY scenarios/paper scenarios/examples scenarios/defenses DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/scenarios)
 install(FILES analysis/report.py analysis/gfunc.py DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/analysis)
 
 enable_testing()

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iterator>
 #include <limits>
 #include <thread>
@@ -158,8 +159,10 @@ TEST_CASE("write_file_atomic: two writers of one file at once (two merges of a s
       } catch (const std::exception&) {
         ++failures;
       }
-      const auto read = read_file(path);
-      if (!read || (*read != a && *read != b)) ++torn;
+      std::ifstream f(path, std::ios::binary);
+      const std::string read((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+      if (!f.good() && !f.eof()) ++torn;
+      if (read != a && read != b) ++torn;
     }
   };
   std::thread t1(writer, a), t2(writer, b);

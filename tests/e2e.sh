@@ -67,7 +67,7 @@ expect_error unknown-key "unknown.toml:2: federation.n_agent: expected a declare
 printf '[federation]\nn_agents = 1\n' >"$work/few.toml"
 expect_error few-agents "few.toml:2: federation.n_agents: expected an integer in [2, 100000], found 1" run "$work/few.toml"
 printf '[timing]\nstep_time = -1.0\n' >"$work/neg.toml"
-expect_error negative-time "neg.toml:2: timing.step_time: expected a number or an array of numbers >= 0, found -1.0" run "$work/neg.toml"
+expect_error negative-time "neg.toml:2: timing.step_time: expected a number or an array of numbers in [0, 9223372036], found -1.0" run "$work/neg.toml"
 printf '[learner]\nlr = nan\n' >"$work/nan.toml"
 expect_error non-finite "nan.toml:2: learner.lr: expected a finite number >= 0, found nan" run "$work/nan.toml"
 printf '[learner]\ngamma = "high"\n' >"$work/type.toml"
@@ -78,7 +78,7 @@ printf '[adversary]\nagents = [12]\n' >"$work/adv.toml"
 expect_error adversary-index "adv.toml:2: adversary.agents: expected agent indices in [0, 11], found 12" run "$work/adv.toml"
 expect_error set-range "--set: federation.n_agents: expected an integer in [2, 100000], found 0" run "$small" --set federation.n_agents=0
 expect_error set-unknown "--set: run.sede: expected a declared key (did you mean 'run.seed'?)" run "$small" --set run.sede=3
-expect_error missing-file "nosuch.toml: cannot open the scenario file" run "$work/nosuch.toml"
+expect_error missing-file "nosuch.toml: expected a scenario file (a readable regular file), found nothing (no such file or directory)" run "$work/nosuch.toml"
 { echo '# bad maze'; for i in 1 2 3 4 5 6 7 8 9; do echo '..........'; done; echo 'S........?'; } >"$work/bad_maze.txt"
 printf '[federation]\nn_agents = 2\n[env]\nmazes = ["bad_maze.txt"]\n' >"$work/maze.toml"
 expect_error bad-maze "bad_maze.txt:11: expected a cell character '.', 'X', 'S' or 'G' (column 10), found '?'" run "$work/maze.toml"
@@ -279,6 +279,56 @@ rc=$?
 printf 'scenario = "%s/tests/golden/small.toml"\n[grid]\n"federation.n_agents" = [1, 2]\n' "$src" >"$work/badsweep2.toml"
 "$fedrl" sweep "$work/badsweep2.toml" --out "$work/badsw" >/dev/null 2>"$work/stderr"
 [[ $? -eq 2 ]] && grep -q "badsweep2.toml:3: federation.n_agents: expected an integer in \[2, 100000\], found 1" "$work/stderr" && ok || { bad "bad sweep value"; cat "$work/stderr"; }
+# Case axes: the cases of one axis are alternatives, two axes (2 x 3 cases) and a grid of 2 make
+# 12 configurations, the first axis varying slowest, each with its cases' keys applied.
+cat >"$work/axes.toml" <<TOML
+scenario = "$src/tests/golden/small.toml"
+[set]
+"run.episodes" = 2
+[grid]
+"run.eval_episodes" = [1, 2]
+[[case]]
+axis = "x"
+label = "a"
+"federation.alpha_t" = 5.0
+[[case]]
+axis = "y"
+label = "p"
+"adversary.lambda" = 1.0
+[[case]]
+axis = "y"
+label = "q"
+"adversary.lambda" = 2.0
+[[case]]
+axis = "x"
+label = "b"
+"federation.alpha_t" = 20.0
+[[case]]
+axis = "y"
+label = "r"
+"adversary.lambda" = 3.0
+TOML
+"$fedrl" sweep "$work/axes.toml" --jobs 2 --out "$work/axes" --quiet >/dev/null 2>"$work/stderr" || { bad "case axes sweep failed"; cat "$work/stderr"; }
+/usr/bin/python3 - "$work/axes" <<'PY' && ok || bad "case axes: wrong configurations"
+import csv, json, sys
+d = sys.argv[1]
+agg = list(csv.DictReader(open(d + "/aggregate.csv")))
+want = [f"{x} {y} eval_episodes={e}" for x in "ab" for y in "pqr" for e in (1, 2)]
+assert [a["label"] for a in agg] == want, [a["label"] for a in agg]
+for i, (x, y, e) in enumerate((x, y, e) for x in "ab" for y in "pqr" for e in (1, 2)):
+    c = json.load(open(f"{d}/runs/c{i:03d}/seed-1/summary.json"))["config"]
+    got = (c["federation"]["alpha_t"], c["adversary"]["lambda"], c["run"]["eval_episodes"])
+    assert got == ({"a": 5.0, "b": 20.0}[x], [{"p": 1.0, "q": 2.0, "r": 3.0}[y]], e), (i, got)
+PY
+# A key set by the cases of two axes, or an axis that is not a string: exit 2 naming the line.
+printf 'scenario = "%s/tests/golden/small.toml"\n[[case]]\naxis = "x"\n"adversary.lambda" = 1.0\n[[case]]\naxis = "y"\n"adversary.lambda" = 2.0\n' "$src" >"$work/badaxes.toml"
+"$fedrl" sweep "$work/badaxes.toml" --out "$work/badax" >/dev/null 2>"$work/stderr"
+rc=$?
+[[ $rc -eq 2 ]] && grep -qF 'badaxes.toml:7: adversary.lambda: expected a key of one case axis only (axis "x" sets it), found axis "y" sets it too' "$work/stderr" && [[ ! -e $work/badax ]] && ok || { bad "key in two case axes: exit $rc"; cat "$work/stderr"; }
+printf 'scenario = "%s/tests/golden/small.toml"\n[[case]]\naxis = 3\n"adversary.lambda" = 1.0\n' "$src" >"$work/badaxes2.toml"
+"$fedrl" sweep "$work/badaxes2.toml" --out "$work/badax" >/dev/null 2>"$work/stderr"
+rc=$?
+[[ $rc -eq 2 ]] && grep -qF 'badaxes2.toml:3: case.axis: expected a non-empty string naming the case'"'"'s axis, found 3' "$work/stderr" && ok || { bad "case axis not a string: exit $rc"; cat "$work/stderr"; }
 
 # Under sync rounds the three network models give the same learning (params_fingerprint) and
 # different clocks. (The simgrid model runs in its own process: one SimGrid engine each.)
@@ -292,6 +342,24 @@ p3=$(grep '"params_fingerprint"' "$work/net-simgrid/summary.json")
 t1=$(grep '"sim_time_seconds"' "$work/net-ideal/summary.json")
 t2=$(grep '"sim_time_seconds"' "$work/net-analytic/summary.json")
 [[ "$t1" != "$t2" ]] && ok || bad "the analytic network did not change the clock"
+
+# No input makes fedrl print NaN: parameters that outgrow the doubles (an absurd learning rate, or
+# an attack at lambda = n - 1) are reported as an overflow, and the run is still a run.
+"$fedrl" run "$small" --set learner.lr=1e300 --set run.episodes=3 --out "$work/overflow" >"$work/stdout" 2>&1
+rc=$?
+[[ $rc -eq 0 ]] && grep -q '^  consensus std        overflow (the parameters outgrew the doubles)$' "$work/stdout" &&
+  ! grep -qiw 'nan' "$work/stdout" && grep -q '"consensus_std": null' "$work/overflow/summary.json" && ok ||
+  { bad "overflowing parameters: exit $rc"; cat "$work/stdout"; }
+"$fedrl" run "$small" --set federation.alpha_min=1 --set federation.alpha_t=1e-310 --set run.episodes=3 \
+  --out "$work/alpha" >"$work/stdout" 2>&1
+grep -qE '^  consensus std        [0-9]+\.[0-9]{4}$' "$work/stdout" && ok || { bad "alpha_min = 1, alpha_t = 1e-310"; cat "$work/stdout"; }
+# fedrl run reports progress per episode, not per 100 ms of simulated time: an outage of 1e9 s
+# (1e10 slices of 100 ms before) is one jump of the clock. The limit only catches a hang.
+timeout 60 "$fedrl" run "$small" --set network.model=analytic --set 'network.outages="agent:1@0-1e9"' \
+  --set run.episodes=3 --out "$work/idle" >"$work/stdout" 2>&1
+rc=$?
+[[ $rc -eq 0 ]] && grep -qE '^  simulated time       1000000000\.[0-9]+ s$' "$work/stdout" && ok ||
+  { bad "a run with a 1e9 s outage: exit $rc"; cat "$work/stdout"; }
 
 # The README's scenario reference is exactly what fedrl explain --markdown prints.
 missing=0
