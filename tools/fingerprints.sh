@@ -2,7 +2,8 @@
 # Prints "FILE FINGERPRINT PARAMS_FINGERPRINT" for every shipped run scenario (not the sweeps), so
 # a change can be checked against the fingerprints before it:
 #   tools/fingerprints.sh > before.txt; (change); tools/fingerprints.sh > after.txt; diff before.txt after.txt
-# AutoNav scenarios run 100 episodes (the full runs take minutes); --full runs them whole.
+# AutoNav scenarios run 100 episodes and bench-100000 2 (the full runs take minutes); --full runs
+# them whole.
 # Usage: tools/fingerprints.sh [--full] [FEDRL_BINARY]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -15,6 +16,7 @@ for f in scenarios/paper/*.toml scenarios/examples/*.toml scenarios/defenses/*.t
   case $(basename "$f") in sweep-*) continue ;; esac
   extra=()
   if [[ $full -eq 0 && $(basename "$f") == autonav-* ]]; then extra=(--set run.episodes=100 --set run.eval_episodes=5); fi
+  if [[ $full -eq 0 && $(basename "$f") == bench-100000.toml ]]; then extra=(--set run.episodes=2); fi
   "$fedrl" run "$f" "${extra[@]}" --out "$work/run" --quiet >/dev/null
   fp=$(sed -n 's/.*"fingerprint": "\([0-9a-f]*\)".*/\1/p' "$work/run/summary.json" | head -1)
   pf=$(sed -n 's/.*"params_fingerprint": "\([0-9a-f]*\)".*/\1/p' "$work/run/summary.json" | head -1)
