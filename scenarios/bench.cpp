@@ -99,6 +99,51 @@ void bench_aggregators(bool quick) {
     }
   }
 }
+
+// Heap bytes in use (malloc's arena plus its mmapped blocks).
+double heap_in_use() {
+  const struct mallinfo2 mi = mallinfo2();
+  return static_cast<double>(mi.uordblks + mi.hblkhd);
+}
+
+// Linear cost in n: GridWorld runs of n agents (the 12 mazes cycled, sync rounds, no evaluation
+// episodes) on the ideal and the analytic network, at n = 1000, 10,000 and 100,000 (--quick: 1000
+// and 10,000, fewer episodes). Prints the set-up time per agent (until the first episode
+// begins), the time per agent-episode after it (the rounds and the outputs in memory), and the
+// peak heap per agent during the run (sampled once a round).
+void bench_scale(bool quick) {
+  const std::vector<int> sizes =
+      quick ? std::vector<int>{1000, 10000} : std::vector<int>{1000, 10000, 100000};
+  const int episodes = quick ? 3 : 10;
+  const std::string path = data_root() + "/scenarios/examples/bench-100000.toml";
+  fmt::print("GridWorld at scale ({} episodes, sync rounds, no evaluation):\n", episodes);
+  for (const char* net : {"ideal", "analytic"}) {
+    for (int n : sizes) {
+      std::vector<std::string> set = {fmt::format("federation.n_agents={}", n),
+                                      fmt::format("run.episodes={}", episodes),
+                                      std::string("network.model=") + net};
+      const Scenario sc = load_scenario(path, set);
+      malloc_trim(0);
+      const double base = heap_in_use();
+      double peak = base;
+      long begun = 0;
+      const auto t0 = std::chrono::steady_clock::now();
+      auto t1 = t0;
+      const RunResult r = run_scenario(sc, [&](double) {
+        if (begun == 0) t1 = std::chrono::steady_clock::now();
+        if (++begun % n == 0) peak = std::max(peak, heap_in_use());
+      });
+      const double total = seconds_since(t0);
+      const double setup = std::chrono::duration<double>(t1 - t0).count();
+      fmt::print(
+          "  {:<8} n = {:>6}: {:7.3f} s; set-up {:6.1f} us per agent, then {:6.2f} us per "
+          "agent-episode; peak heap {:6.0f} bytes per agent ({} events)\n",
+          net, n, total, 1e6 * setup / n,
+          1e6 * (total - setup) / (static_cast<double>(n) * episodes), (peak - base) / n, r.events);
+      std::fflush(stdout);
+    }
+  }
+}
 }  // namespace
 
 int run_bench(bool quick) {
@@ -162,6 +207,7 @@ int run_bench(bool quick) {
         "win ratio {:.3f}\n",
         sc.n_agents, sc.episodes, r.events, best, quick ? 1 : 3, r.win_ratio);
   }
+  bench_scale(quick);
   bench_aggregators(quick);
   {  // AutoNav-lite: environment steps (random actions) and training steps (sampled episodes
      // with the CNN policy plus their REINFORCE/Adam update), agent 0 of the shipped scenario.

@@ -104,6 +104,32 @@ TEST_CASE("optimizers: sgd steps by lr * grad, adam's first step by lr * sign(gr
   CHECK(theta[0] == doctest::Approx(0.2));
 }
 
+TEST_CASE("adam: a coordinate first reached late starts from m = v = 0; unreached ones add +0") {
+  // lr 0.1, betas 0.9 / 0.999. Step 1, g = (1, 0, 0): theta0 += 0.1 (bias-corrected sign).
+  // Step 2, g = (0, 0, 3): theta0: m = 0.09, v = 0.000999, m^ = 0.09 / 0.19, v^ = 0.000999 /
+  // 0.001999, += 0.1 * 0.473684 / 0.706929 = 0.0670058. theta2, reached at step 2 with m = v = 0:
+  // m = 0.3, v = 0.009, m^ = 0.3 / 0.19 = 1.578947, v^ = 0.009 / 0.001999 = 4.502251, += 0.1 *
+  // 1.578947 / 2.121851 = 0.0744137. theta1 is never reached: its step is lr * (+0 / c1) / (0 +
+  // eps) = +0 each time, which turns -0 into +0 and leaves every other value as it is.
+  LearnerConfig c;
+  c.optimizer = "adam";
+  c.learning_rate = 0.1;
+  Learner adam(c);
+  Params theta(3);
+  theta << 1.5, -0.0, 2.0;
+  Params g(3);
+  g << 1.0, 0.0, 0.0;
+  adam.apply(theta, g);
+  CHECK(theta[0] == doctest::Approx(1.6));
+  CHECK(theta[2] == 2.0);
+  g << 0.0, 0.0, 3.0;
+  adam.apply(theta, g);
+  CHECK(theta[0] == doctest::Approx(1.6670058).epsilon(1e-7));
+  CHECK(theta[1] == 0.0);
+  CHECK_FALSE(std::signbit(theta[1]));
+  CHECK(theta[2] == doctest::Approx(2.0744137).epsilon(1e-7));
+}
+
 TEST_CASE("gradient clipping by global norm") {
   LearnerConfig c;
   c.optimizer = "sgd";
