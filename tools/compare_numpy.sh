@@ -3,16 +3,19 @@
 # scenarios/paper/gridworld-fedrl.toml` (12 agents x 1000 episodes, then 100 evaluation
 # episodes each) and tools/numpy_reference.py (the same job in NumPy), and prints the ratio of
 # their mean wall times. Uses hyperfine if installed, else a loop with `date`.
-# Usage: tools/compare_numpy.sh [RUNS] [FEDRL_BINARY]   (RUNS: runs of each, default 3)
+# Usage: tools/compare_numpy.sh [RUNS] [SEED] [FEDRL_BINARY]   (RUNS: runs of each, default 3;
+# SEED: both runs' seed, default 1. How long a run takes depends on how soon it learns: an agent
+# that has not learned plays all 100 steps of an episode, so compare seeds on which both learn.)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=${1:-3}
-fedrl=${2:-./build/fedrl}
+seed=${2:-1}
+fedrl=${3:-./build/fedrl}
 python=/usr/bin/python3 # the system Python, which has NumPy
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-fedrl_cmd="$fedrl run scenarios/paper/gridworld-fedrl.toml --out $work/run --quiet"
-numpy_cmd="$python tools/numpy_reference.py"
+fedrl_cmd="$fedrl run scenarios/paper/gridworld-fedrl.toml --seed $seed --out $work/run --quiet"
+numpy_cmd="$python tools/numpy_reference.py --seed $seed"
 
 echo "numpy reference (one run, for its learning):"
 $numpy_cmd | sed 's/^/  /'
