@@ -112,6 +112,8 @@ Federation::Federation(Simulation& sim, NetworkModel& net, FederationConfig cfg,
     agents_.push_back(std::move(a));
   }
   latest_.resize(n);
+  // Every agent records each of its episodes: reserved once, so the log never moves.
+  records_.reserve(static_cast<std::size_t>(n) * static_cast<std::size_t>(cfg_.episodes));
   comm_.assign(n, initial_comm);
   rewards_.resize(n);
   flag_state_.assign(n, 0);
@@ -154,6 +156,13 @@ std::vector<int> Federation::expected(long k) const {
   for (int i = 0; i < num_agents(); ++i)
     if (strategy_->communicates(comm_[i], k)) out.push_back(i);
   return out;
+}
+
+bool Federation::all_expected(long k) {
+  const auto [it, fresh] = all_expected_.try_emplace(k, true);
+  for (int i = 0; i < num_agents() && fresh && it->second; ++i)
+    it->second = strategy_->communicates(comm_[i], k);
+  return it->second;
 }
 
 void Federation::start() {
@@ -229,7 +238,7 @@ void Federation::end_episode(int i) {
     a.last_sent = payload->theta;
   } else {
     payload->theta = a.policy->params();
-    a.last_sent = payload->theta;
+    if (a.attack != nullptr) a.last_sent = payload->theta;  // only attacks read it
   }
   if (attacking(a) && a.attack_sent < 0) {
     a.attack_sent = sim_.now();
@@ -297,29 +306,33 @@ void Federation::on_update(const Message& m) {
   auto p = std::static_pointer_cast<const Payload>(m.payload);
   if (!p->deferred) latest_[i] = p;
   auto it = rounds_.find(k);
-  const std::vector<int> exp = it == rounds_.end() ? expected(k) : it->second.expected;
-  if (std::find(exp.begin(), exp.end(), i) == exp.end()) {
+  // Whether round k expects agent i (a round's expected list is in agent order).
+  const bool expects = it == rounds_.end() ? strategy_->communicates(comm_[i], k)
+                                           : std::binary_search(it->second.expected.begin(),
+                                                                it->second.expected.end(), i);
+  if (!expects) {
     // Possible only after a lost reply left the agent with a stale interval (lossy transport):
     // answer with its own parameters and its current interval, so it resynchronises.
     ++counters_.late_updates;
-    std::vector<const Params*> held;
-    for (int j = 0; j < num_agents(); ++j)
+    std::vector<const Params*> held;  // what an omniscient adversary sees
+    for (int j = 0; j < num_agents() && p->deferred; ++j)
       if (j != i && !is_adversary(j) && latest_[j]) held.push_back(&latest_[j]->theta);
     reply(i, k, fill(i, p, held)->theta, SmoothingWeights{1.0, 0.0, 1});
     return;
   }
   if (it == rounds_.end()) {
-    Round r;
-    r.k = k;
-    r.expected = exp;
-    r.opened = sim_.now();
-    const bool all = static_cast<int>(r.expected.size()) == num_agents();
-    r.cross_eval = strategy_->cross_evaluates(k, all) ||
-                   (cfg_.eval_every > 0 && all && k % cfg_.eval_every == 0);
-    if (cfg_.rounds == "async" && !r.cross_eval) {
+    const bool all = all_expected(k);
+    const bool cross_eval = strategy_->cross_evaluates(k, all) ||
+                            (cfg_.eval_every > 0 && all && k % cfg_.eval_every == 0);
+    if (cfg_.rounds == "async" && !cross_eval) {
       answer_async(i, k, p);
       return;
     }
+    Round r;
+    r.k = k;
+    r.expected = expected(k);
+    r.opened = sim_.now();
+    r.cross_eval = cross_eval;
     it = rounds_.emplace(k, std::move(r)).first;
     Round& nr = it->second;
     if (cfg_.rounds == "deadline" && !nr.cross_eval) {
@@ -528,6 +541,7 @@ void Federation::complete_evaluation(long k) {
   }
   if (detector_ && detector_->uses_reports()) decide(k, detector_->see_reports(reports));
   const std::vector<int> decided = strategy_->on_evaluations(k, rewards_, evaluated, comm_);
+  all_expected_.clear();               // the intervals may have changed
   if (!detector_) decide(k, decided);  // ComA's Alg. 3 is the detector
   finish_round(k);
 }
@@ -548,6 +562,7 @@ void Federation::decide(long k, const std::vector<int>& agents) {
       // is still flagged; cleared, it returns to low_comm.
       int& c = comm_[static_cast<std::size_t>(j)];
       c = !f ? cfg_.coma.low_comm : c == cfg_.coma.low_comm ? cfg_.coma.high_comm : 2 * c;
+      all_expected_.clear();
     }
   }
 }
@@ -590,7 +605,7 @@ void Federation::finish_round(long k) {
 }
 
 void Federation::answer_late(int i, Round& r, std::shared_ptr<const Payload> p) {
-  p = fill(i, std::move(p), honest_updates(r.got));
+  if (p->deferred) p = fill(i, std::move(p), honest_updates(r.got));
   AggInputs seen;
   for (const auto& [id, q] : r.got) seen.push_back(AggInput{id, &q->theta});
   seen.push_back(AggInput{i, &p->theta});
@@ -671,7 +686,7 @@ void Federation::on_reply(int i, const Message& m) {
   a.comm_round = m.round;
   if (p.has_theta) {
     a.exchanged = true;
-    a.last_received = p.theta;
+    if (a.attack != nullptr) a.last_received = p.theta;  // only attacks read it
     a.last_weights = p.weights;
     // Everyone continues from theta^+, except an OppositeGoal-like adversary that is (about
     // to be) attacking: it keeps training its own parameters.
