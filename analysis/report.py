@@ -812,7 +812,7 @@ GRID_DEFENSES = ("mean", "median", "trimmed_mean", "krum", "multi_krum", "geomet
 GRID_ATTACKS = ("adaming", "random", "opposite_goal", "random_fixed", "ipm", "alie", "min_max",
                 "min_sum", "sign_flip", "noise", "random_action", "reward_flip")
 GRID_MEAN = "mean (FedRL)"
-GRID_TARGET = ("adaming", 0.25)  # the issue's bar: AdAMInG held to p_sa <= 25% (one adversary)
+GRID_TARGET = ("adaming", 0.25)  # the bar: AdAMInG held to p_sa <= 25% (one adversary)
 
 
 def grid_defense(c):
@@ -1017,7 +1017,7 @@ def run_p_sa(run_dir):
 
 
 def grid_notes(p):
-    """Sentences computed from the panel: the best worst cases, and the issue's AdAMInG bar with the
+    """Sentences computed from the panel: the best worst cases, and the AdAMInG bar with the
     worst seed of each defense that meets it on average."""
     notes = []
     ranks = p.ranks()
