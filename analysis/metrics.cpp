@@ -1,7 +1,10 @@
 #include "analysis/metrics.hpp"
 
+#include <algorithm>
 #include <boost/math/distributions/students_t.hpp>
 #include <cmath>
+#include <limits>
+#include <vector>
 
 #include "engine/check.hpp"
 
@@ -31,7 +34,14 @@ std::optional<PolicyDisagreement> policy_disagreement(const std::vector<const Pa
   const Eigen::Index states = initial.size() / actions;
   if (ps.size() < 2) return std::nullopt;
   for (const Params* p : ps) FEDRL_CHECK_EQ(p->size(), initial.size());
-  std::vector<Eigen::VectorXd> pi(ps.size(), Eigen::VectorXd(actions));
+  // Per state and action, the sum over pairs of |p_a - q_a| from the sorted values: with
+  // v_0 <= ... <= v_{n-1}, sum_{i<j} (v_j - v_i) = sum_{k=1}^{n-1} (v_k - v_{k-1}) k (n - k). Each
+  // term is >= 0 (no cancellation; identical policies give exactly 0), and the cost is
+  // O(n log n) per state instead of the n (n - 1) / 2 pairs.
+  const std::size_t n = ps.size();
+  const double pairs = 0.5 * static_cast<double>(n) * static_cast<double>(n - 1);
+  Eigen::MatrixXd pi(actions, static_cast<Eigen::Index>(n));
+  std::vector<double> v(n);
   double total = 0.0;
   int visited = 0;
   for (Eigen::Index st = 0; st < states; ++st) {
@@ -41,13 +51,24 @@ std::optional<PolicyDisagreement> policy_disagreement(const std::vector<const Pa
       changed = changed || p->segment(row, actions) != initial.segment(row, actions);
     if (!changed) continue;
     ++visited;
-    for (std::size_t a = 0; a < ps.size(); ++a) softmax(ps[a]->data() + row, actions, pi[a].data());
-    double tv = 0.0;
-    long pairs = 0;
-    for (std::size_t a = 0; a < ps.size(); ++a)
-      for (std::size_t b = a + 1; b < ps.size(); ++b, ++pairs)
-        tv += 0.5 * (pi[a] - pi[b]).cwiseAbs().sum();
-    total += tv / static_cast<double>(pairs);
+    for (std::size_t a = 0; a < n; ++a)
+      softmax(ps[a]->data() + row, actions, pi.col(static_cast<Eigen::Index>(a)).data());
+    double sum = 0.0;
+    for (int act = 0; act < actions; ++act) {
+      bool nan = false;
+      for (std::size_t k = 0; k < n; ++k) {
+        v[k] = pi(act, static_cast<Eigen::Index>(k));
+        nan = nan || std::isnan(v[k]);
+      }
+      if (nan) {  // overflowed parameters: no order to sort by, and no distance
+        sum = std::numeric_limits<double>::quiet_NaN();
+        break;
+      }
+      std::sort(v.begin(), v.end());
+      for (std::size_t k = 1; k < n; ++k)
+        sum += (v[k] - v[k - 1]) * (static_cast<double>(k) * static_cast<double>(n - k));
+    }
+    total += 0.5 * sum / pairs;
   }
   if (visited == 0) return std::nullopt;
   return PolicyDisagreement{total / visited, visited};

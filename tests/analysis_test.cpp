@@ -263,3 +263,34 @@ TEST_CASE("policy_disagreement: TV distance over visited states, the header's ex
   CHECK_FALSE(policy_disagreement({&init, &init}, init, 2).has_value());
   CHECK_FALSE(policy_disagreement({&a}, init, 2).has_value());
 }
+
+TEST_CASE("policy_disagreement: the sorted-gap sum equals the sum over every pair") {
+  // Seven policies, three states of four actions (state 1 left at the initial row), parameters
+  // from a fixed integer sequence; the pairs summed here by brute force, softmax written out.
+  const int n = 7, actions = 4, states = 3;
+  std::vector<Params> ps(n, Params::Zero(states * actions));
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < states * actions; ++j)
+      if (j / actions != 1) ps[i][j] = static_cast<double>((i * 37 + j * 11) % 13) / 4.0 - 1.5;
+  ps[3] = ps[5];  // two policies alike: a zero gap
+  std::vector<const Params*> view;
+  for (const Params& p : ps) view.push_back(&p);
+  auto pi = [&](int i, int st, int a) {
+    double z = 0.0;
+    for (int b = 0; b < actions; ++b) z += std::exp(ps[i][st * actions + b]);
+    return std::exp(ps[i][st * actions + a]) / z;
+  };
+  double want = 0.0;
+  for (int st : {0, 2}) {
+    double tv = 0.0;
+    for (int i = 0; i < n; ++i)
+      for (int j = i + 1; j < n; ++j)
+        for (int a = 0; a < actions; ++a) tv += 0.5 * std::abs(pi(i, st, a) - pi(j, st, a));
+    want += tv / (n * (n - 1) / 2) / 2;
+  }
+  const auto d = policy_disagreement(view, Params::Zero(states * actions), actions);
+  REQUIRE(d.has_value());
+  CHECK(d->visited_states == 2);
+  CHECK(d->mean_tv == doctest::Approx(want).epsilon(1e-12));
+  CHECK(want > 0.05);
+}
