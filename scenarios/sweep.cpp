@@ -287,17 +287,17 @@ SweepPlan load_sweep(const std::string& path) {
     }
   }
   // A key set by the cases of two axes would be set twice in one run, the later silently winning.
+  std::map<std::string, std::size_t> axis_of;  // each key: the first axis that sets it
   for (std::size_t a = 0; a < axes.size(); ++a)
     for (const auto& c : axes[a].cases)
-      for (const auto& s : c.sets)
-        for (std::size_t b = 0; b < a; ++b)
-          for (const auto& d : axes[b].cases)
-            for (const auto& o : d.sets)
-              if (o.key == s.key)
-                throw InputError(input_message(
-                    path, s.line, s.key,
-                    fmt::format("a key of one case axis only (axis \"{}\" sets it)", axes[b].name),
-                    fmt::format("axis \"{}\" sets it too", axes[a].name)));
+      for (const auto& s : c.sets) {
+        const std::size_t b = axis_of.try_emplace(s.key, a).first->second;
+        if (b != a)
+          throw InputError(input_message(
+              path, s.line, s.key,
+              fmt::format("a key of one case axis only (axis \"{}\" sets it)", axes[b].name),
+              fmt::format("axis \"{}\" sets it too", axes[a].name)));
+      }
   // plan.cases: every combination of one case per axis (odometer order, the first axis slowest),
   // labelled by the cases of the axes that have more than one, its keys in axis order.
   std::size_t combos = 1;
