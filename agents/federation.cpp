@@ -692,7 +692,15 @@ void Federation::on_reply(int i, const Message& m) {
     // to be) attacking: it keeps training its own parameters.
     const bool keeps_own =
         a.attack != nullptr && a.attack->keeps_own() && a.episode + 1 >= a.attack_start;
-    if (!keeps_own) a.policy->params() = p.theta;
+    if (!keeps_own) {
+      // A reply is read once, by its agent: when the message is its payload's only holder, the
+      // agent takes theta^+ and leaves its old parameters to be freed with the payload (the same
+      // values as a copy, without writing 8 bytes per parameter again).
+      if (m.payload.use_count() == 1)
+        a.policy->params().swap(const_cast<Params&>(p.theta));
+      else
+        a.policy->params() = p.theta;
+    }
   }
   a.comm = p.comm;
   next_or_finish(i);
