@@ -28,6 +28,21 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(Threads REQUIRED)
 find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h REQUIRED)
+# The fedrl binary allocates through mimalloc, on 2 MiB pages where the kernel grants them
+# (scenarios/fedrl_main.cpp): a federation of 100,000 agents holds about 1.4 GB of parameters and
+# messages in blocks of a few kB, and on 4 kB pages under glibc's malloc most of a round went to
+# page faults, TLB misses and malloc's bins. Not with the sanitizers, which bring their own.
+if(FEDRL_SANITIZE)
+  set(FEDRL_MIMALLOC_DEFAULT OFF)
+else()
+  set(FEDRL_MIMALLOC_DEFAULT ON)
+endif()
+option(FEDRL_MIMALLOC "Link the fedrl binary with mimalloc" ${FEDRL_MIMALLOC_DEFAULT})
+set(FEDRL_ALLOCATOR "")
+if(FEDRL_MIMALLOC)
+  find_package(mimalloc 2.0 REQUIRED)
+  set(FEDRL_ALLOCATOR mimalloc)
+endif()
 
 add_library(fedrl_core STATIC
   engine/simulation.cpp engine/rng.cpp engine/trace.cpp engine/process.cpp
@@ -74,7 +89,12 @@ set_target_properties(fedrl_simgrid PROPERTIES PREFIX "lib" OUTPUT_NAME fedrl_si
 
 add_executable(fedrl scenarios/fedrl_main.cpp scenarios/command_line.cpp)
 # The whole core archive, so that every symbol the module needs is in the executable.
-target_link_libraries(fedrl PRIVATE $<LINK_LIBRARY:WHOLE_ARCHIVE,fedrl_core> Boost::program_options)
+# The allocator first among the libraries, so that its malloc and free serve the whole process.
+target_link_libraries(fedrl PRIVATE ${FEDRL_ALLOCATOR} $<LINK_LIBRARY:WHOLE_ARCHIVE,fedrl_core>
+                      Boost::program_options)
+if(FEDRL_MIMALLOC)
+  target_compile_definitions(fedrl PRIVATE FEDRL_MIMALLOC=1)
+endif()
 set_target_properties(fedrl PROPERTIES ENABLE_EXPORTS ON)
 add_dependencies(fedrl fedrl_simgrid)
 

@@ -1,6 +1,9 @@
 // The fedrl command line: run scenarios and sweeps, write the report, print the parameter
 // reference, benchmark. Options are parsed by scenarios/command_line (Boost.Program_options).
 #include <fmt/core.h>
+#if FEDRL_MIMALLOC
+#include <mimalloc.h>
+#endif
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -10,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <iostream>
 #include <limits>
@@ -326,6 +330,13 @@ int run_command(const std::string& cmd, const std::vector<std::string>& args) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#if FEDRL_MIMALLOC
+  // 2 MiB pages (transparent huge pages, where the kernel grants them) for what mimalloc maps from
+  // now on, unless MIMALLOC_LARGE_OS_PAGES in the environment says otherwise (mimalloc has read
+  // its options before main, so a default set here would come too late).
+  if (std::getenv("MIMALLOC_LARGE_OS_PAGES") == nullptr)
+    mi_option_set_enabled(mi_option_large_os_pages, true);
+#endif
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty()) {
     fedrl_options().print_help(std::cerr);
