@@ -2,9 +2,13 @@
 
 #include <fmt/core.h>
 #include <malloc.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <exception>
 
 #include "agents/aggregator.hpp"
 #include "agents/episode.hpp"
@@ -43,9 +47,10 @@ void bench_aggregators(bool quick) {
   fmt::print("aggregator time per round (all n replies, 324 parameters), ms:\n{:<18}", "rule");
   for (int n : sizes) fmt::print(" {:>12} {:>10}", fmt::format("n={} others", n), "all");
   fmt::print("\n");
-  // A round allocates its n replies and the loop frees them: glibc would hand the freed top of
-  // the heap back to the system after each round and fault it in again (at n = 1000 that costs
-  // more than the mean itself). Keep up to 64 MB while this section runs, then the default again.
+  // A round allocates its n replies and the loop frees them: glibc's malloc (the sanitizer builds
+  // use it) would hand the freed top of the heap back to the system after each round and fault it
+  // in again (at n = 1000 that costs more than the mean itself). Keep up to 64 MB while this
+  // section runs, then the default again (mimalloc keeps them anyway).
   mallopt(M_TRIM_THRESHOLD, 64 << 20);
   std::vector<Params> x(sizes.back(), Params(324));
   for (auto& v : x)
@@ -100,17 +105,21 @@ void bench_aggregators(bool quick) {
   }
 }
 
-// Heap bytes in use (malloc's arena plus its mmapped blocks).
-double heap_in_use() {
-  const struct mallinfo2 mi = mallinfo2();
-  return static_cast<double>(mi.uordblks + mi.hblkhd);
+// Resident memory of the process, in bytes (/proc/self/statm), whichever allocator serves it.
+double resident_bytes() {
+  long pages = 0, resident = 0;
+  if (std::FILE* f = std::fopen("/proc/self/statm", "r")) {
+    if (std::fscanf(f, "%ld %ld", &pages, &resident) != 2) resident = 0;
+    std::fclose(f);
+  }
+  return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE));
 }
 
 // Linear cost in n: GridWorld runs of n agents (the 12 mazes cycled, sync rounds, no evaluation
 // episodes) on the ideal and the analytic network, at n = 1000, 10,000 and 100,000 (--quick: 1000
 // and 10,000, fewer episodes). Prints the set-up time per agent (until the first episode
 // begins), the time per agent-episode after it (the rounds and the outputs in memory), and the
-// peak heap per agent during the run (sampled once a round).
+// peak growth of the resident memory per agent during the run (sampled once a round).
 void bench_scale(bool quick) {
   const std::vector<int> sizes =
       quick ? std::vector<int>{1000, 10000} : std::vector<int>{1000, 10000, 100000};
@@ -123,24 +132,38 @@ void bench_scale(bool quick) {
                                       fmt::format("run.episodes={}", episodes),
                                       std::string("network.model=") + net};
       const Scenario sc = load_scenario(path, set);
-      malloc_trim(0);
-      const double base = heap_in_use();
-      double peak = base;
-      long begun = 0;
-      const auto t0 = std::chrono::steady_clock::now();
-      auto t1 = t0;
-      const RunResult r = run_scenario(sc, [&](double) {
-        if (begun == 0) t1 = std::chrono::steady_clock::now();
-        if (++begun % n == 0) peak = std::max(peak, heap_in_use());
-      });
-      const double total = seconds_since(t0);
-      const double setup = std::chrono::duration<double>(t1 - t0).count();
-      fmt::print(
-          "  {:<8} n = {:>6}: {:7.3f} s; set-up {:6.1f} us per agent, then {:6.2f} us per "
-          "agent-episode; peak heap {:6.0f} bytes per agent ({} events)\n",
-          net, n, total, 1e6 * setup / n,
-          1e6 * (total - setup) / (static_cast<double>(n) * episodes), (peak - base) / n, r.events);
+      // Each size runs in a child process of its own, so that its resident memory is its own and
+      // not memory a larger run before it left with the allocator.
       std::fflush(stdout);
+      const pid_t child = fork();
+      if (child == 0) try {
+          const double base = resident_bytes();
+          double peak = base;
+          long begun = 0;
+          const auto t0 = std::chrono::steady_clock::now();
+          auto t1 = t0;
+          const RunResult r = run_scenario(sc, [&](double) {
+            if (begun == 0) t1 = std::chrono::steady_clock::now();
+            if (++begun % n == 0) peak = std::max(peak, resident_bytes());
+          });
+          const double total = seconds_since(t0);
+          const double setup = std::chrono::duration<double>(t1 - t0).count();
+          fmt::print(
+              "  {:<8} n = {:>6}: {:7.3f} s; set-up {:6.1f} us per agent, then {:6.2f} us per "
+              "agent-episode; peak resident {:6.0f} bytes per agent ({} events)\n",
+              net, n, total, 1e6 * setup / n,
+              1e6 * (total - setup) / (static_cast<double>(n) * episodes), (peak - base) / n,
+              r.events);
+          std::fflush(stdout);
+          _exit(0);
+        } catch (const std::exception& e) {
+          fmt::print(stderr, "fedrl bench: {}\n", e.what());
+          _exit(1);
+        }
+      int status = 0;
+      if (child < 0 || waitpid(child, &status, 0) != child || !WIFEXITED(status) ||
+          WEXITSTATUS(status) != 0)
+        fmt::print("  {:<8} n = {:>6}: the run failed\n", net, n);
     }
   }
 }
