@@ -28,20 +28,19 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(Threads REQUIRED)
 find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h REQUIRED)
-# The fedrl binary allocates through mimalloc, on 2 MiB pages where the kernel grants them
-# (scenarios/fedrl_main.cpp): a federation of 100,000 agents holds about 1.4 GB of parameters and
-# messages in blocks of a few kB, and on 4 kB pages under glibc's malloc most of a round went to
-# page faults, TLB misses and malloc's bins. Not with the sanitizers, which bring their own.
+# fedrl-mimalloc: the fedrl program linked with mimalloc, on 2 MiB pages where the kernel grants
+# them (scenarios/fedrl_main.cpp). `fedrl run` hands it runs of 10,000 agents or more (not
+# simgrid ones): a federation of 100,000 agents holds about 1.4 GB of parameters and messages in
+# blocks of a few kB, and under glibc's malloc on 4 kB pages most of a round went to malloc's bins,
+# page faults and TLB misses. Not with the sanitizers, which bring their own allocator.
 if(FEDRL_SANITIZE)
   set(FEDRL_MIMALLOC_DEFAULT OFF)
 else()
   set(FEDRL_MIMALLOC_DEFAULT ON)
 endif()
-option(FEDRL_MIMALLOC "Link the fedrl binary with mimalloc" ${FEDRL_MIMALLOC_DEFAULT})
-set(FEDRL_ALLOCATOR "")
+option(FEDRL_MIMALLOC "Build fedrl-mimalloc for large runs" ${FEDRL_MIMALLOC_DEFAULT})
 if(FEDRL_MIMALLOC)
   find_package(mimalloc 2.0 REQUIRED)
-  set(FEDRL_ALLOCATOR mimalloc)
 endif()
 
 add_library(fedrl_core STATIC
@@ -89,20 +88,27 @@ set_target_properties(fedrl_simgrid PROPERTIES PREFIX "lib" OUTPUT_NAME fedrl_si
 
 add_executable(fedrl scenarios/fedrl_main.cpp scenarios/command_line.cpp)
 # The whole core archive, so that every symbol the module needs is in the executable.
-# The allocator first among the libraries, so that its malloc and free serve the whole process.
-target_link_libraries(fedrl PRIVATE ${FEDRL_ALLOCATOR} $<LINK_LIBRARY:WHOLE_ARCHIVE,fedrl_core>
-                      Boost::program_options)
-if(FEDRL_MIMALLOC)
-  target_compile_definitions(fedrl PRIVATE FEDRL_MIMALLOC=1)
-endif()
+target_link_libraries(fedrl PRIVATE $<LINK_LIBRARY:WHOLE_ARCHIVE,fedrl_core> Boost::program_options)
 set_target_properties(fedrl PROPERTIES ENABLE_EXPORTS ON)
 add_dependencies(fedrl fedrl_simgrid)
+if(FEDRL_MIMALLOC)
+  add_executable(fedrl-mimalloc scenarios/fedrl_main.cpp scenarios/command_line.cpp)
+  # mimalloc first among the libraries, so that its malloc and free serve the whole process.
+  target_link_libraries(fedrl-mimalloc PRIVATE mimalloc $<LINK_LIBRARY:WHOLE_ARCHIVE,fedrl_core>
+                        Boost::program_options)
+  target_compile_definitions(fedrl-mimalloc PRIVATE FEDRL_MIMALLOC=1)
+  set_target_properties(fedrl-mimalloc PROPERTIES ENABLE_EXPORTS ON)
+  add_dependencies(fedrl fedrl-mimalloc)
+endif()
 
 # `cmake --install build --prefix P`: P/bin/fedrl, P/lib/fedrl/libfedrl_simgrid.so and the shipped
 # data (mazes, floor plans, scenarios, the report script) under P/share/fedrl, where an installed
 # fedrl finds them.
 install(TARGETS fedrl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS fedrl_simgrid LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/fedrl)
+if(FEDRL_MIMALLOC)
+  install(TARGETS fedrl-mimalloc RUNTIME DESTINATION ${CMAKE_INSTALL_LIBDIR}/fedrl)
+endif()
 install(DIRECTORY scenarios/gridworld/mazes DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/scenarios/gridworld)
 install(DIRECTORY scenarios/autonav/floorplans DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/scenarios/autonav)
 install(DIRECTORY scenarios/paper scenarios/examples scenarios/defenses DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/scenarios)

@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "analysis/json.hpp"
+#include "engine/process.hpp"
 
 namespace fedrl {
 
@@ -100,6 +101,7 @@ std::string config_json(const ParamSet& p) { return json_text(config_object(p));
 std::string summary_json(const Scenario& s, const RunResult& r) {
   Json j;
   j["fedrl_version"] = FEDRL_VERSION;
+  j["allocator"] = allocator_name();
   j["scenario"] = s.params.file();
   j["name"] = s.name;
   j["seed"] = static_cast<std::uint64_t>(s.seed);

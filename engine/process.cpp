@@ -14,6 +14,8 @@
 #include <stdexcept>
 
 extern char** environ;
+// Defined only when mimalloc is linked in.
+extern "C" int mi_version(void) __attribute__((weak));
 
 namespace fedrl {
 
@@ -28,6 +30,24 @@ std::string executable_dir() {
   const std::string p = executable_path();
   const auto slash = p.find_last_of('/');
   return slash == std::string::npos ? "" : p.substr(0, slash);
+}
+
+std::string sibling_program(const std::string& name) {
+  const std::string dir = executable_dir();
+  if (dir.empty()) return "";
+  for (const std::string& p : {dir + "/" + name, dir + "/../lib/fedrl/" + name})
+    if (access(p.c_str(), X_OK) == 0) return p;
+  return "";
+}
+
+std::string allocator_name() { return mi_version != nullptr ? "mimalloc" : "glibc"; }
+
+void replace_process(const std::vector<std::string>& argv) {
+  if (argv.empty()) return;
+  std::vector<char*> a;
+  for (const std::string& x : argv) a.push_back(const_cast<char*>(x.c_str()));
+  a.push_back(nullptr);
+  execv(a[0], a.data());
 }
 
 namespace {

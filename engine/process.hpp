@@ -12,6 +12,14 @@ namespace fedrl {
 std::string executable_path();
 // Its directory, "" if unknown.
 std::string executable_dir();
+// A program installed with this one: `name` next to this executable, else in ../lib/fedrl from
+// its directory (where `cmake --install` puts fedrl's helpers); "" if neither exists.
+std::string sibling_program(const std::string& name);
+// The allocator serving this process's malloc: "mimalloc" when it is linked in, else "glibc".
+std::string allocator_name();
+// Replaces this process with the program argv[0] (a path) run with arguments argv (execv; the
+// environment is kept). Returns only if that fails, with errno set.
+void replace_process(const std::vector<std::string>& argv);
 
 struct ProcessResult {
   int exit_code = -1;  // the exit status, or 128 + signal number if it was killed by one

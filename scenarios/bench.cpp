@@ -2,18 +2,17 @@
 
 #include <fmt/core.h>
 #include <malloc.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <exception>
 
 #include "agents/aggregator.hpp"
 #include "agents/episode.hpp"
 #include "agents/learner.hpp"
 #include "engine/event_queue.hpp"
+#include "engine/process.hpp"
 #include "engine/rng.hpp"
 #include "engine/simulation.hpp"
 #include "scenarios/environments.hpp"
@@ -115,59 +114,69 @@ double resident_bytes() {
   return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE));
 }
 
-// Linear cost in n: GridWorld runs of n agents (the 12 mazes cycled, sync rounds, no evaluation
-// episodes) on the ideal and the analytic network, at n = 1000, 10,000 and 100,000 (--quick: 1000
-// and 10,000, fewer episodes). Prints the set-up time per agent (until the first episode
-// begins), the time per agent-episode after it (the rounds and the outputs in memory), and the
-// peak growth of the resident memory per agent during the run (sampled once a round).
+// One run at scale, in this process: GridWorld with n agents (the 12 mazes cycled, sync rounds,
+// no evaluation episodes) on network `net` for `episodes` episodes. Prints the set-up time per
+// agent (until the first episode begins), the time per agent-episode after it (the rounds and the
+// outputs in memory), and the peak growth of the resident memory per agent (sampled once a round).
+void bench_case(const std::string& net, int n, int episodes) {
+  const std::vector<std::string> set = {fmt::format("federation.n_agents={}", n),
+                                        fmt::format("run.episodes={}", episodes),
+                                        "network.model=" + net};
+  const Scenario sc = load_scenario(data_root() + "/scenarios/examples/bench-100000.toml", set);
+  const double base = resident_bytes();
+  double peak = base;
+  long begun = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto t1 = t0;
+  const RunResult r = run_scenario(sc, [&](double) {
+    if (begun == 0) t1 = std::chrono::steady_clock::now();
+    if (++begun % n == 0) peak = std::max(peak, resident_bytes());
+  });
+  const double total = seconds_since(t0);
+  const double setup = std::chrono::duration<double>(t1 - t0).count();
+  fmt::print(
+      "  {:<8} n = {:>6}: {:7.3f} s; set-up {:6.1f} us per agent, then {:6.2f} us per "
+      "agent-episode; peak resident {:6.0f} bytes per agent ({} events)\n",
+      net, n, total, 1e6 * setup / n, 1e6 * (total - setup) / (static_cast<double>(n) * episodes),
+      (peak - base) / n, r.events);
+}
+
+// Linear cost in n: bench_case at n = 1000, 10,000 and 100,000 (--quick: 1000 and 10,000, fewer
+// episodes) on the ideal and the analytic network, each in a process of its own (so that its
+// resident memory is its own), in the build `fedrl run` uses for such runs: fedrl-mimalloc where
+// it is installed (runs of 10,000 agents or more; the smallest case too, to compare like with
+// like), else this binary.
 void bench_scale(bool quick) {
   const std::vector<int> sizes =
       quick ? std::vector<int>{1000, 10000} : std::vector<int>{1000, 10000, 100000};
   const int episodes = quick ? 3 : 10;
-  const std::string path = data_root() + "/scenarios/examples/bench-100000.toml";
-  fmt::print("GridWorld at scale ({} episodes, sync rounds, no evaluation):\n", episodes);
+  std::string bin = sibling_program("fedrl-mimalloc");
+  if (bin.empty()) bin = executable_path();
+  fmt::print("GridWorld at scale ({} episodes, sync rounds, no evaluation; {}):\n", episodes,
+             bin.substr(bin.find_last_of('/') + 1));
   for (const char* net : {"ideal", "analytic"}) {
     for (int n : sizes) {
-      std::vector<std::string> set = {fmt::format("federation.n_agents={}", n),
-                                      fmt::format("run.episodes={}", episodes),
-                                      std::string("network.model=") + net};
-      const Scenario sc = load_scenario(path, set);
-      // Each size runs in a child process of its own, so that its resident memory is its own and
-      // not memory a larger run before it left with the allocator.
       std::fflush(stdout);
-      const pid_t child = fork();
-      if (child == 0) try {
-          const double base = resident_bytes();
-          double peak = base;
-          long begun = 0;
-          const auto t0 = std::chrono::steady_clock::now();
-          auto t1 = t0;
-          const RunResult r = run_scenario(sc, [&](double) {
-            if (begun == 0) t1 = std::chrono::steady_clock::now();
-            if (++begun % n == 0) peak = std::max(peak, resident_bytes());
-          });
-          const double total = seconds_since(t0);
-          const double setup = std::chrono::duration<double>(t1 - t0).count();
-          fmt::print(
-              "  {:<8} n = {:>6}: {:7.3f} s; set-up {:6.1f} us per agent, then {:6.2f} us per "
-              "agent-episode; peak resident {:6.0f} bytes per agent ({} events)\n",
-              net, n, total, 1e6 * setup / n,
-              1e6 * (total - setup) / (static_cast<double>(n) * episodes), (peak - base) / n,
-              r.events);
-          std::fflush(stdout);
-          _exit(0);
-        } catch (const std::exception& e) {
-          fmt::print(stderr, "fedrl bench: {}\n", e.what());
-          _exit(1);
-        }
-      int status = 0;
-      if (child < 0 || waitpid(child, &status, 0) != child || !WIFEXITED(status) ||
-          WEXITSTATUS(status) != 0)
-        fmt::print("  {:<8} n = {:>6}: the run failed\n", net, n);
+      const ProcessResult r =
+          run_process({bin, "bench-case", net, std::to_string(n), std::to_string(episodes)}, "");
+      if (r.exit_code == 0)
+        fmt::print("{}", r.out);
+      else
+        fmt::print("  {:<8} n = {:>6}: the run failed (exit code {})\n", net, n, r.exit_code);
+      std::fflush(stdout);
     }
   }
 }
 }  // namespace
+
+int run_bench_case(const std::vector<std::string>& args) {
+  if (args.size() != 3) {
+    fmt::print(stderr, "usage: fedrl bench-case NETWORK N EPISODES (started by fedrl bench)\n");
+    return 2;
+  }
+  bench_case(args[0], std::stoi(args[1]), std::stoi(args[2]));
+  return 0;
+}
 
 int run_bench(bool quick) {
   const std::uint64_t n = quick ? 1'000'000 : 10'000'000;

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "analysis/summary.hpp"
+#include "engine/process.hpp"
 #include "scenarios/bench.hpp"
 #include "scenarios/command_line.hpp"
 #include "scenarios/files.hpp"
@@ -36,6 +37,42 @@
 namespace {
 
 using fedrl::CommandLine;
+
+// The command line as given, for handing a run to fedrl-mimalloc unchanged.
+std::vector<std::string> g_argv;
+
+// Runs of at least this many agents, on any network model but simgrid, run in fedrl-mimalloc:
+// the same program linked with mimalloc on 2 MiB pages, which serves a federation's many
+// blocks of a few kB at a third of glibc's cost in time at 100,000 agents (README, Benchmarks).
+// Smaller runs stay here: mimalloc costs a process about 1.5 ms more to start. simgrid runs stay
+// here too: under mimalloc SimGrid's actor stacks are cleared in full (calloc), 5 GB at 10,000
+// agents.
+constexpr int kLargeRunAgents = 10000;
+
+// Replaces this process with fedrl-mimalloc given the same command line, unless
+// FEDRL_ALLOCATOR=glibc; returns (the run goes on here) if that program is not installed.
+void run_in_large_build(bool quiet) {
+#if !FEDRL_MIMALLOC
+  const char* want = std::getenv("FEDRL_ALLOCATOR");
+  if (want != nullptr && std::string(want) == "glibc") return;
+  const std::string bin = fedrl::sibling_program("fedrl-mimalloc");
+  if (bin.empty()) {
+    if (!quiet)
+      fmt::print(stderr,
+                 "fedrl: fedrl-mimalloc is not installed; this large run goes on with "
+                 "glibc's malloc (slower)\n");
+    return;
+  }
+  std::vector<std::string> argv = g_argv;
+  argv[0] = bin;
+  std::fflush(nullptr);
+  fedrl::replace_process(argv);
+  fmt::print(stderr, "fedrl: cannot start {} ({}); the run goes on here\n", bin,
+             std::strerror(errno));
+#else
+  (void)quiet;
+#endif
+}
 using fedrl::UsageError;
 
 // Each command's usage line and what it does: its --help and fedrl --help.
@@ -103,6 +140,7 @@ int cmd_run(const std::vector<std::string>& args) {
         fedrl::ParamOrigin{"--seed", 0});
   const bool quiet = cl.has("quiet");
   const fedrl::Scenario s = fedrl::build_scenario(params);
+  if (s.n_agents >= kLargeRunAgents && s.network.model != "simgrid") run_in_large_build(quiet);
   // The output directory is made ready (and found writable) before the run; a run that fails
   // leaves no directory it created.
   fedrl::OutputDir out(cl.has("out") ? cl.get("out") : "runs/" + fedrl::file_stem(path),
@@ -310,6 +348,8 @@ int run_command(const std::string& cmd, const std::vector<std::string>& args) {
   if (cmd == "bench") return cmd_bench(args);
   // Started by fedrl itself for runs that need their own process (scenarios/worker.hpp).
   if (cmd == "worker") return fedrl::worker_main();
+  // Started by `fedrl bench` for each of its runs at scale (scenarios/bench.hpp).
+  if (cmd == "bench-case") return fedrl::run_bench_case(args);
   if (cmd == "help") {  // fedrl help [COMMAND]
     if (args.empty()) return run_command("--help", {});
     if (args.size() > 1) throw UsageError("", fmt::format("unexpected argument '{}'", args[1]));
@@ -337,6 +377,7 @@ int main(int argc, char** argv) {
   if (std::getenv("MIMALLOC_LARGE_OS_PAGES") == nullptr)
     mi_option_set_enabled(mi_option_large_os_pages, true);
 #endif
+  g_argv.assign(argv, argv + argc);
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty()) {
     fedrl_options().print_help(std::cerr);

@@ -404,5 +404,25 @@ done
 # A robust aggregator runs and reports its fallbacks; an omniscient attack runs.
 "$fedrl" run "$small" --set defense.aggregator=krum --set defense.f=0 --set adversary.attack=alie --set adversary.knowledge=omniscient --out "$work/krum" --quiet >/dev/null 2>&1 && grep -q '"fallback_replies": 0' "$work/krum/summary.json" && ok || bad "krum + alie run"
 
+# Runs of 10,000 agents or more (not on simgrid) run in fedrl-mimalloc where it is built next to
+# fedrl (summary.json says which allocator served the run), with the same results as under
+# glibc's malloc (FEDRL_ALLOCATOR=glibc keeps them in fedrl); smaller runs stay in fedrl. Without
+# fedrl-mimalloc (the sanitizer build) a large run goes on in fedrl and says so.
+big=(run "$small" --set federation.n_agents=10000 --set run.episodes=1 --set run.eval_episodes=0)
+fingerprint() { sed -n 's/.*"fingerprint": "\([0-9a-f]*\)".*/\1/p' "$1/summary.json" | head -1; }
+allocator() { sed -n 's/.*"allocator": "\([a-z]*\)".*/\1/p' "$1/summary.json"; }
+"$fedrl" "${big[@]}" --out "$work/big" >/dev/null 2>"$work/big.err"
+FEDRL_ALLOCATOR=glibc "$fedrl" "${big[@]}" --quiet --out "$work/big-glibc" >/dev/null 2>&1
+if [[ -x "$(dirname "$fedrl")/fedrl-mimalloc" ]]; then
+  [[ $(allocator "$work/big") == mimalloc && $(allocator "$work/big-glibc") == glibc &&
+     $(allocator "$work/good") == glibc && -n $(fingerprint "$work/big") &&
+     $(fingerprint "$work/big") == $(fingerprint "$work/big-glibc") ]] && ok ||
+    bad "a 10,000-agent run in fedrl-mimalloc: allocators $(allocator "$work/big")/$(allocator "$work/big-glibc")/$(allocator "$work/good"), fingerprints $(fingerprint "$work/big") $(fingerprint "$work/big-glibc")"
+else
+  [[ $(allocator "$work/big") == glibc ]] && grep -q "fedrl-mimalloc is not installed" "$work/big.err" &&
+    [[ $(fingerprint "$work/big") == $(fingerprint "$work/big-glibc") ]] && ok ||
+    bad "a 10,000-agent run without fedrl-mimalloc"
+fi
+
 echo "e2e: $pass passed, $fail failed"
 [[ $fail -eq 0 ]]
