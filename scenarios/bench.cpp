@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cstdio>
 
@@ -170,11 +171,20 @@ void bench_scale(bool quick) {
 }  // namespace
 
 int run_bench_case(const std::vector<std::string>& args) {
-  if (args.size() != 3) {
-    fmt::print(stderr, "usage: fedrl bench-case NETWORK N EPISODES (started by fedrl bench)\n");
+  // Started by fedrl bench with values it chose; still, anything else is refused, not guessed.
+  const auto whole = [](const std::string& a, int lo, int hi, int& v) {
+    const auto [end, ec] = std::from_chars(a.data(), a.data() + a.size(), v);
+    return ec == std::errc() && end == a.data() + a.size() && v >= lo && v <= hi;
+  };
+  int n = 0, episodes = 0;
+  if (args.size() != 3 || (args[0] != "ideal" && args[0] != "analytic") ||
+      !whole(args[1], 2, 100000, n) || !whole(args[2], 1, 1000000, episodes)) {
+    fmt::print(stderr,
+               "usage: fedrl bench-case ideal|analytic N EPISODES (N in [2, 100000], EPISODES "
+               ">= 1; started by fedrl bench)\n");
     return 2;
   }
-  bench_case(args[0], std::stoi(args[1]), std::stoi(args[2]));
+  bench_case(args[0], n, episodes);
   return 0;
 }
 

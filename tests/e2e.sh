@@ -424,5 +424,12 @@ else
     bad "a 10,000-agent run without fedrl-mimalloc"
 fi
 
+# fedrl bench-case (started by fedrl bench) refuses what it was not meant to get.
+for a in "ideal x 3" "wifi 100 2" "ideal 1 2" "ideal 1000 0" "ideal 1000"; do
+  "$fedrl" bench-case $a >/dev/null 2>"$work/stderr"
+  rc=$?
+  [[ $rc -eq 2 ]] && grep -q "usage: fedrl bench-case" "$work/stderr" && ok || bad "bench-case $a: exit $rc"
+done
+
 echo "e2e: $pass passed, $fail failed"
 [[ $fail -eq 0 ]]
