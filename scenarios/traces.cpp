@@ -6,11 +6,10 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
 #include <numeric>
-#include <sstream>
 
 #include "engine/rng.hpp"
+#include "scenarios/files.hpp"
 #include "scenarios/input_error.hpp"
 #include "scenarios/scenario.hpp"
 
@@ -28,14 +27,9 @@ struct Field {
 class Csv {
  public:
   Csv(std::string path, std::vector<std::string> columns)
-      : path_(std::move(path)), columns_(std::move(columns)) {
-    std::ifstream in(path_, std::ios::binary);
-    if (!in)
-      throw InputError(fmt::format("{}: expected a readable trace file, found none there", path_));
-    std::stringstream ss;
-    ss << in.rdbuf();
-    text_ = ss.str();
-  }
+      : path_(std::move(path)),
+        text_(read_input_file(path_, "a trace file")),
+        columns_(std::move(columns)) {}
 
   // Reads the next row into `row`; false at the end. The first call reads the header too.
   bool next(std::vector<Field>& row) {

@@ -108,6 +108,8 @@ bad dev-null "/dev/null: expected a scenario file (a readable regular file), fou
 bad directory "bad: expected a scenario file (a readable regular file), found a directory" run bad
 bad sweep-dot "bad/sweep-dot.toml:2: scenario: bad/.: expected a scenario file (a readable regular file), found a directory" sweep bad/sweep-dot.toml
 printf '[env]\nmazes = ["%s"]\n' "$work/fifo.toml" >"$work/maze-fifo.toml"
+printf '[network]\nmodel = "analytic"\navailability_trace = "%s"\n' "$work/fifo.toml" >"$work/trace-fifo.toml"
+bad trace-fifo "trace-fifo.toml:3: network.availability_trace: $work/fifo.toml: expected a trace file (a readable regular file), found a FIFO" run "$work/trace-fifo.toml"
 bad maze-fifo "maze-fifo.toml:2: env.mazes: $work/fifo.toml: expected a maze file (a readable regular file), found a FIFO" run "$work/maze-fifo.toml"
 
 # Output: an unwritable --out is found before the run.

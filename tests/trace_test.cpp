@@ -164,7 +164,9 @@ TEST_CASE("bad trace files: file, line, column, column name, expected and found"
             "overlapping-windows.csv:5:6: offline_to_s: expected a time <= "
             "network.availability_period (25 s: windows repeat with it), found 30");
   CHECK(device_error("no-such.csv") ==
-        kBad + "no-such.csv: expected a readable trace file, found none there");
+        kBad +
+            "no-such.csv: expected a trace file (a readable regular file), found nothing (no such "
+            "file or directory)");
 }
 
 TEST_CASE("traces in a scenario: unknown clients, mixing with the keys they override, models") {
