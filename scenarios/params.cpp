@@ -651,6 +651,10 @@ std::string ParamSet::dir() const {
   return slash == std::string::npos ? "." : file_.substr(0, slash);
 }
 
+std::string ParamSet::resolve_path(const std::string& path) const {
+  return !path.empty() && path[0] == '/' ? path : dir() + "/" + path;
+}
+
 std::string ParamSet::location(const std::string& k) const {
   const ParamOrigin& o = origin(k);
   return o.file == "default" && !file_.empty() ? file_ : input_location(o.file, o.line);

@@ -84,6 +84,8 @@ class ParamSet {
   const std::vector<std::string>& overrides() const { return overrides_; }
   // Directory of the scenario file ("." if none).
   std::string dir() const;
+  // A path as a scenario key gives it: absolute, or relative to dir().
+  std::string resolve_path(const std::string& path) const;
 
   // Where key k's value came from: "FILE:LINE", "--set", or for a key left at its default the
   // scenario file that left it so.

@@ -159,7 +159,7 @@ NetworkSpec build_network_spec(const ParamSet& p, int n_agents) {
     if (n.model != "simgrid")
       p.fail("network.platform", "an empty value unless network.model = \"simgrid\"",
              "\"" + platform + "\" with network.model = \"" + n.model + "\"");
-    n.platform = platform[0] == '/' ? platform : p.dir() + "/" + platform;
+    n.platform = p.resolve_path(platform);
     if (!std::filesystem::is_regular_file(n.platform))
       p.fail("network.platform", "an existing SimGrid platform file", "\"" + n.platform + "\"");
     n.hosts = p.get_string_list("network.hosts");

@@ -179,8 +179,7 @@ std::string resolve_data_file(const ParamSet& p, const std::string& entry,
   const bool is_path = entry.find('/') != std::string::npos ||
                        (entry.size() > 4 && entry.substr(entry.size() - 4) == ".txt");
   if (!is_path) return data_root() + "/" + shipped_dir + "/" + entry + ".txt";
-  if (!entry.empty() && entry[0] == '/') return entry;
-  return p.dir() + "/" + entry;
+  return p.resolve_path(entry);
 }
 
 Scenario build_scenario(const ParamSet& p) {

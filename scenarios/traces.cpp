@@ -162,10 +162,6 @@ Time trace_time(const Csv& csv, const std::vector<Field>& row, std::size_t c) {
 // A time in s as read (15 s, not 15.000000000000002 as to_seconds would print it).
 double seconds(Time t) { return static_cast<double>(t) / 1e9; }
 
-std::string resolve(const ParamSet& p, const std::string& path) {
-  return !path.empty() && path[0] == '/' ? path : p.dir() + "/" + path;
-}
-
 // Runs `f`, prefixing an InputError with the scenario key's location.
 template <class F>
 auto under_key(const ParamSet& p, const std::string& key, F f) {
@@ -333,10 +329,11 @@ void apply_traces(const ParamSet& p, Scenario& s) {
   DeviceTrace dt;
   AvailabilityTrace at;
   if (!device.empty())
-    dt = under_key(p, "timing.device_trace", [&] { return load_device_trace(resolve(p, device)); });
+    dt = under_key(p, "timing.device_trace",
+                   [&] { return load_device_trace(p.resolve_path(device)); });
   if (!avail.empty())
     at = under_key(p, "network.availability_trace",
-                   [&] { return load_availability_trace(resolve(p, avail), period); });
+                   [&] { return load_availability_trace(p.resolve_path(avail), period); });
   // The clients: the device trace's; without one, the availability trace's.
   std::vector<std::string> clients;
   if (!device.empty()) {
@@ -346,8 +343,8 @@ void apply_traces(const ParamSet& p, Scenario& s) {
         throw InputError(
             fmt::format("{}: network.availability_trace: {}:{}:1: client_id: expected a client of "
                         "timing.device_trace ({}), found \"{}\"",
-                        p.location("network.availability_trace"), resolve(p, avail),
-                        at.first_line[c], resolve(p, device), at.clients[c]));
+                        p.location("network.availability_trace"), p.resolve_path(avail),
+                        at.first_line[c], p.resolve_path(device), at.clients[c]));
   } else {
     clients = at.clients;
   }
