@@ -73,7 +73,7 @@ target_link_libraries(fedrl_core PUBLIC Eigen3::Eigen PkgConfig::TOMLPP fmt::fmt
                       nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS})
 target_link_libraries(fedrl_core PRIVATE Boost::headers)
 target_compile_definitions(fedrl_core PRIVATE
-  FEDRL_MODULE_INSTALL_DIR="${CMAKE_INSTALL_FULL_LIBDIR}/fedrl")
+  FEDRL_HELPER_INSTALL_DIR="${CMAKE_INSTALL_FULL_LIBDIR}/fedrl")
 
 # The simgrid network model is a module loaded at run time (network/simgrid_module.cpp) only when
 # a scenario asks for network.model = "simgrid": linking SimGrid (and through it ns-3) into every

@@ -13,6 +13,10 @@
 #include <cstring>
 #include <stdexcept>
 
+#ifndef FEDRL_HELPER_INSTALL_DIR
+#define FEDRL_HELPER_INSTALL_DIR "/usr/local/lib/fedrl"
+#endif
+
 extern char** environ;
 // Defined only when mimalloc is linked in.
 extern "C" int mi_version(void) __attribute__((weak));
@@ -32,10 +36,20 @@ std::string executable_dir() {
   return slash == std::string::npos ? "" : p.substr(0, slash);
 }
 
-std::string sibling_program(const std::string& name) {
+std::vector<std::string> helper_candidates(const std::string& name) {
+  std::vector<std::string> c;
   const std::string dir = executable_dir();
-  if (dir.empty()) return "";
-  for (const std::string& p : {dir + "/" + name, dir + "/../lib/fedrl/" + name})
+  if (!dir.empty()) {
+    c.push_back(dir + "/" + name);
+    c.push_back(dir + "/../lib/fedrl/" + name);
+  }
+  const std::string installed = std::string(FEDRL_HELPER_INSTALL_DIR) + "/" + name;
+  if (c.empty() || installed != c.back()) c.push_back(installed);
+  return c;
+}
+
+std::string sibling_program(const std::string& name) {
+  for (const std::string& p : helper_candidates(name))
     if (access(p.c_str(), X_OK) == 0) return p;
   return "";
 }

@@ -12,8 +12,11 @@ namespace fedrl {
 std::string executable_path();
 // Its directory, "" if unknown.
 std::string executable_dir();
-// A program installed with this one: `name` next to this executable, else in ../lib/fedrl from
-// its directory (where `cmake --install` puts fedrl's helpers); "" if neither exists.
+// Where a helper installed with this program (the SimGrid module, fedrl-mimalloc) is looked for,
+// in order: next to this executable, in ../lib/fedrl from its directory (where `cmake --install`
+// puts fedrl's helpers), then in the lib/fedrl of the install prefix this build was made for.
+std::vector<std::string> helper_candidates(const std::string& name);
+// The first of helper_candidates(name) that is an executable file, "" if none is.
 std::string sibling_program(const std::string& name);
 // The allocator serving this process's malloc: "mimalloc" when it is linked in, else "glibc".
 std::string allocator_name();

@@ -11,24 +11,12 @@
 #include "network/network_spec.hpp"
 #include "scenarios/input_error.hpp"
 
-#ifndef FEDRL_MODULE_INSTALL_DIR
-#define FEDRL_MODULE_INSTALL_DIR "/usr/local/lib/fedrl"
-#endif
-
 namespace fedrl {
 
 std::vector<std::string> simgrid_module_candidates() {
   const char* env = std::getenv(kSimgridModuleEnv);
   if (env != nullptr && *env != '\0') return {env};
-  std::vector<std::string> c;
-  const std::string dir = executable_dir();
-  if (!dir.empty()) {
-    c.push_back(dir + "/" + kSimgridModuleFile);
-    c.push_back(dir + "/../lib/fedrl/" + kSimgridModuleFile);
-  }
-  const std::string installed = std::string(FEDRL_MODULE_INSTALL_DIR) + "/" + kSimgridModuleFile;
-  if (c.empty() || installed != c.back()) c.push_back(installed);
-  return c;
+  return helper_candidates(kSimgridModuleFile);
 }
 
 namespace {
