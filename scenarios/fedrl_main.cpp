@@ -37,13 +37,15 @@
 namespace {
 
 using fedrl::CommandLine;
+using fedrl::UsageError;
 
 // The command line as given, for handing a run to fedrl-mimalloc unchanged.
 std::vector<std::string> g_argv;
 
 // Runs of at least this many agents, on any network model but simgrid, run in fedrl-mimalloc:
 // the same program linked with mimalloc on 2 MiB pages, which serves a federation's many
-// blocks of a few kB at a third of glibc's cost in time at 100,000 agents (README, Benchmarks).
+// blocks of a few kB well: 100,000 agents x 100 episodes take about half the time they take
+// under glibc's malloc (README, Benchmarks).
 // Smaller runs stay here: mimalloc costs a process about 1.5 ms more to start. simgrid runs stay
 // here too: under mimalloc SimGrid's actor stacks are cleared in full (calloc), 5 GB at 10,000
 // agents.
@@ -73,7 +75,6 @@ void run_in_large_build(bool quiet) {
   (void)quiet;
 #endif
 }
-using fedrl::UsageError;
 
 // Each command's usage line and what it does: its --help and fedrl --help.
 struct CommandInfo {
