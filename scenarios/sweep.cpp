@@ -617,13 +617,17 @@ void print_table(const SweepPlan& plan, const std::vector<Row>& rows, const std:
   fmt::print("fedrl sweep {}: {} runs, results in {}/results.csv and aggregate.csv\n", plan.file,
              plan.size(), out);
   const std::size_t seeds = plan.seeds.size();
+  std::vector<std::string> labels;
   std::size_t width = 48;  // the label column: at least 48, as wide as the longest label
-  for (int c = 0; c < plan.configs; ++c) width = std::max(width, plan.run(c * seeds).label.size());
+  for (int c = 0; c < plan.configs; ++c) {
+    labels.push_back(plan.run(c * seeds).label);
+    width = std::max(width, labels.back().size());
+  }
   fmt::print("  {:<{}} {:>6} {:>18} {:>18} {:>3}\n", "configuration", width, "seeds", "win ratio",
              "p_sa", "n");
   bool any_psa = false, partial = false;
   for (int c = 0; c < plan.configs; ++c) {
-    const std::string label = plan.run(c * seeds).label;
+    const std::string& label = labels[static_cast<std::size_t>(c)];
     const SampleStats wr = sample_stats(metric_values(plan, rows, c, "win_ratio"));
     const SampleStats ps = sample_stats(metric_values(plan, rows, c, "p_sa"));
     std::string psa = "-";
