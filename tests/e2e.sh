@@ -409,7 +409,6 @@ done
 # glibc's malloc (FEDRL_ALLOCATOR=glibc keeps them in fedrl); smaller runs stay in fedrl. Without
 # fedrl-mimalloc (the sanitizer build) a large run goes on in fedrl and says so.
 big=(run "$small" --set federation.n_agents=10000 --set run.episodes=1 --set run.eval_episodes=0)
-fingerprint() { sed -n 's/.*"fingerprint": "\([0-9a-f]*\)".*/\1/p' "$1/summary.json" | head -1; }
 allocator() { sed -n 's/.*"allocator": "\([a-z]*\)".*/\1/p' "$1/summary.json"; }
 "$fedrl" "${big[@]}" --out "$work/big" >/dev/null 2>"$work/big.err"
 FEDRL_ALLOCATOR=glibc "$fedrl" "${big[@]}" --quiet --out "$work/big-glibc" >/dev/null 2>&1

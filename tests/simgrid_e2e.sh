@@ -59,7 +59,7 @@ fp_col=$(col "$work/sgsw-1/results.csv" fingerprint)
 bw_col=$(col "$work/sgsw-1/results.csv" baseline_win_ratio)
 row=$(sed -n 5p "$work/sgsw-1/results.csv")  # lambda 3, seed 2
 "$fedrl" run "$small" --set network.model=simgrid --set run.baseline=true --set "adversary.agents=[0]" --set adversary.lambda=3.0 --seed 2 --out "$work/sg-single" --quiet >/dev/null 2>"$work/stderr" || { bad "simgrid run with an honest twin failed"; cat "$work/stderr"; }
-fp=$(sed -n 's/.*"fingerprint": "\([0-9a-f]*\)".*/\1/p' "$work/sg-single/summary.json" | head -1)
+fp=$(fingerprint "$work/sg-single")
 [[ -n $fp && $(echo "$row" | cut -d, -f"$fp_col") == "$fp" ]] && ok || bad "simgrid sweep row is not the single run ($fp)"
 # The twin really ran: under sync rounds its win ratio does not depend on the network model.
 "$fedrl" run "$small" --set run.baseline=true --set "adversary.agents=[0]" --set adversary.lambda=3.0 --seed 2 --out "$work/id-single" --quiet >/dev/null 2>&1
