@@ -148,10 +148,8 @@ TEST_CASE("write_file_atomic: two writers of one file at once (two merges of a s
   // content, no write fails, and no temporary file is left. (With one temporary name for both,
   // a writer truncates the other's file or finds it already renamed away.)
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / fmt::format("fedrl-atomic-{}", getpid());
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  const std::string path = (dir / "results.csv").string();
+  const test::TempDir dir;
+  const std::string path = (dir.path / "results.csv").string();
   const std::string a(200000, 'a'), b(100000, 'b');
   std::atomic<int> failures{0}, torn{0};
   auto writer = [&](const std::string& content) {
@@ -172,8 +170,7 @@ TEST_CASE("write_file_atomic: two writers of one file at once (two merges of a s
   t2.join();
   CHECK(failures == 0);
   CHECK(torn == 0);
-  CHECK(std::distance(fs::directory_iterator(dir), fs::directory_iterator()) == 1);
-  fs::remove_all(dir);
+  CHECK(std::distance(fs::directory_iterator(dir.path), fs::directory_iterator()) == 1);
 }
 
 TEST_CASE("metrics: p_sa, mean_params and element_std on values worked by hand") {
