@@ -44,7 +44,7 @@ if(FEDRL_MIMALLOC)
 endif()
 
 add_library(fedrl_core STATIC
-  engine/simulation.cpp engine/rng.cpp engine/trace.cpp engine/process.cpp
+  engine/simulation.cpp engine/workers.cpp engine/rng.cpp engine/trace.cpp engine/process.cpp
   network/network_model.cpp network/factory.cpp network/link_params.cpp network/availability.cpp
   network/analytic_network.cpp network/simgrid_module.cpp network/platform_scan.cpp
   agents/policy.cpp agents/learner.cpp agents/aggregation.cpp agents/episode.cpp

@@ -62,6 +62,32 @@ class EventQueue {
     return seq;
   }
 
+  // The sequence number the next push would get, taken now for an event pushed later with
+  // push_reserved: it then sits among equal-time events where a push made now would have.
+  std::uint64_t reserve_seq() { return next_seq_++; }
+  // Pushes an event with a number from reserve_seq(). It must not be earlier, in (time, seq)
+  // order, than the last popped event (checked).
+  void push_reserved(Time time, std::uint64_t seq, Payload payload) {
+    FEDRL_CHECK_LT(seq, next_seq_);
+    FEDRL_CHECK(time > popped_ || (time == popped_ && (!any_popped_ || seq > popped_seq_)));
+    ++size_;
+    Entry e{time, seq, std::move(payload)};
+    if (time < last_) {
+      early_.push_back(e);
+      std::push_heap(early_.begin(), early_.end(), later);
+    } else if (bucket_of(time) != 0) {
+      put(std::move(e));  // refill() sorts what reaches bucket 0
+    } else {
+      // Bucket 0 holds the current minimum time in seq order: insert in place.
+      auto at = std::upper_bound(zero_.begin() + static_cast<std::ptrdiff_t>(head_), zero_.end(),
+                                 seq, [](std::uint64_t s, const Entry& x) { return s < x.seq; });
+      zero_.insert(at, e);
+    }
+  }
+
+  // The sequence number the next push will get (without taking it).
+  std::uint64_t next_seq() const { return next_seq_; }
+
   bool empty() const { return size_ == 0; }
   std::size_t size() const { return size_; }
 
@@ -81,11 +107,15 @@ class EventQueue {
       Entry e = std::move(early_.back());
       early_.pop_back();
       popped_ = e.time;
+      popped_seq_ = e.seq;
+      any_popped_ = true;
       return e;
     }
     refill();
     Entry e = std::move(zero_[head_++]);
     popped_ = e.time;
+    popped_seq_ = e.seq;
+    any_popped_ = true;
     return e;
   }
 
@@ -201,8 +231,10 @@ class EventQueue {
   std::vector<Entry> early_;
   std::size_t head_ = 0;  // next entry of bucket 0
   std::size_t size_ = 0;
-  Time last_ = 0;    // the bucket reference: a lower bound of every bucketed time
-  Time popped_ = 0;  // the time of the last popped entry
+  Time last_ = 0;                 // the bucket reference: a lower bound of every bucketed time
+  Time popped_ = 0;               // the time of the last popped entry
+  std::uint64_t popped_seq_ = 0;  // and its seq
+  bool any_popped_ = false;
   std::uint64_t next_seq_ = 0;
 };
 

@@ -1,24 +1,92 @@
 #include "engine/simulation.hpp"
 
 #include "engine/check.hpp"
+#include "engine/workers.hpp"
 
 namespace fedrl {
 
+Simulation::Simulation() = default;
+Simulation::~Simulation() = default;
+
+std::uint32_t Simulation::take_slot() {
+  if (!free_slots_.empty()) {
+    const std::uint32_t slot = free_slots_.back();
+    free_slots_.pop_back();
+    return slot;
+  }
+  slots_.emplace_back();
+  return static_cast<std::uint32_t>(slots_.size() - 1);
+}
+
 EventId Simulation::schedule_at(Time at, Handler h) {
   FEDRL_CHECK_GE(at, now_);
-  std::uint32_t slot;
-  if (!free_slots_.empty()) {
-    slot = free_slots_.back();
-    free_slots_.pop_back();
-  } else {
-    slot = static_cast<std::uint32_t>(slots_.size());
-    slots_.emplace_back();
-  }
+  const std::uint32_t slot = take_slot();
   const std::uint64_t seq = queue_.push(at, slot);
   slots_[slot].seq = seq;
   slots_[slot].handler = std::move(h);
   ++live_;
   return EventId{slot, seq};
+}
+
+Ticket Simulation::reserve() { return Ticket{queue_.reserve_seq()}; }
+
+EventId Simulation::schedule_reserved(Ticket t, Time at, Handler h) {
+  FEDRL_CHECK_GE(at, now_);
+  FEDRL_CHECK(t.seq != ~std::uint64_t{0});
+  const std::uint32_t slot = take_slot();
+  queue_.push_reserved(at, t.seq, slot);
+  slots_[slot].seq = t.seq;
+  slots_[slot].handler = std::move(h);
+  ++live_;
+  return EventId{slot, t.seq};
+}
+
+void Simulation::set_workers(int n) {
+  FEDRL_CHECK_GE(n, 1);
+  FEDRL_CHECK(deferred_.empty());
+  pool_ = n > 1 ? std::make_unique<WorkerPool>(n) : nullptr;
+}
+
+int Simulation::workers() const { return pool_ ? pool_->threads() : 1; }
+
+void Simulation::defer(Handler work, Handler then) {
+  if (deferred_.empty()) {
+    deferred_at_ = now_;
+    deferred_seq_ = queue_.next_seq();
+  }
+  deferred_.push_back(Deferred{std::move(work), std::move(then)});
+}
+
+void Simulation::complete_deferred() {
+  if (deferred_.empty()) return;
+  FEDRL_CHECK_EQ(now_, deferred_at_);
+  std::vector<Deferred> jobs;
+  jobs.swap(deferred_);  // a `then` may defer new work: it completes in a later batch
+  failed_.assign(jobs.size(), nullptr);
+  const auto run = [&](std::size_t i) {
+    if (!jobs[i].work) return;
+    try {
+      jobs[i].work();
+    } catch (...) {
+      failed_[i] = std::current_exception();
+    }
+  };
+  if (pool_)
+    pool_->for_each(jobs.size(), run);
+  else
+    for (std::size_t i = 0; i < jobs.size(); ++i) run(i);
+  // In order, as if each job had run in place: the first failure surfaces after the jobs
+  // deferred before it have carried their results in.
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    if (failed_[i]) {
+      std::exception_ptr e = failed_[i];
+      failed_.clear();
+      std::rethrow_exception(e);
+    }
+    jobs[i].then();
+  }
+  jobs.clear();
+  if (deferred_.empty()) deferred_.swap(jobs);  // its capacity serves the next batch
 }
 
 bool Simulation::cancel(EventId id) {
@@ -38,6 +106,11 @@ bool Simulation::pop_next(Time limit, Handler& out) {
       Time horizon = queue_.empty() ? kTimeNever : queue_.top().time;
       if (horizon > limit) horizon = limit;
       cosim_->advance_until(*this, horizon);
+    }
+    if (!deferred_.empty() &&
+        (queue_.empty() || queue_.top().time > deferred_at_ || queue_.top().seq >= deferred_seq_)) {
+      complete_deferred();  // before anything that may read what the work changes
+      continue;
     }
     if (queue_.empty()) {
       if (cosim_ != nullptr && cosim_->busy() && limit == kTimeNever) continue;
@@ -70,6 +143,7 @@ void Simulation::run_until(Time limit) {
     h();
     h = nullptr;
   }
+  complete_deferred();  // after stop(): the jobs its handler deferred
   if (!stopped_ && limit != kTimeNever && limit > now_) now_ = limit;
 }
 

@@ -3,7 +3,9 @@
 #pragma once
 
 #include <cstdint>
+#include <exception>
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "engine/event_queue.hpp"
@@ -20,6 +22,12 @@ struct EventId {
 };
 
 class Simulation;
+class WorkerPool;
+
+// A place in the order of events at equal times (Simulation::reserve).
+struct Ticket {
+  std::uint64_t seq = ~std::uint64_t{0};
+};
 
 // An external model with its own notion of time (e.g. a flow-level network simulator). Before
 // the kernel runs the next event at time t, it lets the co-simulator advance to at most t; the
@@ -38,7 +46,8 @@ class Simulation {
  public:
   using Handler = std::function<void()>;
 
-  Simulation() = default;
+  Simulation();
+  ~Simulation();
   Simulation(const Simulation&) = delete;
   Simulation& operator=(const Simulation&) = delete;
 
@@ -52,6 +61,31 @@ class Simulation {
   }
   // Returns true if the event was pending and is now cancelled.
   bool cancel(EventId id);
+  // Takes the place an event scheduled now would have among events at its time, for one
+  // scheduled later with schedule_reserved (once per ticket): it runs where it would have run
+  // had it been scheduled at reserve() time. The event must not be earlier than the last event
+  // run, in (time, place) order (checked).
+  Ticket reserve();
+  EventId schedule_reserved(Ticket t, Time at, Handler h);
+
+  // Deferred work: a handler that has a costly computation whose inputs and effects belong to
+  // one entity may defer it instead of running it in place. `work` (may be empty) runs later,
+  // maybe on another thread and at once with other deferred work, so it must touch only that
+  // entity's state; `then` runs on this thread, in the order the jobs were deferred, and carries
+  // the results into the simulation (records, schedule_reserved with a ticket reserved when
+  // deferring). Deferred jobs complete all together, at the time they were deferred: before the
+  // next event scheduled after the first of them was deferred or later in time, before run() or
+  // run_until() returns, and when complete_deferred() is called. The caller must call
+  // complete_deferred() before any handler of its own that may read what deferred work changes:
+  // then the runs are those of the work done in place, on any number of workers.
+  void defer(Handler work, Handler then);
+  void complete_deferred();
+  bool has_deferred() const { return !deferred_.empty(); }
+  // Threads for deferred work (1: this thread alone, the default).
+  void set_workers(int n);
+  int workers() const;
+  // The threads for data-parallel loops of handlers (engine/workers.hpp); null: one worker.
+  WorkerPool* pool() { return pool_.get(); }
 
   // Runs events until the queue is empty or stop() is called.
   void run() { run_until(kTimeNever); }
@@ -80,6 +114,7 @@ class Simulation {
     Handler handler;
   };
   bool pop_next(Time limit, Handler& out);
+  std::uint32_t take_slot();
 
   Time now_ = 0;
   Time last_event_ = 0;
@@ -91,6 +126,14 @@ class Simulation {
   bool stopped_ = false;
   TraceSink trace_;
   CoSimulator* cosim_ = nullptr;
+  struct Deferred {
+    Handler work, then;
+  };
+  std::vector<Deferred> deferred_;
+  std::vector<std::exception_ptr> failed_;  // per deferred job: what its work threw
+  Time deferred_at_ = 0;                    // when the first pending job was deferred
+  std::uint64_t deferred_seq_ = 0;          // the seq an event scheduled then would have had
+  std::unique_ptr<WorkerPool> pool_;        // null: one worker
 };
 
 }  // namespace fedrl

@@ -4,7 +4,8 @@ add_executable(fedrl_tests
   main.cpp engine_test.cpp gridworld_test.cpp learner_test.cpp aggregation_test.cpp
   scenario_test.cpp attack_test.cpp coma_test.cpp golden_test.cpp autonav_test.cpp
   cnn_policy_test.cpp network_test.cpp rounds_test.cpp analysis_test.cpp conformance_test.cpp
-  aggregator_test.cpp detector_test.cpp input_test.cpp federation_test.cpp trace_test.cpp)
+  aggregator_test.cpp detector_test.cpp input_test.cpp federation_test.cpp trace_test.cpp
+  deferred_test.cpp)
 target_include_directories(fedrl_tests PRIVATE ${DOCTEST_INCLUDE_DIR})
 target_link_libraries(fedrl_tests PRIVATE $<LINK_LIBRARY:WHOLE_ARCHIVE,fedrl_core>)
 # The SimGrid tests load the simgrid module as fedrl does (dlopen, named by FEDRL_SIMGRID_MODULE).
