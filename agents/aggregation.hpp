@@ -9,6 +9,8 @@
 
 namespace fedrl {
 
+class WorkerPool;
+
 struct SmoothingWeights {
   double alpha = 1.0;  // weight of the agent's own parameters
   double beta = 0.0;   // weight of each other agent's parameters: (1 - alpha) / (m - 1)
@@ -22,8 +24,15 @@ SmoothingWeights smoothing_weights(const std::string& schedule, long k, double t
                                    double alpha_min = 0.0);
 
 // out[i] = alpha * x_i + beta * sum_{j != i} x_j for every input. Inputs are (agent id, params);
-// the sum runs in increasing agent id, so the result does not depend on the input order.
+// the sum runs in increasing agent id, so the result does not depend on the input order. With a
+// pool the sum is split by coordinates and the outputs by input: the same values bit for bit.
 std::vector<std::pair<int, Params>> smoothing_average(
-    std::vector<std::pair<int, const Params*>> inputs, const SmoothingWeights& w);
+    std::vector<std::pair<int, const Params*>> inputs, const SmoothingWeights& w,
+    WorkerPool* pool = nullptr);
+
+// sum_j x_j, in the order given (each coordinate's sum of doubles in that order), split by
+// coordinates over the pool's threads (null: this thread). Every x_j has `size` elements.
+Params ordered_sum(const std::vector<const Params*>& xs, Eigen::Index size,
+                   WorkerPool* pool = nullptr);
 
 }  // namespace fedrl

@@ -33,6 +33,8 @@
 
 namespace fedrl {
 
+class WorkerPool;
+
 struct AggregatorConfig {
   std::string name = "mean";
   std::string scope = "others";  // "others" | "all"
@@ -64,6 +66,8 @@ class Aggregator {
   virtual ~Aggregator() = default;
   const AggregatorConfig& config() const { return cfg_; }
   bool scope_all() const { return cfg_.scope == "all"; }
+  // Threads a rule may split its loops over (results identical to one thread's); null: none.
+  void set_pool(WorkerPool* pool) { pool_ = pool; }
 
   // The fewest inputs the rule works with.
   virtual int min_inputs() const { return 1; }
@@ -84,6 +88,7 @@ class Aggregator {
 
  protected:
   AggregatorConfig cfg_;
+  WorkerPool* pool_ = nullptr;
 };
 
 // A rule that iterates from the coordinate-wise median v (geometric_median, centered_clipping).

@@ -26,7 +26,7 @@ class MeanAggregator final : public Aggregator {
     if (scope_all()) return Aggregator::replies(std::move(inputs), w, targets);
     std::vector<std::pair<int, const Params*>> in;
     for (const AggInput& x : inputs) in.emplace_back(x.agent, x.theta);
-    std::vector<std::pair<int, Params>> all = smoothing_average(std::move(in), w);
+    std::vector<std::pair<int, Params>> all = smoothing_average(std::move(in), w, pool_);
     std::vector<Reply> out;
     for (int id : targets) {  // `all` is in agent order
       auto it = std::lower_bound(all.begin(), all.end(), id,

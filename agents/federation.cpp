@@ -49,6 +49,12 @@ struct Federation::Agent {
   bool exchanged = false;
   Params last_sent, last_received;
   SmoothingWeights last_weights;
+  EpisodeOutcome outcome;  // of the episode begun last (deferred work writes it)
+  Params update;           // its parameters for the update message, if has_update
+  bool has_update = false;
+  Ticket end_ticket;       // the place of its end event
+  int begin_comm = 1;      // the interval it knew when it began
+  std::size_t record = 0;  // its EpisodeRecord
   explicit Agent(LearnerConfig lc) : learner(std::move(lc)) {}
 };
 
@@ -82,6 +88,7 @@ Federation::Federation(Simulation& sim, NetworkModel& net, FederationConfig cfg,
   FEDRL_CHECK(setups.size() >= 2);
   FEDRL_CHECK(strategy_ != nullptr);
   FEDRL_CHECK(aggregator_ != nullptr);
+  aggregator_->set_pool(sim_.pool());  // the simulation's workers are set before it is built
   if (cfg_.detector.name != "none") {
     cfg_.detector.n_agents = static_cast<int>(setups.size());
     detector_ = make_detector(cfg_.detector);
@@ -181,32 +188,59 @@ void Federation::begin_episode(int i) {
   const bool atk = attacking(a);
   const bool atk_trains = atk && a.attack->trains();
   a.env->set_objective(atk_trains ? a.attack->objective() : Objective::kNormal);
-  EpisodeRecord rec{k, i, 0.0, 0, false, 0.0, 0, a.comm};
-  Time duration = a.update_time;
   // An attacking adversary that does not train runs no episode (unless it estimates the honest
   // mean by its own parameters before its first exchange: then it trains honestly); everyone
   // else trains (an attacking adversary with the policy it acts with and on the experience as it
-  // rewrites it).
-  if (!atk || atk_trains || (a.estimate_own && !a.exchanged)) {
-    Trajectory traj;
-    const Policy* actor = atk_trains ? a.attack->actor(*a.env) : nullptr;
-    const EpisodeOutcome out = run_episode(*a.env, actor != nullptr ? *actor : *a.policy,
-                                           a.rng_train, false, cfg_.max_steps, &traj);
-    if (atk_trains) a.attack->rewrite(traj);
-    a.learner.update(*a.policy, traj);
-    rec.total_reward = out.total_reward;
-    rec.steps = out.steps;
-    rec.win = out.win;
-    rec.progress = out.progress;
-    duration += a.step_time * out.steps;
+  // rewrites it). The episode and its update touch only this agent: they are deferred work
+  // (Simulation::defer), run with the other agents' that begin at this time, maybe on several
+  // threads; the episode's record and end are then carried in, in the order the agents began.
+  const bool trains = !atk || atk_trains || (a.estimate_own && !a.exchanged);
+  a.outcome = EpisodeOutcome{};
+  a.has_update = false;
+  const Ticket end = sim_.reserve();  // where the end event goes among equal-time events
+  // An honest agent that will (by the interval it knows now) send its parameters at the end of
+  // the episode has them copied for the update message by the deferred work too: they do not
+  // change between the work and the episode's end (replies come only to a waiting agent).
+  const bool prepare = a.attack == nullptr && strategy_->communicates(a.comm, k);
+  Simulation::Handler work;
+  if (trains || prepare) {
+    work = [this, i, trains, atk_trains, prepare] {
+      Agent& ag = *agents_[i];
+      if (trains) {
+        Trajectory traj;
+        const Policy* actor = atk_trains ? ag.attack->actor(*ag.env) : nullptr;
+        ag.outcome = run_episode(*ag.env, actor != nullptr ? *actor : *ag.policy, ag.rng_train,
+                                 false, cfg_.max_steps, &traj);
+        if (atk_trains) ag.attack->rewrite(traj);
+        ag.learner.update(*ag.policy, traj);
+      }
+      if (prepare) {
+        ag.update = ag.policy->params();
+        ag.has_update = true;
+      }
+    };
   }
-  records_.push_back(rec);
-  const std::size_t idx = records_.size() - 1;
-  if (episode_hook_) episode_hook_(records_.size());
-  sim_.schedule_at(cfg_.availability.finish(i, sim_.now(), duration), [this, i, idx] {
-    records_[idx].sim_time = sim_.now();
-    records_[idx].interval = agents_[i]->comm;  // the one it decides with (a late reply may set it)
-    end_episode(i);
+  a.end_ticket = end;
+  a.begin_comm = a.comm;
+  // The handlers capture no more than fits in a std::function without a heap block (two per
+  // agent and episode): the rest waits in the agent.
+  sim_.defer(std::move(work), [this, i] {
+    Agent& ag = *agents_[i];
+    const EpisodeOutcome& out = ag.outcome;
+    records_.push_back(EpisodeRecord{ag.episode, i, out.total_reward, out.steps, out.win,
+                                     out.progress, 0, ag.begin_comm});
+    ag.record = records_.size() - 1;
+    if (episode_hook_) episode_hook_(records_.size());
+    const Time duration = ag.update_time + ag.step_time * out.steps;
+    sim_.schedule_reserved(ag.end_ticket, cfg_.availability.finish(i, sim_.now(), duration),
+                           [this, i] {
+                             sim_.complete_deferred();
+                             EpisodeRecord& rec = records_[agents_[i]->record];
+                             rec.sim_time = sim_.now();
+                             // The interval it decides with (a late reply may have set it).
+                             rec.interval = agents_[i]->comm;
+                             end_episode(i);
+                           });
   });
 }
 
@@ -236,6 +270,9 @@ void Federation::end_episode(int i) {
                    a.last_weights, a.rng_attack,       nullptr,     a.estimate_own};
     payload->theta = a.attack->share(in);
     a.last_sent = payload->theta;
+  } else if (a.has_update) {  // copied by the episode's deferred work (begin_episode)
+    payload->theta.swap(a.update);
+    a.has_update = false;
   } else {
     payload->theta = a.policy->params();
     if (a.attack != nullptr) a.last_sent = payload->theta;  // only attacks read it
@@ -248,6 +285,7 @@ void Federation::end_episode(int i) {
   a.wait_round = k;
   if (cfg_.reply_timeout > 0) {
     a.timeout = sim_.schedule_in(cfg_.reply_timeout, [this, i, k] {
+      sim_.complete_deferred();
       Agent& ag = *agents_[i];
       if (!ag.waiting || ag.wait_round != k) return;
       ag.waiting = false;
@@ -281,6 +319,10 @@ void Federation::send(int src, int dst, int kind, long round,
 }
 
 void Federation::on_message(const Message& m) {
+  // Every handler but a reply's (which touches only its agent, never one with an episode in
+  // progress) and an episode's beginning may read what deferred episodes change: they complete
+  // first (Simulation::defer), so that runs do not depend on the deferral.
+  if (m.kind != kReply) sim_.complete_deferred();
   sim_.trace().record(sim_.now(), k_recv_, m.dst, m.src, m.kind);
   switch (m.kind) {
     case kUpdate:
@@ -337,10 +379,12 @@ void Federation::on_update(const Message& m) {
     Round& nr = it->second;
     if (cfg_.rounds == "deadline" && !nr.cross_eval) {
       nr.deadline_event = sim_.schedule_in(cfg_.deadline, [this, k] {
+        sim_.complete_deferred();
         if (!rounds_.at(k).closing) stop_taking(k);
       });
     } else if (nr.cross_eval && cfg_.barrier_timeout > 0) {
       nr.deadline_event = sim_.schedule_in(cfg_.barrier_timeout, [this, k] {
+        sim_.complete_deferred();
         if (!rounds_.at(k).closing) stop_taking(k);
       });
     }
@@ -387,7 +431,10 @@ void Federation::stop_taking(long k) {
   r.closing = true;
   const std::vector<const Params*> honest = honest_updates(r.got);
   for (auto& [id, p] : r.got) p = fill(id, p, honest);
-  sim_.schedule_in(cfg_.aggregation_time, [this, k] { close_round(k); });
+  sim_.schedule_in(cfg_.aggregation_time, [this, k] {
+    sim_.complete_deferred();
+    close_round(k);
+  });
 }
 
 void Federation::note(AggregationKind kind, long k, const AggInputs& inputs,
@@ -484,6 +531,7 @@ void Federation::evaluate(long k) {
     for (const auto& a : agents_) span = std::max(span, a->step_time);
     span *= static_cast<Time>(cfg_.max_steps) * std::max(1, cfg_.coma.eval_episodes);
     r.eval_timer = sim_.schedule_in(cfg_.barrier_timeout + span, [this, k] {
+      sim_.complete_deferred();
       const auto it = rounds_.find(k);
       if (it != rounds_.end() && !it->second.evaluated) complete_evaluation(k);
     });
@@ -514,6 +562,7 @@ void Federation::on_eval_request(int i, const Message& m) {
   const long k = m.round;
   const Time done = cfg_.availability.finish(i, sim_.now(), mul_time(a.step_time, steps));
   sim_.schedule_at(done, [this, i, k, res = std::move(res)]() mutable {
+    sim_.complete_deferred();
     send(i, kServerNode, kEvalResult, k, std::move(res));
   });
 }
@@ -572,17 +621,12 @@ bool Federation::excluded(int j) const {
 }
 
 void Federation::sample_consensus(long k) {
-  Params mean;
-  int honest = 0;
-  for (const auto& a : agents_) {
-    if (a->attack != nullptr) continue;
-    if (honest++ == 0)
-      mean = a->policy->params();
-    else
-      mean += a->policy->params();
-  }
-  if (honest == 0 || mean.size() == 0) return;
-  mean /= honest;
+  std::vector<const Params*> honest;
+  for (const auto& a : agents_)
+    if (a->attack == nullptr) honest.push_back(&a->policy->params());
+  if (honest.empty() || honest.front()->size() == 0) return;
+  Params mean = ordered_sum(honest, honest.front()->size(), sim_.pool());
+  mean /= static_cast<double>(honest.size());
   const double mu = mean.mean();
   consensus_.push_back(
       ConsensusSample{k, sim_.now(), mean.norm(), std::sqrt((mean.array() - mu).square().mean())});

@@ -16,6 +16,7 @@
 #include "engine/process.hpp"
 #include "engine/rng.hpp"
 #include "engine/simulation.hpp"
+#include "engine/workers.hpp"
 #include "scenarios/environments.hpp"
 #include "scenarios/runner.hpp"
 #include "scenarios/scenario.hpp"
@@ -117,22 +118,28 @@ double resident_bytes() {
 
 // One run at scale, in this process: GridWorld with n agents (the 12 mazes cycled, sync rounds,
 // no evaluation episodes) on network `net` for `episodes` episodes. Prints the set-up time per
-// agent (until the first episode begins), the time per agent-episode after it (the rounds and the
-// outputs in memory), and the peak growth of the resident memory per agent (sampled once a round).
+// agent (until the federation is built and its first events queued), the time per agent-episode
+// after it (the rounds and the outputs in memory), and the peak growth of the resident memory per
+// agent (sampled once a round).
 void bench_case(const std::string& net, int n, int episodes) {
   const std::vector<std::string> set = {fmt::format("federation.n_agents={}", n),
                                         fmt::format("run.episodes={}", episodes),
                                         "network.model=" + net};
-  const Scenario sc = load_scenario(data_root() + "/scenarios/examples/bench-100000.toml", set);
+  Scenario sc = load_scenario(data_root() + "/scenarios/examples/bench-100000.toml", set);
+  sc.threads = hardware_threads();  // as `fedrl run` by default
   const double base = resident_bytes();
   double peak = base;
   long begun = 0;
   const auto t0 = std::chrono::steady_clock::now();
   auto t1 = t0;
-  const RunResult r = run_scenario(sc, [&](double) {
-    if (begun == 0) t1 = std::chrono::steady_clock::now();
-    if (++begun % n == 0) peak = std::max(peak, resident_bytes());
-  });
+  // The set-up ends when the federation is built and its first events queued (the observer is
+  // called then); the progress callback samples the memory once a round.
+  const RunResult r = run_once(
+      sc,
+      [&](double) {
+        if (++begun % n == 0) peak = std::max(peak, resident_bytes());
+      },
+      [&](Federation&) { t1 = std::chrono::steady_clock::now(); });
   const double total = seconds_since(t0);
   const double setup = std::chrono::duration<double>(t1 - t0).count();
   fmt::print(
@@ -153,8 +160,8 @@ void bench_scale(bool quick) {
   const int episodes = quick ? 3 : 10;
   std::string bin = sibling_program("fedrl-mimalloc");
   if (bin.empty()) bin = executable_path();
-  fmt::print("GridWorld at scale ({} episodes, sync rounds, no evaluation; {}):\n", episodes,
-             bin.substr(bin.find_last_of('/') + 1));
+  fmt::print("GridWorld at scale ({} episodes, sync rounds, no evaluation; {}, {} threads):\n",
+             episodes, bin.substr(bin.find_last_of('/') + 1), hardware_threads());
   for (const char* net : {"ideal", "analytic"}) {
     for (int n : sizes) {
       std::fflush(stdout);

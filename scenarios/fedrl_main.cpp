@@ -25,6 +25,7 @@
 
 #include "analysis/summary.hpp"
 #include "engine/process.hpp"
+#include "engine/workers.hpp"
 #include "scenarios/bench.hpp"
 #include "scenarios/command_line.hpp"
 #include "scenarios/files.hpp"
@@ -84,7 +85,7 @@ struct CommandInfo {
 };
 // `about` is one line of at most 72 characters.
 constexpr CommandInfo kRun = {
-    "run", "fedrl run SCENARIO [--set key=value]... [--seed N] [--out DIR] [--quiet]",
+    "run", "fedrl run SCENARIO [--set key=value]... [--seed N] [--out DIR] [--jobs N] [--quiet]",
     "run a scenario: DIR/summary.json, episodes.csv and a summary table"};
 constexpr CommandInfo kSweep = {
     "sweep", "fedrl sweep SWEEP [--jobs N] [--shard I/N] [--merge | --list] [--out DIR] [--quiet]",
@@ -129,6 +130,9 @@ int cmd_run(const std::vector<std::string>& args) {
             "repeatable")
       .value("seed", "N", "a seed", "set run.seed (after every --set)")
       .value("out", "DIR", "a directory", "output directory (default: runs/<scenario name>)")
+      .value("jobs", "N", "a number",
+             "threads for the agents' episodes (default: the number of cores; no output "
+             "depends on it)")
       .flag("quiet", "no progress on stderr")
       .positional("scenario", "a scenario file");
   if (!cl.parse(args)) return 0;
@@ -140,7 +144,9 @@ int cmd_run(const std::vector<std::string>& args) {
         fmt::format("run.seed={}", cl.integer("seed", 0, std::numeric_limits<std::int64_t>::max())),
         fedrl::ParamOrigin{"--seed", 0});
   const bool quiet = cl.has("quiet");
-  const fedrl::Scenario s = fedrl::build_scenario(params);
+  fedrl::Scenario s = fedrl::build_scenario(params);
+  s.threads =
+      cl.has("jobs") ? static_cast<int>(cl.integer("jobs", 1, 256)) : fedrl::hardware_threads();
   if (s.n_agents >= kLargeRunAgents && s.network.model != "simgrid") run_in_large_build(quiet);
   // The output directory is made ready (and found writable) before the run; a run that fails
   // leaves no directory it created.
@@ -260,8 +266,8 @@ int cmd_sweep(const std::vector<std::string>& args) {
     throw UsageError("sweep", "--merge writes the whole sweep's tables: no --shard with it");
   const std::string path = cl.arguments().front();
   fedrl::SweepOptions opt;
-  opt.jobs = cl.has("jobs") ? static_cast<int>(cl.integer("jobs", 1, 256))
-                            : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  opt.jobs =
+      cl.has("jobs") ? static_cast<int>(cl.integer("jobs", 1, 256)) : fedrl::hardware_threads();
   if (cl.has("shard")) std::tie(opt.shard, opt.shards) = shard_option(cl);
   if (cl.has("out")) opt.out = cl.get("out");
   opt.quiet = cl.has("quiet");

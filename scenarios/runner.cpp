@@ -180,6 +180,7 @@ PreparedRun::~PreparedRun() = default;
 std::unique_ptr<PreparedRun> prepare_run(const Scenario& s) {
   auto run = std::make_unique<PreparedRun>();
   run->sim = std::make_unique<Simulation>();
+  run->sim->set_workers(s.threads);
   run->net = make_network(s.network, s.n_agents, s.seed);
   FederationConfig fc;
   fc.seed = s.seed;

@@ -61,6 +61,9 @@ struct Scenario {
   std::vector<double> step_time, update_time;  // per agent, s
   NetworkSpec network;
   std::vector<AdversarySpec> adversaries;
+  // Not a scenario key: threads for the agents' episodes (Simulation::set_workers), set by
+  // `fedrl run --jobs`. No result depends on it.
+  int threads = 1;
   AggregatorConfig aggregator;  // [defense]
   DetectorConfig detector;      // [defense]: defense.detector and its keys
   std::string response = "exclude";

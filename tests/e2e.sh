@@ -118,6 +118,7 @@ expect_usage run-two-files "more than one scenario given ($sm, $sm)" run run "$s
 expect_usage run-flag-value "--quiet takes no value" run run "$sm" --quiet=yes
 expect_usage run-twice "--out given more than once" run run "$sm" --out a --out b
 expect_usage run-no-abbreviation "unknown option --qui" run run "$sm" --qui
+expect_usage run-bad-jobs '--jobs: expected an integer in [1, 256], found "0"' run run "$sm" --jobs 0
 expect_usage sweep-unknown-option "unknown option --frobnicate" sweep sweep "$sw" --frobnicate
 expect_usage sweep-missing-value "--jobs needs a number" sweep sweep "$sw" --jobs
 expect_usage sweep-bad-jobs '--jobs: expected an integer in [1, 256], found "0"' sweep sweep "$sw" --jobs 0
@@ -158,7 +159,7 @@ help_lists() {  # COMMAND OPTION...: fedrl COMMAND --help (and fedrl help COMMAN
   done
   ok
 }
-help_lists run --set --seed --out --quiet --help
+help_lists run --set --seed --out --jobs --quiet --help
 help_lists sweep --jobs --shard --merge --list --out --quiet --help
 help_lists report --out --help
 help_lists explain --markdown --help
@@ -403,6 +404,15 @@ for name in fedrl coma mean median trimmed_mean krum multi_krum geometric_median
 done
 # A robust aggregator runs and reports its fallbacks; an omniscient attack runs.
 "$fedrl" run "$small" --set defense.aggregator=krum --set defense.f=0 --set adversary.attack=alie --set adversary.knowledge=omniscient --out "$work/krum" --quiet >/dev/null 2>&1 && grep -q '"fallback_replies": 0' "$work/krum/summary.json" && ok || bad "krum + alie run"
+
+# A run's episodes run on --jobs threads (default: the cores): the outputs do not depend on it.
+par=(run "$small" --set federation.n_agents=200 --set run.episodes=20 --set run.eval_episodes=2 --quiet)
+"$fedrl" "${par[@]}" --jobs 1 --out "$work/jobs1" >/dev/null 2>&1 &&
+  "$fedrl" "${par[@]}" --jobs 3 --out "$work/jobs3" >/dev/null 2>&1 &&
+  [[ -n $(fingerprint "$work/jobs1") && $(fingerprint "$work/jobs1") == $(fingerprint "$work/jobs3") ]] &&
+  cmp -s "$work/jobs1/episodes.csv" "$work/jobs3/episodes.csv" &&
+  cmp -s "$work/jobs1/consensus.csv" "$work/jobs3/consensus.csv" && ok ||
+  bad "--jobs 1 and --jobs 3 differ: $(fingerprint "$work/jobs1") $(fingerprint "$work/jobs3")"
 
 # Runs of 10,000 agents or more (not on simgrid) run in fedrl-mimalloc where it is built next to
 # fedrl (summary.json says which allocator served the run), with the same results as under

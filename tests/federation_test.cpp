@@ -15,6 +15,7 @@
 #include "engine/simulation.hpp"
 #include "scenarios/environments.hpp"
 #include "scenarios/runner.hpp"
+#include "scenarios/scenario.hpp"
 #include "test_util.hpp"
 
 using namespace fedrl;
@@ -370,4 +371,74 @@ TEST_CASE("what outgrows the doubles is named; a finite run names nothing") {
   // The tabular policy disagreement stays defined (softmax of a NaN row is uniform).
   REQUIRE(rnd.policy_disagreement.has_value());
   CHECK(std::isfinite(*rnd.policy_disagreement));
+}
+
+// The agents' episodes of a round run as deferred work on the simulation's workers
+// (Federation::begin_episode): no result may depend on how many there are. Batches of more than
+// 32 episodes are split over the threads, hence 40 agents; the scenarios cover sync, deadline
+// and async rounds, stragglers, reply timeouts, cross-evaluation barriers, availability traces,
+// adversaries that train and omniscient ones, and a detector. Each is also pinned to the
+// fingerprint the code gave before the deferral, when every episode ran in place.
+TEST_CASE("a run's results do not depend on the number of threads") {
+  const std::string dir = std::string(FEDRL_SOURCE_DIR) + "/scenarios/";
+  const std::vector<std::string> common = {"run.episodes=14", "run.eval_episodes=2",
+                                           "run.baseline=false", "federation.n_agents=40"};
+  // Per-agent lists of 40: every fourth agent slow.
+  const auto per_agent = [](const std::string& key, const std::string& slow,
+                            const std::string& fast) {
+    std::string v = key + "=[";
+    for (int i = 0; i < 40; ++i) v += (i > 0 ? ", " : "") + (i % 4 == 0 ? slow : fast);
+    return v + "]";
+  };
+  struct Case {
+    std::string file;
+    std::vector<std::string> sets;
+    // The fingerprint of the run by the code before episodes were deferred (each ran in place,
+    // inside the handler that began it), from `fedrl run FILE --set ...` with these keys.
+    std::string sequential;
+  };
+  const std::vector<Case> cases = {
+      {"paper/gridworld-opposite.toml", {}, "1c3f2e63506ee8ead5104e842fdbc9f2"},
+      {"paper/gridworld-coma-adaming.toml",
+       {"coma.wait_train=4", "coma.base_comm=2"},
+       "1abaef655f31873bcde7146a93df0c38"},
+      {"examples/straggler-deadline.toml",
+       {per_agent("timing.step_time", "0.002", "0.0002"),
+        per_agent("timing.update_time", "0.2", "0.02")},
+       "5a80b91638fda8f50af81e3647e20447"},
+      {"examples/async-attacker.toml",
+       {per_agent("network.latency", "\"0.001\"", "\"0.01\""),
+        per_agent("network.bandwidth", "\"1.25e8\"", "\"1.25e7\"")},
+       "180e7b5e9daa0380f824152b0bdfca78"},
+      {"examples/traced-sync.toml",
+       {"coma.wait_train=4", "coma.base_comm=2"},
+       "72c373e100e75a0837727a25640c7d4d"},
+      {"examples/outage.toml",
+       {"federation.reply_timeout=0.004", "network.outages=[\"agent:3@0.01-0.05\"]"},
+       "941586e8eee27e30af7253ae721a9278"},
+      {"detection/gridworld-cusum.toml", {}, "413c0f0a86db34f56e39b9755221903e"},
+  };
+  for (const auto& [file, sets, sequential] : cases) {
+    CAPTURE(file);
+    std::vector<std::string> all = common;
+    all.insert(all.end(), sets.begin(), sets.end());
+    Scenario s = load_scenario(dir + file, all);
+    s.threads = 1;
+    const RunResult one = run_once(s);
+    CHECK(one.fingerprint == sequential);
+    // What the case is there for happens in it.
+    if (file.find("deadline") != std::string::npos) CHECK(one.late_updates > 0);
+    if (file.find("coma") != std::string::npos || file.find("traced") != std::string::npos)
+      CHECK(one.cross_evals > 0);
+    if (file.find("outage") != std::string::npos) CHECK(one.reply_timeouts > 0);
+    if (file.find("cusum") != std::string::npos) CHECK(one.decisions > 0);
+    for (int threads : {2, 3}) {
+      CAPTURE(threads);
+      s.threads = threads;
+      const RunResult r = run_once(s);
+      CHECK(r.fingerprint == one.fingerprint);
+      CHECK(r.params_fingerprint == one.params_fingerprint);
+      CHECK(r.events == one.events);
+    }
+  }
 }
