@@ -9,6 +9,7 @@
 #include <cmath>
 #include <map>
 #include <set>
+#include <sstream>
 
 #include "agents/episode.hpp"
 #include "agents/learner.hpp"
@@ -441,4 +442,34 @@ TEST_CASE("a run's results do not depend on the number of threads") {
       CHECK(r.events == one.events);
     }
   }
+}
+
+TEST_CASE("an episode's end keeps its place among events at its time") {
+  // Agent 0's first episode (no steps, 0.5 s of update time) ends at 0.5 s, the moment agent 1,
+  // offline until then, begins its first. Agent 0's end event was due when its episode began (at
+  // time 0, before agent 1 found itself offline and waited), so it runs first, as when episodes
+  // ran in place; its deferred episode puts it in the place reserved then (schedule_reserved).
+  test::TempDir dir;
+  dir.file("avail.csv", "client_id,offline_from_s,offline_to_s\nc0,1000,1001\nc1,0,0.5\n");
+  const std::string path =
+      dir.file("s.toml",
+               "[run]\nepisodes = 2\neval_episodes = 0\nevents = true\n"
+               "[federation]\nn_agents = 2\n"
+               "[timing]\nstep_time = 0\nupdate_time = 0.5\n"
+               "[network]\nmodel = \"analytic\"\navailability_trace = \"avail.csv\"\n");
+  const RunResult r = run_once(load_scenario(path, {}));
+  std::istringstream csv(r.events_csv);
+  std::string line;
+  std::vector<std::string> at_half;  // "kind entity" of the rows at 0.5 s
+  while (std::getline(csv, line)) {
+    if (line.rfind("500000000,", 0) != 0) continue;
+    std::istringstream row(line);
+    std::string time, kind, entity;
+    std::getline(row, time, ',');
+    std::getline(row, kind, ',');
+    std::getline(row, entity, ',');
+    at_half.push_back(kind + " " + entity);
+  }
+  // Agent 0's end (and the update it sends), then agent 1's beginning.
+  CHECK(at_half == std::vector<std::string>{"episode_end 0", "send 0", "episode_begin 1"});
 }
