@@ -32,8 +32,11 @@ namespace {
 // Vectors read one after the other are separate blocks of memory: the hardware prefetcher starts
 // over at each, so loops over many of them (bound by memory) request the next ones ahead.
 constexpr std::size_t kAhead = 4;
-// Loops over fewer elements stay on this thread: waking the others costs more than they save.
-constexpr double kParallelElements = 1 << 18;
+// The pool for a loop over `count` vectors of `size` elements: none under 2^18 elements, where
+// waking the other threads costs more than they save.
+WorkerPool* pool_for(WorkerPool* pool, std::size_t count, Eigen::Index size) {
+  return static_cast<double>(count) * static_cast<double>(size) < (1 << 18) ? nullptr : pool;
+}
 void prefetch(const double* p, Eigen::Index n) {
   const char* c = reinterpret_cast<const char*>(p);
   const Eigen::Index bytes = n * static_cast<Eigen::Index>(sizeof(double));
@@ -46,8 +49,7 @@ Params ordered_sum(const std::vector<const Params*>& xs, Eigen::Index size, Work
   // One contiguous range of coordinates per thread (whole cache lines of 8 doubles): each
   // thread streams its part of every x, in order. Many small ranges would be slower: the
   // hardware prefetcher needs long runs.
-  if (static_cast<double>(xs.size()) * static_cast<double>(size) < kParallelElements)
-    pool = nullptr;
+  pool = pool_for(pool, xs.size(), size);
   const Eigen::Index parts = pool != nullptr ? pool->threads() : 1;
   const Eigen::Index step = ((size + parts - 1) / parts + 7) / 8 * 8;
   for_each(
@@ -85,9 +87,7 @@ std::vector<std::pair<int, Params>> smoothing_average(
   }
   const Params sum = ordered_sum(xs, d, pool);
   out.resize(inputs.size());
-  if (static_cast<double>(inputs.size()) * static_cast<double>(d) < kParallelElements)
-    pool = nullptr;
-  for_each(pool, inputs.size(), [&](std::size_t t) {
+  for_each(pool_for(pool, inputs.size(), d), inputs.size(), [&](std::size_t t) {
     if (t + kAhead < inputs.size()) prefetch(inputs[t + kAhead].second->data(), d);
     const Params& x = *inputs[t].second;
     out[t] = {inputs[t].first, w.alpha * x + w.beta * (sum - x)};

@@ -197,7 +197,6 @@ void Federation::begin_episode(int i) {
   const bool trains = !atk || atk_trains || (a.estimate_own && !a.exchanged);
   a.outcome = EpisodeOutcome{};
   a.has_update = false;
-  const Ticket end = sim_.reserve();  // where the end event goes among equal-time events
   // An honest agent that will (by the interval it knows now) send its parameters at the end of
   // the episode has them copied for the update message by the deferred work too: they do not
   // change between the work and the episode's end (replies come only to a waiting agent).
@@ -220,7 +219,7 @@ void Federation::begin_episode(int i) {
       }
     };
   }
-  a.end_ticket = end;
+  a.end_ticket = sim_.reserve();  // where the end event goes among equal-time events
   a.begin_comm = a.comm;
   // The handlers capture no more than fits in a std::function without a heap block (two per
   // agent and episode): the rest waits in the agent.

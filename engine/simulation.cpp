@@ -62,27 +62,19 @@ void Simulation::complete_deferred() {
   FEDRL_CHECK_EQ(now_, deferred_at_);
   std::vector<Deferred> jobs;
   jobs.swap(deferred_);  // a `then` may defer new work: it completes in a later batch
-  failed_.assign(jobs.size(), nullptr);
-  const auto run = [&](std::size_t i) {
+  std::vector<std::exception_ptr> failed(jobs.size());  // what each job's work threw
+  for_each(pool_.get(), jobs.size(), [&](std::size_t i) {
     if (!jobs[i].work) return;
     try {
       jobs[i].work();
     } catch (...) {
-      failed_[i] = std::current_exception();
+      failed[i] = std::current_exception();
     }
-  };
-  if (pool_)
-    pool_->for_each(jobs.size(), run);
-  else
-    for (std::size_t i = 0; i < jobs.size(); ++i) run(i);
+  });
   // In order, as if each job had run in place: the first failure surfaces after the jobs
   // deferred before it have carried their results in.
   for (std::size_t i = 0; i < jobs.size(); ++i) {
-    if (failed_[i]) {
-      std::exception_ptr e = failed_[i];
-      failed_.clear();
-      std::rethrow_exception(e);
-    }
+    if (failed[i]) std::rethrow_exception(failed[i]);
     jobs[i].then();
   }
   jobs.clear();

@@ -3,7 +3,6 @@
 #pragma once
 
 #include <cstdint>
-#include <exception>
 #include <functional>
 #include <memory>
 #include <vector>
@@ -130,10 +129,9 @@ class Simulation {
     Handler work, then;
   };
   std::vector<Deferred> deferred_;
-  std::vector<std::exception_ptr> failed_;  // per deferred job: what its work threw
-  Time deferred_at_ = 0;                    // when the first pending job was deferred
-  std::uint64_t deferred_seq_ = 0;          // the seq an event scheduled then would have had
-  std::unique_ptr<WorkerPool> pool_;        // null: one worker
+  Time deferred_at_ = 0;              // when the first pending job was deferred
+  std::uint64_t deferred_seq_ = 0;    // the seq an event scheduled then would have had
+  std::unique_ptr<WorkerPool> pool_;  // null: one worker
 };
 
 }  // namespace fedrl

@@ -123,6 +123,11 @@ class Progress {
   double last_ = 0;
 };
 
+// --jobs N (1 to 256), by default the number of cores.
+int jobs_option(const CommandLine& cl) {
+  return cl.has("jobs") ? static_cast<int>(cl.integer("jobs", 1, 256)) : fedrl::hardware_threads();
+}
+
 int cmd_run(const std::vector<std::string>& args) {
   CommandLine cl = command_line(kRun);
   cl.values("set", "key=value", "key=value",
@@ -145,8 +150,7 @@ int cmd_run(const std::vector<std::string>& args) {
         fedrl::ParamOrigin{"--seed", 0});
   const bool quiet = cl.has("quiet");
   fedrl::Scenario s = fedrl::build_scenario(params);
-  s.threads =
-      cl.has("jobs") ? static_cast<int>(cl.integer("jobs", 1, 256)) : fedrl::hardware_threads();
+  s.threads = jobs_option(cl);
   if (s.n_agents >= kLargeRunAgents && s.network.model != "simgrid") run_in_large_build(quiet);
   // The output directory is made ready (and found writable) before the run; a run that fails
   // leaves no directory it created.
@@ -266,8 +270,7 @@ int cmd_sweep(const std::vector<std::string>& args) {
     throw UsageError("sweep", "--merge writes the whole sweep's tables: no --shard with it");
   const std::string path = cl.arguments().front();
   fedrl::SweepOptions opt;
-  opt.jobs =
-      cl.has("jobs") ? static_cast<int>(cl.integer("jobs", 1, 256)) : fedrl::hardware_threads();
+  opt.jobs = jobs_option(cl);
   if (cl.has("shard")) std::tie(opt.shard, opt.shards) = shard_option(cl);
   if (cl.has("out")) opt.out = cl.get("out");
   opt.quiet = cl.has("quiet");
