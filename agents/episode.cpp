@@ -5,13 +5,14 @@
 namespace fedrl {
 
 EpisodeOutcome run_episode(Environment& env, const Policy& policy, Rng& rng, bool greedy,
-                           int max_steps, Trajectory* record) {
+                           int max_steps, Trajectory* record, std::vector<double>* probs) {
   EpisodeOutcome out;
   env.reset(rng);
   Eigen::VectorXd p;
   for (int t = 0; t < max_steps; ++t) {
     const Observation& obs = env.observation();
     policy.probabilities(obs, p);
+    if (probs != nullptr) probs->insert(probs->end(), p.data(), p.data() + p.size());
     int a = 0;
     if (greedy) {
       for (int i = 1; i < p.size(); ++i)

@@ -18,8 +18,9 @@ struct EpisodeOutcome {
 
 // Runs until the environment ends the episode or max_steps (> 0) steps were taken. Actions are
 // sampled from the policy, or the most probable one if greedy (ties: the lowest index).
-// Appends the transitions to `record` if it is not null.
+// Appends the transitions to `record` if it is not null, and each step's action probabilities
+// (num_actions values a step) to `probs` if that is not null.
 EpisodeOutcome run_episode(Environment& env, const Policy& policy, Rng& rng, bool greedy,
-                           int max_steps, Trajectory* record);
+                           int max_steps, Trajectory* record, std::vector<double>* probs = nullptr);
 
 }  // namespace fedrl

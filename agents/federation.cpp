@@ -206,12 +206,18 @@ void Federation::begin_episode(int i) {
     work = [this, i, trains, atk_trains, prepare] {
       Agent& ag = *agents_[i];
       if (trains) {
-        Trajectory traj;
+        // One trajectory and probability buffer per thread serve every episode on it (their
+        // capacity stays). The gradient reuses the probabilities the agent acted with when its
+        // own policy acted on experience no attack rewrites.
+        thread_local Trajectory traj;
+        thread_local std::vector<double> probs;
+        traj.clear();
+        probs.clear();
         const Policy* actor = atk_trains ? ag.attack->actor(*ag.env) : nullptr;
         ag.outcome = run_episode(*ag.env, actor != nullptr ? *actor : *ag.policy, ag.rng_train,
-                                 false, cfg_.max_steps, &traj);
+                                 false, cfg_.max_steps, &traj, atk_trains ? nullptr : &probs);
         if (atk_trains) ag.attack->rewrite(traj);
-        ag.learner.update(*ag.policy, traj);
+        ag.learner.update(*ag.policy, traj, atk_trains ? nullptr : &probs);
       }
       if (prepare) {
         ag.update = ag.policy->params();

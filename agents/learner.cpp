@@ -16,7 +16,8 @@ std::vector<double> discounted_returns(const Trajectory& traj, double gamma) {
   return g;
 }
 
-void Learner::gradient(const Policy& policy, const Trajectory& traj, Params& grad) const {
+void Learner::gradient(const Policy& policy, const Trajectory& traj, Params& grad,
+                       const std::vector<double>* probs) const {
   grad = Params::Zero(policy.num_params());
   if (traj.empty()) return;
   std::vector<double> g = discounted_returns(traj, cfg_.gamma);
@@ -29,14 +30,22 @@ void Learner::gradient(const Policy& policy, const Trajectory& traj, Params& gra
     const double sd = std::sqrt(var / static_cast<double>(g.size()));
     for (double& x : g) x = (x - mean) / (sd + 1e-8);
   }
+  if (probs == nullptr) {
+    for (std::size_t t = 0; t < traj.size(); ++t)
+      policy.accumulate_gradient(traj[t].obs, traj[t].action, g[t], cfg_.entropy, grad);
+    return;
+  }
+  FEDRL_CHECK(probs->size() % traj.size() == 0);
+  const std::size_t stride = probs->size() / traj.size();  // the number of actions
   for (std::size_t t = 0; t < traj.size(); ++t)
-    policy.accumulate_gradient(traj[t].obs, traj[t].action, g[t], cfg_.entropy, grad);
+    policy.accumulate_gradient_from(probs->data() + t * stride, traj[t].obs, traj[t].action, g[t],
+                                    cfg_.entropy, grad);
 }
 
-void Learner::update(Policy& policy, const Trajectory& traj) {
+void Learner::update(Policy& policy, const Trajectory& traj, const std::vector<double>* probs) {
   // One scratch gradient per thread serves every learner on it (no allocation per episode).
   thread_local Params grad;
-  gradient(policy, traj, grad);
+  gradient(policy, traj, grad, probs);
   step(policy.params(), grad);
 }
 
@@ -53,34 +62,56 @@ void Learner::step(Params& theta, Params& grad) {
     return;
   }
   FEDRL_CHECK(cfg_.optimizer == "adam");
-  if (m_.size() != theta.size()) {
-    m_ = Params::Zero(theta.size());
-    v_ = Params::Zero(theta.size());
-    reached_.assign(static_cast<std::size_t>(theta.size()), false);
+  const Eigen::Index n = theta.size();
+  if (m_.size() != n) {
+    m_ = Params::Zero(n);
+    v_ = Params::Zero(n);
+    reached_.assign(static_cast<std::size_t>((n + kBlock - 1) / kBlock), 0);
   }
-  for (Eigen::Index i = 0; i < grad.size(); ++i)
-    if (grad[i] != 0.0) reached_[static_cast<std::size_t>(i)] = true;  // NaN counts as reached
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (grad[i] != 0.0) reached_[static_cast<std::size_t>(i / kBlock)] = 1;  // NaN counts too
   ++step_;
   const double b1 = cfg_.adam_beta1, b2 = cfg_.adam_beta2;
   const double c1 = 1.0 - std::pow(b1, static_cast<double>(step_));
   const double c2 = 1.0 - std::pow(b2, static_cast<double>(step_));
   const double lr = cfg_.learning_rate, eps = cfg_.adam_epsilon;
+  double* th = theta.data();
+  double* m = m_.data();
+  double* v = v_.data();
+  const double* g = grad.data();
+  const auto adam = [&](Eigen::Index i) {
+    m[i] = b1 * m[i] + (1.0 - b1) * g[i];
+    v[i] = b2 * v[i] + (1.0 - b2) * g[i] * g[i];
+    th[i] += lr * (m[i] / c1) / (std::sqrt(v[i] / c2) + eps);
+  };
   // A coordinate no nonzero gradient has reached yet (a tabular state the agent never visited):
   // its gradient, m and v are all +0 (zeros added to +0 stay +0), so m and v stay +0 and the step
   // below is (lr * +0) / eps = lr * +0. Adding that is its whole update: the same bits, without
-  // reading m and v or dividing.
+  // reading m and v or dividing. A block none of whose coordinates was reached takes that update;
+  // a reached block takes the full formula on all its coordinates (the same bits for the ones not
+  // reached), in a loop of fixed length the compiler vectorises.
   // That needs 0 / c1 = +0 and sqrt(0 / c2) + eps = eps > 0: c1, c2 and eps positive (betas in
   // [0, 1)); otherwise every coordinate takes the full formula.
   const bool skip_unreached = c1 > 0.0 && c2 > 0.0 && eps > 0.0;
   const double unreached_step = lr * 0.0;
-  for (Eigen::Index i = 0; i < theta.size(); ++i) {
-    if (skip_unreached && !reached_[static_cast<std::size_t>(i)]) {
-      theta[i] += unreached_step;
-      continue;
+  Eigen::Index b0 = 0;
+  for (; b0 + kBlock <= n; b0 += kBlock) {
+    if (skip_unreached && reached_[static_cast<std::size_t>(b0 / kBlock)] == 0) {
+      for (Eigen::Index i = b0; i < b0 + kBlock; ++i) th[i] += unreached_step;
+    } else {  // the same operations in the same order on each coordinate, kBlock at a time
+      using Block = Eigen::Map<Eigen::Array<double, kBlock, 1>>;
+      Block mb(m + b0), vb(v + b0), tb(th + b0);
+      const Eigen::Map<const Eigen::Array<double, kBlock, 1>> gb(g + b0);
+      mb = b1 * mb + (1.0 - b1) * gb;
+      vb = b2 * vb + (1.0 - b2) * gb * gb;
+      tb += lr * (mb / c1) / ((vb / c2).sqrt() + eps);
     }
-    m_[i] = b1 * m_[i] + (1.0 - b1) * grad[i];
-    v_[i] = b2 * v_[i] + (1.0 - b2) * grad[i] * grad[i];
-    theta[i] += lr * (m_[i] / c1) / (std::sqrt(v_[i] / c2) + eps);
+  }
+  for (Eigen::Index i = b0; i < n; ++i) {  // the last, partial block
+    if (skip_unreached && reached_[static_cast<std::size_t>(i / kBlock)] == 0)
+      th[i] += unreached_step;
+    else
+      adam(i);
   }
 }
 

@@ -36,10 +36,14 @@ class Learner {
  public:
   explicit Learner(LearnerConfig cfg) : cfg_(std::move(cfg)) {}
   const LearnerConfig& config() const { return cfg_; }
-  // The REINFORCE gradient (ascent direction) of the episode, before clipping.
-  void gradient(const Policy& policy, const Trajectory& traj, Params& grad) const;
+  // The REINFORCE gradient (ascent direction) of the episode, before clipping. `probs`, if not
+  // null, holds the policy's action probabilities at each step's observation as it computes them
+  // now (run_episode records them when this policy acted): the same gradient, without computing
+  // them again.
+  void gradient(const Policy& policy, const Trajectory& traj, Params& grad,
+                const std::vector<double>* probs = nullptr) const;
   // Computes the gradient and applies one optimizer step to policy.params().
-  void update(Policy& policy, const Trajectory& traj);
+  void update(Policy& policy, const Trajectory& traj, const std::vector<double>* probs = nullptr);
   // Applies one optimizer step for a given ascent direction (clipping included).
   void apply(Params& theta, Params grad);
 
@@ -48,7 +52,9 @@ class Learner {
 
   LearnerConfig cfg_;
   Params m_, v_;
-  std::vector<bool> reached_;  // Adam: coordinates some nonzero gradient has reached
+  // Adam: blocks of kBlock coordinates (in order) some nonzero gradient has reached in one of them.
+  static constexpr Eigen::Index kBlock = 4;
+  std::vector<unsigned char> reached_;
   long step_ = 0;
 };
 

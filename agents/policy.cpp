@@ -49,11 +49,19 @@ void TabularSoftmaxPolicy::probabilities(const Observation& obs, Eigen::VectorXd
 
 void TabularSoftmaxPolicy::accumulate_gradient(const Observation& obs, int action, double weight,
                                                double entropy_weight, Params& grad) const {
-  FEDRL_CHECK(action >= 0 && action < actions_);
+  FEDRL_CHECK(obs.index >= 0 && obs.index < states_);
   double p[64];
   FEDRL_CHECK(actions_ <= 64);
+  softmax(theta_.data() + static_cast<Eigen::Index>(obs.index) * actions_, actions_, p);
+  accumulate_gradient_from(p, obs, action, weight, entropy_weight, grad);
+}
+
+void TabularSoftmaxPolicy::accumulate_gradient_from(const double* p, const Observation& obs,
+                                                    int action, double weight,
+                                                    double entropy_weight, Params& grad) const {
+  FEDRL_CHECK(action >= 0 && action < actions_);
+  FEDRL_CHECK(obs.index >= 0 && obs.index < states_);
   const Eigen::Index row = static_cast<Eigen::Index>(obs.index) * actions_;
-  softmax(theta_.data() + row, actions_, p);
   // d log pi(a|s) / d theta[s, b] = 1{a == b} - p_b.
   for (int b = 0; b < actions_; ++b) grad[row + b] += weight * ((b == action ? 1.0 : 0.0) - p[b]);
   if (entropy_weight != 0.0) {

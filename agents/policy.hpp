@@ -25,6 +25,14 @@ class Policy {
   // Adds d/dtheta [ weight * log pi(action|obs) + entropy_weight * H(pi(.|obs)) ] to grad.
   virtual void accumulate_gradient(const Observation& obs, int action, double weight,
                                    double entropy_weight, Params& grad) const = 0;
+  // The same, given `probs`: what probabilities(obs, .) gives with the parameters as they are
+  // now (an episode's acting pass records them). A policy that can use them does not compute
+  // them again; the result has the same bits either way.
+  virtual void accumulate_gradient_from(const double* probs, const Observation& obs, int action,
+                                        double weight, double entropy_weight, Params& grad) const {
+    (void)probs;
+    accumulate_gradient(obs, action, weight, entropy_weight, grad);
+  }
   virtual std::unique_ptr<Policy> clone() const = 0;
 
  protected:
@@ -41,6 +49,8 @@ class TabularSoftmaxPolicy final : public Policy {
   void probabilities(const Observation& obs, Eigen::VectorXd& out) const override;
   void accumulate_gradient(const Observation& obs, int action, double weight, double entropy_weight,
                            Params& grad) const override;
+  void accumulate_gradient_from(const double* probs, const Observation& obs, int action,
+                                double weight, double entropy_weight, Params& grad) const override;
   std::unique_ptr<Policy> clone() const override;
 
  private:

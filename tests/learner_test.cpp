@@ -130,6 +130,79 @@ TEST_CASE("adam: a coordinate first reached late starts from m = v = 0; unreache
   CHECK(theta[2] == doctest::Approx(2.0744137).epsilon(1e-7));
 }
 
+TEST_CASE("adam over blocks of coordinates: a reached block's unreached ones add +0 too") {
+  // Nine coordinates: blocks {0..3}, {4..7} and the partial {8}. Step 1 reaches coordinate 1
+  // (g = -2) and 8 (g = 0.5): each moves by lr * sign(g) = -+0.1 (first bias-corrected step).
+  // Every other coordinate adds +0 whether its block was reached (0, 2, 3) or not (4..7):
+  // -0 turns into +0, other values stay. Step 2 with g = 0 everywhere: 1 and 8 keep moving by
+  // their momentum (m = 0.9 m1, v = 0.999 v1: 1 moves by 0.1 * (0.18/0.19) / sqrt(0.003996 /
+  // 0.001999) = 0.0670058 in its sign), the rest stay.
+  LearnerConfig c;
+  c.optimizer = "adam";
+  c.learning_rate = 0.1;
+  Learner adam(c);
+  Params theta(9);
+  theta << -0.0, 1.0, 2.5, -0.0, -0.0, 3.0, -4.0, -0.0, 7.0;
+  Params g = Params::Zero(9);
+  g[1] = -2.0;
+  g[8] = 0.5;
+  adam.apply(theta, g);
+  CHECK(theta[1] == doctest::Approx(0.9));
+  CHECK(theta[8] == doctest::Approx(7.1));
+  for (int i : {0, 3, 4, 7}) {
+    CHECK(theta[i] == 0.0);
+    CHECK_FALSE(std::signbit(theta[i]));
+  }
+  CHECK(theta[2] == 2.5);
+  CHECK(theta[5] == 3.0);
+  CHECK(theta[6] == -4.0);
+  adam.apply(theta, Params::Zero(9));
+  CHECK(theta[1] == doctest::Approx(0.9 - 0.0670058).epsilon(1e-7));
+  CHECK(theta[8] == doctest::Approx(7.1 + 0.0670058).epsilon(1e-7));
+  CHECK(theta[2] == 2.5);
+  CHECK(theta[6] == -4.0);
+}
+
+TEST_CASE("the gradient from recorded probabilities: the same bits, and the recorded ones used") {
+  TabularSoftmaxPolicy p(5, 4);
+  Rng rng(3);
+  for (Eigen::Index i = 0; i < p.num_params(); ++i) p.params()[i] = rng.normal();
+  LearnerConfig c;
+  c.gamma = 0.9;
+  c.entropy = 0.05;
+  Learner l(c);
+  Trajectory t;
+  std::vector<double> probs;
+  for (int s : {2, 4, 2, 0}) {  // state 2 twice
+    t.push_back(Transition{Observation{}, s % 4, 0.5 * s - 1.0});
+    t.back().obs.index = s;
+    Eigen::VectorXd pr;
+    p.probabilities(t.back().obs, pr);
+    probs.insert(probs.end(), pr.data(), pr.data() + pr.size());
+  }
+  Params recomputed, recorded;
+  l.gradient(p, t, recomputed);
+  l.gradient(p, t, recorded, &probs);
+  REQUIRE(recorded.size() == recomputed.size());
+  for (Eigen::Index i = 0; i < recorded.size(); ++i) CHECK(recorded[i] == recomputed[i]);
+  // Probabilities other than the policy's are what the gradient then uses: with uniform ones
+  // and no entropy, the one-step trajectory (state 1, action 3, reward 2) gives 2 * (onehot - 1/4).
+  c.entropy = 0.0;
+  Learner plain(c);
+  Trajectory one(1);
+  one[0].obs.index = 1;
+  one[0].action = 3;
+  one[0].reward = 2.0;
+  const std::vector<double> uniform(4, 0.25);
+  Params g;
+  plain.gradient(p, one, g, &uniform);
+  CHECK(g[4] == -0.5);
+  CHECK(g[5] == -0.5);
+  CHECK(g[6] == -0.5);
+  CHECK(g[7] == 1.5);
+  CHECK(g[0] == 0.0);
+}
+
 TEST_CASE("gradient clipping by global norm") {
   LearnerConfig c;
   c.optimizer = "sgd";
