@@ -68,8 +68,6 @@ void Learner::step(Params& theta, Params& grad) {
     v_ = Params::Zero(n);
     reached_.assign(static_cast<std::size_t>((n + kBlock - 1) / kBlock), 0);
   }
-  for (Eigen::Index i = 0; i < n; ++i)
-    if (grad[i] != 0.0) reached_[static_cast<std::size_t>(i / kBlock)] = 1;  // NaN counts too
   ++step_;
   const double b1 = cfg_.adam_beta1, b2 = cfg_.adam_beta2;
   const double c1 = 1.0 - std::pow(b1, static_cast<double>(step_));
@@ -94,24 +92,31 @@ void Learner::step(Params& theta, Params& grad) {
   // [0, 1)); otherwise every coordinate takes the full formula.
   const bool skip_unreached = c1 > 0.0 && c2 > 0.0 && eps > 0.0;
   const double unreached_step = lr * 0.0;
+  using Block = Eigen::Map<Eigen::Array<double, kBlock, 1>>;
   Eigen::Index b0 = 0;
   for (; b0 + kBlock <= n; b0 += kBlock) {
-    if (skip_unreached && reached_[static_cast<std::size_t>(b0 / kBlock)] == 0) {
-      for (Eigen::Index i = b0; i < b0 + kBlock; ++i) th[i] += unreached_step;
+    const Eigen::Map<const Eigen::Array<double, kBlock, 1>> gb(g + b0);
+    unsigned char& reached = reached_[static_cast<std::size_t>(b0 / kBlock)];
+    reached |= static_cast<unsigned char>((gb != 0.0).any());  // NaN counts as reached
+    Block tb(th + b0);
+    if (skip_unreached && reached == 0) {
+      tb += unreached_step;
     } else {  // the same operations in the same order on each coordinate, kBlock at a time
-      using Block = Eigen::Map<Eigen::Array<double, kBlock, 1>>;
-      Block mb(m + b0), vb(v + b0), tb(th + b0);
-      const Eigen::Map<const Eigen::Array<double, kBlock, 1>> gb(g + b0);
+      Block mb(m + b0), vb(v + b0);
       mb = b1 * mb + (1.0 - b1) * gb;
       vb = b2 * vb + (1.0 - b2) * gb * gb;
       tb += lr * (mb / c1) / ((vb / c2).sqrt() + eps);
     }
   }
-  for (Eigen::Index i = b0; i < n; ++i) {  // the last, partial block
-    if (skip_unreached && reached_[static_cast<std::size_t>(i / kBlock)] == 0)
-      th[i] += unreached_step;
-    else
-      adam(i);
+  if (b0 < n) {  // the last, partial block
+    unsigned char& reached = reached_[static_cast<std::size_t>(b0 / kBlock)];
+    for (Eigen::Index i = b0; i < n; ++i) reached |= static_cast<unsigned char>(g[i] != 0.0);
+    for (Eigen::Index i = b0; i < n; ++i) {
+      if (skip_unreached && reached == 0)
+        th[i] += unreached_step;
+      else
+        adam(i);
+    }
   }
 }
 
