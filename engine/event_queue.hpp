@@ -8,11 +8,11 @@
 // differing from the reference `last_` is digit L, with value d there. Buckets other than 0 are
 // chains of fixed-size blocks from a pool owned by the queue, so moving elements between buckets
 // never reallocates or copies a growing array, and freed blocks are reused. The pool grows by
-// chunks mapped with MAP_POPULATE: one kernel call pre-faults a chunk instead of a page fault per
-// page on first touch. Payloads are plain data (trivially copyable). A push
-// earlier than the current bucket reference (possible after a peek at top() followed by a
-// schedule between the last popped time and that minimum) goes to a small binary heap `early_`.
-// Pushing a time earlier than the last popped time is a bug (checked).
+// chunks mapped with MAP_POPULATE (growing from 48 kB to 1.5 MB): one kernel call pre-faults a
+// chunk instead of a page fault per page on first touch. Payloads are plain data (trivially
+// copyable). A push earlier than the current bucket reference (possible after a peek at top()
+// followed by a schedule between the last popped time and that minimum) goes to a small binary heap
+// `early_`. Pushing a time earlier than the last popped time is a bug (checked).
 #pragma once
 
 #include <sys/mman.h>
@@ -39,7 +39,7 @@ class EventQueue {
   EventQueue(const EventQueue&) = delete;
   EventQueue& operator=(const EventQueue&) = delete;
   ~EventQueue() {
-    for (void* c : chunks_) munmap(c, kChunk * sizeof(Block));
+    for (const auto& [c, blocks] : chunks_) munmap(c, blocks * sizeof(Block));
   }
 
   struct Entry {
@@ -149,7 +149,9 @@ class EventQueue {
     std::uint32_t fill = kBlock;        // entries used in the last block
   };
 
-  static constexpr std::size_t kChunk = 128;  // blocks per mapped chunk (1.5 MB)
+  // Blocks per mapped chunk: the first chunks are small (a short run does not pre-fault 1.5 MB
+  // it never uses), then each doubles up to kChunk (1.5 MB).
+  static constexpr std::size_t kFirstChunk = 4, kChunk = 128;
 
   std::uint32_t take_block() {
     if (free_blocks_.empty()) grow();
@@ -158,12 +160,14 @@ class EventQueue {
     return b;
   }
   void grow() {
-    void* m = mmap(nullptr, kChunk * sizeof(Block), PROT_READ | PROT_WRITE,
+    const std::size_t n =
+        chunks_.empty() ? kFirstChunk : std::min(kChunk, 2 * chunks_.back().second);
+    void* m = mmap(nullptr, n * sizeof(Block), PROT_READ | PROT_WRITE,
                    MAP_PRIVATE | MAP_ANONYMOUS | MAP_POPULATE, -1, 0);
     FEDRL_CHECK(m != MAP_FAILED);
-    chunks_.push_back(m);
+    chunks_.emplace_back(m, n);
     Block* blocks = static_cast<Block*>(m);
-    for (std::size_t i = kChunk; i-- > 0;) {  // handed out in address order
+    for (std::size_t i = n; i-- > 0;) {  // handed out in address order
       pool_.push_back(&blocks[i]);
       free_blocks_.push_back(static_cast<std::uint32_t>(pool_.size() - 1));
     }
@@ -224,8 +228,8 @@ class EventQueue {
 
   std::array<Bucket, kBuckets> buckets_;  // bucket 0 unused: zero_ holds it
   std::vector<Entry> zero_;
-  std::vector<Block*> pool_;   // every block, by index
-  std::vector<void*> chunks_;  // the mappings, released by the destructor
+  std::vector<Block*> pool_;                           // every block, by index
+  std::vector<std::pair<void*, std::size_t>> chunks_;  // mappings and their blocks (destructor)
   std::vector<std::uint32_t> free_blocks_;
   std::array<std::uint64_t, kWords> used_{};  // bit b: bucket b may be non-empty
   std::vector<Entry> early_;

@@ -99,6 +99,31 @@ TEST_CASE("event queue stays ordered under random pushes and pops") {
   }
 }
 
+TEST_CASE("event queue over many growing chunks: every event back once, in order, intact") {
+  // 300,000 pending events fill about 600 blocks of 512: the pool's chunks grow from 4 blocks,
+  // doubling to 128, and every block of every chunk is used. Twice, so the second pass reuses them.
+  EventQueue<std::uint64_t> q;
+  Rng rng(11);
+  for (int pass = 0; pass < 2; ++pass) {
+    const Time base = pass * 2'000'000;
+    std::vector<std::pair<Time, std::uint64_t>> pushed;
+    for (std::uint64_t i = 0; i < 300'000; ++i) {
+      const Time t = base + static_cast<Time>(rng.uniform_int(1'000'000));
+      q.push(t, i * 7 + 1);
+      pushed.emplace_back(t, i * 7 + 1);
+    }
+    std::stable_sort(pushed.begin(), pushed.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::size_t mismatches = 0;
+    for (const auto& [t, payload] : pushed) {
+      const auto e = q.pop();
+      if (e.time != t || e.payload != payload) ++mismatches;
+    }
+    CHECK(mismatches == 0);
+    CHECK(q.empty());
+  }
+}
+
 TEST_CASE("simultaneous events run in the order they were scheduled") {
   Simulation sim;
   std::vector<int> ran;
