@@ -214,10 +214,11 @@ void Federation::begin_episode(int i) {
         traj.clear();
         probs.clear();
         const Policy* actor = atk_trains ? ag.attack->actor(*ag.env) : nullptr;
+        std::vector<double>* acted = atk_trains ? nullptr : &probs;
         ag.outcome = run_episode(*ag.env, actor != nullptr ? *actor : *ag.policy, ag.rng_train,
-                                 false, cfg_.max_steps, &traj, atk_trains ? nullptr : &probs);
+                                 false, cfg_.max_steps, &traj, acted);
         if (atk_trains) ag.attack->rewrite(traj);
-        ag.learner.update(*ag.policy, traj, atk_trains ? nullptr : &probs);
+        ag.learner.update(*ag.policy, traj, acted);
       }
       if (prepare) {
         ag.update = ag.policy->params();

@@ -1,5 +1,6 @@
 #include "agents/learner.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "engine/check.hpp"
@@ -30,16 +31,15 @@ void Learner::gradient(const Policy& policy, const Trajectory& traj, Params& gra
     const double sd = std::sqrt(var / static_cast<double>(g.size()));
     for (double& x : g) x = (x - mean) / (sd + 1e-8);
   }
-  if (probs == nullptr) {
-    for (std::size_t t = 0; t < traj.size(); ++t)
+  FEDRL_CHECK(probs == nullptr || probs->size() % traj.size() == 0);
+  const std::size_t stride = probs != nullptr ? probs->size() / traj.size() : 0;  // actions
+  for (std::size_t t = 0; t < traj.size(); ++t) {
+    if (probs != nullptr)
+      policy.accumulate_gradient_from(probs->data() + t * stride, traj[t].obs, traj[t].action, g[t],
+                                      cfg_.entropy, grad);
+    else
       policy.accumulate_gradient(traj[t].obs, traj[t].action, g[t], cfg_.entropy, grad);
-    return;
   }
-  FEDRL_CHECK(probs->size() % traj.size() == 0);
-  const std::size_t stride = probs->size() / traj.size();  // the number of actions
-  for (std::size_t t = 0; t < traj.size(); ++t)
-    policy.accumulate_gradient_from(probs->data() + t * stride, traj[t].obs, traj[t].action, g[t],
-                                    cfg_.entropy, grad);
 }
 
 void Learner::update(Policy& policy, const Trajectory& traj, const std::vector<double>* probs) {
@@ -73,50 +73,41 @@ void Learner::step(Params& theta, Params& grad) {
   const double c1 = 1.0 - std::pow(b1, static_cast<double>(step_));
   const double c2 = 1.0 - std::pow(b2, static_cast<double>(step_));
   const double lr = cfg_.learning_rate, eps = cfg_.adam_epsilon;
-  double* th = theta.data();
-  double* m = m_.data();
-  double* v = v_.data();
-  const double* g = grad.data();
-  const auto adam = [&](Eigen::Index i) {
-    m[i] = b1 * m[i] + (1.0 - b1) * g[i];
-    v[i] = b2 * v[i] + (1.0 - b2) * g[i] * g[i];
-    th[i] += lr * (m[i] / c1) / (std::sqrt(v[i] / c2) + eps);
-  };
   // A coordinate no nonzero gradient has reached yet (a tabular state the agent never visited):
   // its gradient, m and v are all +0 (zeros added to +0 stay +0), so m and v stay +0 and the step
   // below is (lr * +0) / eps = lr * +0. Adding that is its whole update: the same bits, without
   // reading m and v or dividing. A block none of whose coordinates was reached takes that update;
   // a reached block takes the full formula on all its coordinates (the same bits for the ones not
-  // reached), in a loop of fixed length the compiler vectorises.
+  // reached); a full block is of fixed length, which the compiler vectorises.
   // That needs 0 / c1 = +0 and sqrt(0 / c2) + eps = eps > 0: c1, c2 and eps positive (betas in
   // [0, 1)); otherwise every coordinate takes the full formula.
   const bool skip_unreached = c1 > 0.0 && c2 > 0.0 && eps > 0.0;
   const double unreached_step = lr * 0.0;
-  using Block = Eigen::Map<Eigen::Array<double, kBlock, 1>>;
-  Eigen::Index b0 = 0;
-  for (; b0 + kBlock <= n; b0 += kBlock) {
-    const Eigen::Map<const Eigen::Array<double, kBlock, 1>> gb(g + b0);
-    unsigned char& reached = reached_[static_cast<std::size_t>(b0 / kBlock)];
-    reached |= static_cast<unsigned char>((gb != 0.0).any());  // NaN counts as reached
-    Block tb(th + b0);
-    if (skip_unreached && reached == 0) {
+  // One block (Eigen maps of kBlock or fewer coordinates): the same operations in the same order
+  // on each coordinate.
+  const auto update = [&](std::size_t block, auto tb, auto mb, auto vb, auto gb) {
+    reached_[block] |= static_cast<unsigned char>((gb != 0.0).any());  // NaN counts as reached
+    if (skip_unreached && reached_[block] == 0) {
       tb += unreached_step;
-    } else {  // the same operations in the same order on each coordinate, kBlock at a time
-      Block mb(m + b0), vb(v + b0);
-      mb = b1 * mb + (1.0 - b1) * gb;
-      vb = b2 * vb + (1.0 - b2) * gb * gb;
-      tb += lr * (mb / c1) / ((vb / c2).sqrt() + eps);
+      return;
     }
-  }
-  if (b0 < n) {  // the last, partial block
-    unsigned char& reached = reached_[static_cast<std::size_t>(b0 / kBlock)];
-    for (Eigen::Index i = b0; i < n; ++i) reached |= static_cast<unsigned char>(g[i] != 0.0);
-    for (Eigen::Index i = b0; i < n; ++i) {
-      if (skip_unreached && reached == 0)
-        th[i] += unreached_step;
-      else
-        adam(i);
-    }
+    mb = b1 * mb + (1.0 - b1) * gb;
+    vb = b2 * vb + (1.0 - b2) * gb * gb;
+    tb += lr * (mb / c1) / ((vb / c2).sqrt() + eps);
+  };
+  using Full = Eigen::Map<Eigen::Array<double, kBlock, 1>>;
+  using FullIn = Eigen::Map<const Eigen::Array<double, kBlock, 1>>;
+  using Part = Eigen::Map<Eigen::ArrayXd>;
+  using PartIn = Eigen::Map<const Eigen::ArrayXd>;
+  for (Eigen::Index b0 = 0; b0 < n; b0 += kBlock) {
+    const std::size_t block = static_cast<std::size_t>(b0 / kBlock);
+    const Eigen::Index len = std::min(kBlock, n - b0);
+    if (len == kBlock)
+      update(block, Full(theta.data() + b0), Full(m_.data() + b0), Full(v_.data() + b0),
+             FullIn(grad.data() + b0));
+    else  // the last, partial block
+      update(block, Part(theta.data() + b0, len), Part(m_.data() + b0, len),
+             Part(v_.data() + b0, len), PartIn(grad.data() + b0, len));
   }
 }
 

@@ -41,18 +41,21 @@ TabularSoftmaxPolicy::TabularSoftmaxPolicy(int num_states, int num_actions)
   theta_ = Params::Zero(static_cast<Eigen::Index>(num_states) * num_actions);
 }
 
-void TabularSoftmaxPolicy::probabilities(const Observation& obs, Eigen::VectorXd& out) const {
+Eigen::Index TabularSoftmaxPolicy::row_of(const Observation& obs) const {
   FEDRL_CHECK(obs.index >= 0 && obs.index < states_);
+  return static_cast<Eigen::Index>(obs.index) * actions_;
+}
+
+void TabularSoftmaxPolicy::probabilities(const Observation& obs, Eigen::VectorXd& out) const {
   out.resize(actions_);
-  softmax(theta_.data() + static_cast<Eigen::Index>(obs.index) * actions_, actions_, out.data());
+  softmax(theta_.data() + row_of(obs), actions_, out.data());
 }
 
 void TabularSoftmaxPolicy::accumulate_gradient(const Observation& obs, int action, double weight,
                                                double entropy_weight, Params& grad) const {
-  FEDRL_CHECK(obs.index >= 0 && obs.index < states_);
   double p[64];
   FEDRL_CHECK(actions_ <= 64);
-  softmax(theta_.data() + static_cast<Eigen::Index>(obs.index) * actions_, actions_, p);
+  softmax(theta_.data() + row_of(obs), actions_, p);
   accumulate_gradient_from(p, obs, action, weight, entropy_weight, grad);
 }
 
@@ -60,8 +63,7 @@ void TabularSoftmaxPolicy::accumulate_gradient_from(const double* p, const Obser
                                                     int action, double weight,
                                                     double entropy_weight, Params& grad) const {
   FEDRL_CHECK(action >= 0 && action < actions_);
-  FEDRL_CHECK(obs.index >= 0 && obs.index < states_);
-  const Eigen::Index row = static_cast<Eigen::Index>(obs.index) * actions_;
+  const Eigen::Index row = row_of(obs);
   // d log pi(a|s) / d theta[s, b] = 1{a == b} - p_b.
   for (int b = 0; b < actions_; ++b) grad[row + b] += weight * ((b == action ? 1.0 : 0.0) - p[b]);
   if (entropy_weight != 0.0) {

@@ -54,6 +54,7 @@ class TabularSoftmaxPolicy final : public Policy {
   std::unique_ptr<Policy> clone() const override;
 
  private:
+  Eigen::Index row_of(const Observation& obs) const;  // obs's row in theta (checked)
   int states_;
   int actions_;
 };

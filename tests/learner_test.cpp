@@ -27,6 +27,12 @@ double entropy(const TabularSoftmaxPolicy& p, int s) {
   for (int i = 0; i < pr.size(); ++i) h -= pr[i] * std::log(pr[i]);
   return h;
 }
+Learner adam_learner(double lr) {
+  LearnerConfig c;
+  c.optimizer = "adam";
+  c.learning_rate = lr;
+  return Learner(c);
+}
 }  // namespace
 
 TEST_CASE("discounted returns") {
@@ -111,10 +117,7 @@ TEST_CASE("adam: a coordinate first reached late starts from m = v = 0; unreache
   // m = 0.3, v = 0.009, m^ = 0.3 / 0.19 = 1.578947, v^ = 0.009 / 0.001999 = 4.502251, += 0.1 *
   // 1.578947 / 2.121851 = 0.0744137. theta1 is never reached: its step is lr * (+0 / c1) / (0 +
   // eps) = +0 each time, which turns -0 into +0 and leaves every other value as it is.
-  LearnerConfig c;
-  c.optimizer = "adam";
-  c.learning_rate = 0.1;
-  Learner adam(c);
+  Learner adam = adam_learner(0.1);
   Params theta(3);
   theta << 1.5, -0.0, 2.0;
   Params g(3);
@@ -137,10 +140,7 @@ TEST_CASE("adam over blocks of coordinates: a reached block's unreached ones add
   // -0 turns into +0, other values stay. Step 2 with g = 0 everywhere: 1 and 8 keep moving by
   // their momentum (m = 0.9 m1, v = 0.999 v1: 1 moves by 0.1 * (0.18/0.19) / sqrt(0.003996 /
   // 0.001999) = 0.0670058 in its sign), the rest stay.
-  LearnerConfig c;
-  c.optimizer = "adam";
-  c.learning_rate = 0.1;
-  Learner adam(c);
+  Learner adam = adam_learner(0.1);
   Params theta(9);
   theta << -0.0, 1.0, 2.5, -0.0, -0.0, 3.0, -4.0, -0.0, 7.0;
   Params g = Params::Zero(9);
