@@ -43,37 +43,39 @@ if(FEDRL_MIMALLOC)
   find_package(mimalloc 2.0 REQUIRED)
 endif()
 
-add_library(fedrl_core STATIC
-  engine/simulation.cpp engine/workers.cpp engine/rng.cpp engine/trace.cpp engine/process.cpp
-  network/network_model.cpp network/factory.cpp network/link_params.cpp network/availability.cpp
-  network/analytic_network.cpp network/simgrid_module.cpp network/platform_scan.cpp
-  agents/policy.cpp agents/learner.cpp agents/aggregation.cpp agents/episode.cpp
-  agents/federation.cpp agents/coma.cpp agents/attack.cpp agents/attack_random.cpp
-  agents/attack_opposite_goal.cpp agents/attack_adaming.cpp
-  agents/attack_ipm.cpp agents/attack_alie.cpp agents/attack_min_max.cpp agents/attack_min_sum.cpp
-  agents/attack_sign_flip.cpp agents/attack_noise.cpp agents/attack_random_action.cpp
-  agents/attack_reward_flip.cpp
-  agents/strategy.cpp agents/strategy_fedrl.cpp agents/strategy_coma.cpp
-  agents/aggregator.cpp agents/aggregator_mean.cpp agents/aggregator_median.cpp
-  agents/aggregator_trimmed_mean.cpp agents/aggregator_krum.cpp agents/aggregator_multi_krum.cpp
-  agents/aggregator_geometric_median.cpp agents/aggregator_centered_clipping.cpp
-  agents/aggregator_norm_clipping.cpp
-  agents/detector.cpp agents/detector_cusum.cpp agents/detector_reward_cusum.cpp
-  scenarios/params.cpp scenarios/params_network.cpp scenarios/traces.cpp scenarios/scenario.cpp
-  scenarios/environments.cpp
-  scenarios/files.cpp scenarios/runner.cpp scenarios/sweep.cpp scenarios/worker.cpp scenarios/bench.cpp
-  scenarios/gridworld/gridworld.cpp
-  agents/cnn_policy.cpp scenarios/params_autonav.cpp scenarios/autonav/autonav.cpp
-  scenarios/autonav/trajectory_svg.cpp
-  analysis/metrics.cpp analysis/json.cpp analysis/summary.cpp)
-target_include_directories(fedrl_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(fedrl_core PUBLIC FEDRL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
-                           FEDRL_VERSION="${PROJECT_VERSION}")
-target_link_libraries(fedrl_core PUBLIC Eigen3::Eigen PkgConfig::TOMLPP fmt::fmt
-                      nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS})
-target_link_libraries(fedrl_core PRIVATE Boost::headers)
-target_compile_definitions(fedrl_core PRIVATE
-  FEDRL_HELPER_INSTALL_DIR="${CMAKE_INSTALL_FULL_LIBDIR}/fedrl")
+# One library per folder, linked in the layer order below. Each library's headers are visible
+# only to the libraries that link it: its include root (build/include/<folder>/) holds a link to
+# its folder alone, so an include that runs back up a layer fails to compile. Layers, from the
+# ground up (each may use only those before it):
+#   engine; network (engine); envs (engine); agents (envs); federation (agents, network);
+#   analysis (engine); scenarios (federation, analysis); experiments (scenarios); cli (all).
+set(FEDRL_INCLUDE_ROOT ${CMAKE_BINARY_DIR}/include)
+function(fedrl_layer folder)
+  cmake_parse_arguments(L "" "" "DEPS;PRIVATE_DEPS" ${ARGN})
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+  list(FILTER sources EXCLUDE REGEX "/network/simgrid_network\\.cpp$")
+  set(root ${FEDRL_INCLUDE_ROOT}/${folder})
+  file(MAKE_DIRECTORY ${root})
+  file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/${folder} ${root}/${folder} SYMBOLIC)
+  add_library(fedrl_${folder} STATIC ${sources})
+  target_include_directories(fedrl_${folder} PUBLIC ${root})
+  target_link_libraries(fedrl_${folder} PUBLIC ${L_DEPS} PRIVATE ${L_PRIVATE_DEPS})
+endfunction()
+
+fedrl_layer(engine DEPS fmt::fmt PkgConfig::TOMLPP Threads::Threads ${CMAKE_DL_LIBS})
+target_compile_definitions(fedrl_engine PUBLIC
+  FEDRL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}" FEDRL_VERSION="${PROJECT_VERSION}"
+  PRIVATE FEDRL_HELPER_INSTALL_DIR="${CMAKE_INSTALL_FULL_LIBDIR}/fedrl")
+fedrl_layer(network DEPS fedrl_engine)
+fedrl_layer(envs DEPS fedrl_engine)
+fedrl_layer(agents DEPS fedrl_envs Eigen3::Eigen)
+fedrl_layer(federation DEPS fedrl_agents fedrl_network PRIVATE_DEPS Boost::headers)
+fedrl_layer(analysis DEPS fedrl_engine Eigen3::Eigen nlohmann_json::nlohmann_json
+            PRIVATE_DEPS Boost::headers)
+fedrl_layer(scenarios DEPS fedrl_federation fedrl_analysis)
+fedrl_layer(experiments DEPS fedrl_scenarios)
+set(FEDRL_LAYERS fedrl_engine fedrl_network fedrl_envs fedrl_agents fedrl_federation
+    fedrl_analysis fedrl_scenarios fedrl_experiments)
 
 # The simgrid network model is a module loaded at run time (network/simgrid_module.cpp) only when
 # a scenario asks for network.model = "simgrid": linking SimGrid (and through it ns-3) into every
@@ -81,23 +83,34 @@ target_compile_definitions(fedrl_core PRIVATE
 # links SimGrid; it resolves fedrl's own symbols against the executable that loads it (hence
 # ENABLE_EXPORTS on the executables). Built next to the fedrl binary, where the loader looks first.
 add_library(fedrl_simgrid MODULE network/simgrid_network.cpp)
-target_include_directories(fedrl_simgrid PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(fedrl_simgrid PRIVATE ${FEDRL_INCLUDE_ROOT}/engine
+                           ${FEDRL_INCLUDE_ROOT}/network)
 target_link_libraries(fedrl_simgrid PRIVATE PkgConfig::SIMGRID fmt::fmt)
 set_target_properties(fedrl_simgrid PROPERTIES PREFIX "lib" OUTPUT_NAME fedrl_simgrid
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
-add_executable(fedrl scenarios/fedrl_main.cpp scenarios/command_line.cpp)
-# The whole core archive, so that every symbol the module needs is in the executable.
-target_link_libraries(fedrl PRIVATE $<LINK_LIBRARY:WHOLE_ARCHIVE,fedrl_core> Boost::program_options)
-set_target_properties(fedrl PROPERTIES ENABLE_EXPORTS ON)
+# Every object of every layer goes into the executables (not only those an archive would give
+# them), so that every symbol the module needs is there; linking the top layer brings the usage
+# requirements (include roots, external libraries).
+set(FEDRL_OBJECTS "")
+foreach(layer ${FEDRL_LAYERS})
+  list(APPEND FEDRL_OBJECTS $<TARGET_OBJECTS:${layer}>)
+endforeach()
+file(GLOB FEDRL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+file(MAKE_DIRECTORY ${FEDRL_INCLUDE_ROOT}/cli)
+file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/cli ${FEDRL_INCLUDE_ROOT}/cli/cli SYMBOLIC)
+function(fedrl_program name)
+  add_executable(${name} ${FEDRL_CLI_SOURCES} ${FEDRL_OBJECTS})
+  target_include_directories(${name} PRIVATE ${FEDRL_INCLUDE_ROOT}/cli)
+  target_link_libraries(${name} PRIVATE ${ARGN} fedrl_experiments Boost::program_options)
+  set_target_properties(${name} PROPERTIES ENABLE_EXPORTS ON)
+endfunction()
+fedrl_program(fedrl)
 add_dependencies(fedrl fedrl_simgrid)
 if(FEDRL_MIMALLOC)
-  add_executable(fedrl-mimalloc scenarios/fedrl_main.cpp scenarios/command_line.cpp)
   # mimalloc first among the libraries, so that its malloc and free serve the whole process.
-  target_link_libraries(fedrl-mimalloc PRIVATE mimalloc $<LINK_LIBRARY:WHOLE_ARCHIVE,fedrl_core>
-                        Boost::program_options)
+  fedrl_program(fedrl-mimalloc mimalloc)
   target_compile_definitions(fedrl-mimalloc PRIVATE FEDRL_MIMALLOC=1)
-  set_target_properties(fedrl-mimalloc PROPERTIES ENABLE_EXPORTS ON)
   add_dependencies(fedrl fedrl-mimalloc)
 endif()
 
@@ -109,9 +122,12 @@ install(TARGETS fedrl_simgrid LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/fedrl)
 if(FEDRL_MIMALLOC)
   install(TARGETS fedrl-mimalloc RUNTIME DESTINATION ${CMAKE_INSTALL_LIBDIR}/fedrl)
 endif()
-install(DIRECTORY scenarios/gridworld/mazes DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/scenarios/gridworld)
-install(DIRECTORY scenarios/autonav/floorplans DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/scenarios/autonav)
-install(DIRECTORY scenarios/paper scenarios/examples scenarios/defenses DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/scenarios)
+install(DIRECTORY envs/gridworld/mazes DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/envs/gridworld)
+install(DIRECTORY envs/autonav/floorplans DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/envs/autonav)
+# Every folder of shipped scenarios (the TOML data beside the scenario code).
+file(GLOB FEDRL_SCENARIO_DIRS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/*)
+list(FILTER FEDRL_SCENARIO_DIRS EXCLUDE REGEX "\\.(cpp|hpp|md)$")
+install(DIRECTORY ${FEDRL_SCENARIO_DIRS} DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/scenarios)
 install(FILES analysis/report.py analysis/gfunc.py DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/analysis)
 
 enable_testing()

@@ -1,7 +1,7 @@
 // Running one episode of a policy in an environment.
 #pragma once
 
-#include "agents/environment.hpp"
+#include "envs/environment.hpp"
 #include "agents/learner.hpp"
 #include "agents/policy.hpp"
 

@@ -57,11 +57,10 @@ void Learner::step(Params& theta, Params& grad) {
     const double norm = grad.norm();
     if (norm > cfg_.clip_norm) grad *= cfg_.clip_norm / norm;
   }
-  if (cfg_.optimizer == "sgd") {
+  if (cfg_.optimizer == Optimizer::kSgd) {
     theta += cfg_.learning_rate * grad;
     return;
   }
-  FEDRL_CHECK(cfg_.optimizer == "adam");
   const Eigen::Index n = theta.size();
   if (m_.size() != n) {
     m_ = Params::Zero(n);

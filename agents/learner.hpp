@@ -5,13 +5,15 @@
 #include <string>
 #include <vector>
 
-#include "agents/environment.hpp"
+#include "envs/environment.hpp"
 #include "agents/policy.hpp"
 
 namespace fedrl {
 
+enum class Optimizer { kSgd, kAdam };  // learner.optimizer
+
 struct LearnerConfig {
-  std::string optimizer = "adam";  // "sgd" | "adam"
+  Optimizer optimizer = Optimizer::kAdam;
   double learning_rate = 0.2;
   double gamma = 0.95;
   double entropy = 0.0;    // weight of the entropy bonus

@@ -1,6 +1,7 @@
 #include "agents/policy.hpp"
 
 #include <cmath>
+#include <algorithm>
 #include <limits>
 
 #include "engine/check.hpp"
@@ -75,6 +76,71 @@ void TabularSoftmaxPolicy::accumulate_gradient_from(const double* p, const Obser
       grad[row + b] += entropy_weight * (-p[b] * (lp + h));
     }
   }
+}
+
+std::optional<PolicyDisagreement> policy_disagreement(const std::vector<const Params*>& ps,
+                                                      const Params& initial, int actions) {
+  FEDRL_CHECK(actions > 0 && initial.size() % actions == 0);
+  const Eigen::Index states = initial.size() / actions;
+  if (ps.size() < 2) return std::nullopt;
+  for (const Params* p : ps) FEDRL_CHECK_EQ(p->size(), initial.size());
+  // Per state and action, the sum over pairs of |p_a - q_a| from the sorted values: with
+  // v_0 <= ... <= v_{n-1}, sum_{i<j} (v_j - v_i) = sum_{k=1}^{n-1} (v_k - v_{k-1}) k (n - k). Each
+  // term is >= 0 (no cancellation; identical policies give exactly 0), and the cost is
+  // O(n log n) per state instead of the n (n - 1) / 2 pairs.
+  const std::size_t n = ps.size();
+  const double pairs = 0.5 * static_cast<double>(n) * static_cast<double>(n - 1);
+  Eigen::MatrixXd pi(actions, static_cast<Eigen::Index>(n));
+  std::vector<double> v(n);
+  double total = 0.0;
+  int visited = 0;
+  for (Eigen::Index st = 0; st < states; ++st) {
+    const Eigen::Index row = st * actions;
+    bool changed = false;
+    for (const Params* p : ps)
+      changed = changed || p->segment(row, actions) != initial.segment(row, actions);
+    if (!changed) continue;
+    ++visited;
+    for (std::size_t a = 0; a < n; ++a)
+      softmax(ps[a]->data() + row, actions, pi.col(static_cast<Eigen::Index>(a)).data());
+    double sum = 0.0;
+    for (int act = 0; act < actions; ++act) {
+      bool nan = false;
+      for (std::size_t k = 0; k < n; ++k) {
+        v[k] = pi(act, static_cast<Eigen::Index>(k));
+        nan = nan || std::isnan(v[k]);
+      }
+      if (nan) {  // overflowed parameters: no order to sort by, and no distance
+        sum = std::numeric_limits<double>::quiet_NaN();
+        break;
+      }
+      std::sort(v.begin(), v.end());
+      for (std::size_t k = 1; k < n; ++k)
+        sum += (v[k] - v[k - 1]) * (static_cast<double>(k) * static_cast<double>(n - k));
+    }
+    total += 0.5 * sum / pairs;
+  }
+  if (visited == 0) return std::nullopt;
+  return PolicyDisagreement{total / visited, visited};
+}
+
+std::optional<Policy::Population> TabularSoftmaxPolicy::population(
+    const std::vector<const Params*>& ps, const Params& initial) const {
+  const auto d = policy_disagreement(ps, initial, actions_);
+  if (!d) return std::nullopt;
+  return Population{d->mean_tv, d->visited_states};
+}
+
+void Policy::sample_continuous(const Observation&, Rng&, bool, double*) const {
+  FEDRL_CHECK(false && "sample_continuous: not a continuous policy");
+}
+double Policy::log_prob_continuous(const Observation&, const double*) const {
+  FEDRL_CHECK(false && "log_prob_continuous: not a continuous policy");
+  return 0.0;
+}
+void Policy::accumulate_gradient_continuous(const Observation&, const double*, double,
+                                            Params&) const {
+  FEDRL_CHECK(false && "accumulate_gradient_continuous: not a continuous policy");
 }
 
 std::unique_ptr<Policy> TabularSoftmaxPolicy::clone() const {

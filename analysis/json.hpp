@@ -6,6 +6,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "engine/params.hpp"
+
 namespace fedrl {
 
 // Objects keep their keys in insertion order: the order of summary.json is part of its format.
@@ -14,5 +16,9 @@ using Json = nlohmann::ordered_json;
 // The text fedrl writes: two-space indentation and a final newline. Finite numbers read back
 // to the same double; non-finite ones are null. Invalid UTF-8 in a string becomes U+FFFD.
 std::string json_text(const Json& j);
+
+// The resolved parameters nested by section, sections and keys in sorted order; and its text.
+Json config_object(const ParamSet& p);
+std::string config_json(const ParamSet& p);
 
 }  // namespace fedrl

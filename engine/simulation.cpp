@@ -18,27 +18,28 @@ std::uint32_t Simulation::take_slot() {
   return static_cast<std::uint32_t>(slots_.size() - 1);
 }
 
-EventId Simulation::schedule_at(Time at, Handler h) {
-  FEDRL_CHECK_GE(at, now_);
-  const std::uint32_t slot = take_slot();
-  const std::uint64_t seq = queue_.push(at, slot);
+EventId Simulation::place(std::uint32_t slot, std::uint64_t seq, Handler h, Sync sync) {
   slots_[slot].seq = seq;
   slots_[slot].handler = std::move(h);
+  slots_[slot].sync = sync;
   ++live_;
   return EventId{slot, seq};
 }
 
+EventId Simulation::schedule_at(Time at, Handler h, Sync sync) {
+  FEDRL_CHECK_GE(at, now_);
+  const std::uint32_t slot = take_slot();
+  return place(slot, queue_.push(at, slot), std::move(h), sync);
+}
+
 Ticket Simulation::reserve() { return Ticket{queue_.reserve_seq()}; }
 
-EventId Simulation::schedule_reserved(Ticket t, Time at, Handler h) {
+EventId Simulation::schedule_reserved(Ticket t, Time at, Handler h, Sync sync) {
   FEDRL_CHECK_GE(at, now_);
   FEDRL_CHECK(t.seq != ~std::uint64_t{0});
   const std::uint32_t slot = take_slot();
   queue_.push_reserved(at, t.seq, slot);
-  slots_[slot].seq = t.seq;
-  slots_[slot].handler = std::move(h);
-  ++live_;
-  return EventId{slot, t.seq};
+  return place(slot, t.seq, std::move(h), sync);
 }
 
 void Simulation::set_workers(int n) {
@@ -120,8 +121,10 @@ bool Simulation::pop_next(Time limit, Handler& out) {
     out = std::move(s.handler);
     s.handler = nullptr;
     s.seq = ~std::uint64_t{0};
+    const bool sync = s.sync == Sync::kCompleteDeferred;
     free_slots_.push_back(e.payload);
     --live_;
+    if (sync) complete_deferred();  // its `then`s may schedule: the slot is free already
     return true;
   }
 }

@@ -23,6 +23,10 @@ struct EventId {
 class Simulation;
 class WorkerPool;
 
+// Whether an event may read what deferred work changes (Simulation::defer): then the deferred jobs
+// pending at its time complete before it runs, as if its handler called complete_deferred() first.
+enum class Sync : bool { kNone, kCompleteDeferred };
+
 // A place in the order of events at equal times (Simulation::reserve).
 struct Ticket {
   std::uint64_t seq = ~std::uint64_t{0};
@@ -53,10 +57,10 @@ class Simulation {
   Time now() const { return now_; }
 
   // Schedules `h` at absolute time `at` (>= now()).
-  EventId schedule_at(Time at, Handler h);
+  EventId schedule_at(Time at, Handler h, Sync sync = Sync::kNone);
   // Schedules `h` `delay` (>= 0) after now(); throws ClockOverflow if that is past the clock's end.
-  EventId schedule_in(Time delay, Handler h) {
-    return schedule_at(add_time(now_, delay), std::move(h));
+  EventId schedule_in(Time delay, Handler h, Sync sync = Sync::kNone) {
+    return schedule_at(add_time(now_, delay), std::move(h), sync);
   }
   // Returns true if the event was pending and is now cancelled.
   bool cancel(EventId id);
@@ -65,7 +69,7 @@ class Simulation {
   // had it been scheduled at reserve() time. The event must not be earlier than the last event
   // run, in (time, place) order (checked).
   Ticket reserve();
-  EventId schedule_reserved(Ticket t, Time at, Handler h);
+  EventId schedule_reserved(Ticket t, Time at, Handler h, Sync sync = Sync::kNone);
 
   // Deferred work: a handler that has a costly computation whose inputs and effects belong to
   // one entity may defer it instead of running it in place. `work` (may be empty) runs later,
@@ -73,10 +77,11 @@ class Simulation {
   // entity's state; `then` runs on this thread, in the order the jobs were deferred, and carries
   // the results into the simulation (records, schedule_reserved with a ticket reserved when
   // deferring). Deferred jobs complete all together, at the time they were deferred: before the
-  // next event scheduled after the first of them was deferred or later in time, before run() or
-  // run_until() returns, and when complete_deferred() is called. The caller must call
-  // complete_deferred() before any handler of its own that may read what deferred work changes:
-  // then the runs are those of the work done in place, on any number of workers.
+  // next event scheduled after the first of them was deferred or later in time, before an event
+  // scheduled with Sync::kCompleteDeferred, before run() or run_until() returns, and when
+  // complete_deferred() is called. The caller must schedule every event of its own that may read
+  // what deferred work changes with Sync::kCompleteDeferred (or call complete_deferred() first in
+  // it): then the runs are those of the work done in place, on any number of workers.
   void defer(Handler work, Handler then);
   void complete_deferred();
   bool has_deferred() const { return !deferred_.empty(); }
@@ -111,8 +116,10 @@ class Simulation {
   struct Slot {
     std::uint64_t seq = ~std::uint64_t{0};
     Handler handler;
+    Sync sync = Sync::kNone;
   };
   bool pop_next(Time limit, Handler& out);
+  EventId place(std::uint32_t slot, std::uint64_t seq, Handler h, Sync sync);
   std::uint32_t take_slot();
 
   Time now_ = 0;

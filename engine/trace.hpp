@@ -24,6 +24,7 @@ class TraceSink {
   // Registers a kind name and returns its index (idempotent for the same name).
   std::uint32_t kind(const std::string& name);
   const std::string& kind_name(std::uint32_t k) const { return kinds_[k]; }
+  const std::vector<std::string>& kinds() const { return kinds_; }
 
   void record(Time t, std::uint32_t kind, std::int32_t entity, std::int64_t a = 0,
               std::int64_t b = 0) {
@@ -38,6 +39,7 @@ class TraceSink {
   // Keep the records in memory (for writing events.csv); off by default.
   void keep_records(bool on) { keep_ = on; }
   const std::vector<TraceRecord>& records() const { return rows_; }
+  std::vector<TraceRecord> take_records() { return std::move(rows_); }
   std::uint64_t count() const { return records_; }
   Fingerprint& fingerprint() { return fp_; }
   const Fingerprint& fingerprint() const { return fp_; }

@@ -9,7 +9,7 @@
 #include "engine/process.hpp"
 #include "network/network_model.hpp"
 #include "network/network_spec.hpp"
-#include "scenarios/input_error.hpp"
+#include "engine/input_error.hpp"
 
 namespace fedrl {
 

@@ -26,7 +26,7 @@
 #include "network/network_spec.hpp"
 #include "network/platform_scan.hpp"
 #include "network/simgrid_module.hpp"
-#include "scenarios/input_error.hpp"
+#include "engine/input_error.hpp"
 
 namespace sg4 = simgrid::s4u;
 

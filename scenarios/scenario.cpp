@@ -3,33 +3,18 @@
 #include <fmt/core.h>
 
 #include <cmath>
-#include <cstdlib>
-#include <filesystem>
 #include <set>
 
-#include "engine/process.hpp"
+#include "agents/policies.hpp"
+#include "analysis/json.hpp"
+#include "engine/fingerprint.hpp"
+#include "engine/input_error.hpp"
 #include "engine/time.hpp"
-#include "scenarios/environments.hpp"
-#include "scenarios/input_error.hpp"
+#include "network/network_params.hpp"
+#include "scenarios/params.hpp"
 #include "scenarios/traces.hpp"
 
-#ifndef FEDRL_SOURCE_DIR
-#define FEDRL_SOURCE_DIR "."
-#endif
-
 namespace fedrl {
-
-std::string data_root() {
-  const char* env = std::getenv("FEDRL_DATA");
-  if (env != nullptr && *env != '\0') return env;
-  // An installed fedrl (PREFIX/bin/fedrl) has its data in PREFIX/share/fedrl.
-  static const std::string installed = [] {
-    const std::string dir = executable_dir();
-    const std::string share = dir + "/../share/fedrl";
-    return !dir.empty() && std::filesystem::is_directory(share + "/scenarios") ? share : "";
-  }();
-  return installed.empty() ? std::string(FEDRL_SOURCE_DIR) : installed;
-}
 
 bool Scenario::is_adversary(int agent) const {
   for (const auto& a : adversaries)
@@ -37,9 +22,9 @@ bool Scenario::is_adversary(int agent) const {
   return false;
 }
 
-double Scenario::barrier_timeout_effective() const {
-  if (barrier_timeout > 0.0) return barrier_timeout;
-  return network.reliable ? 0.0 : reply_timeout;
+bool Scenario::strategy_flags_agents() const {
+  const auto s = make_strategy(federation.strategy);
+  return s != nullptr && s->flags_agents();
 }
 
 Scenario Scenario::honest_twin() const {
@@ -52,10 +37,16 @@ Scenario Scenario::honest_twin() const {
   return s;
 }
 
+std::string config_hash(const ParamSet& p) {
+  Fingerprint f;
+  f.add_string(config_json(p));
+  return f.hex();
+}
+
 namespace {
 // Refuses a defense whose rule cannot work even in a round with every agent (c inputs per reply).
 void check_defense(const ParamSet& p, const Scenario& s) {
-  const AggregatorConfig& a = s.aggregator;
+  const AggregatorConfig& a = s.federation.aggregator;
   const bool all = a.scope == "all";
   const int c = all ? s.n_agents : s.n_agents - 1;
   const std::string where = "defense.aggregator = \"" + a.name +
@@ -76,35 +67,36 @@ void check_defense(const ParamSet& p, const Scenario& s) {
     p.fail("defense.aggregator", "a rule that works with " + where,
            "\"" + a.name + "\", which" + needs);
   }
-  if (a.name == "multi_krum" && a.q > c - a.f)
-    p.fail("defense.q", "at most c - f = " + std::to_string(c - a.f) + " for " + where,
-           std::to_string(a.q));
+  make_aggregator(a)->check_inputs(c, where);
 }
 
 // Refuses a detector without what it looks at, and responses that would fight ComA's own.
 void check_detector(const ParamSet& p, const Scenario& s) {
-  const auto det = make_detector(s.detector);
+  const FederationConfig& f = s.federation;
+  const auto det = make_detector(f.detector);
   const bool reports = det != nullptr && det->uses_reports();
-  const std::string name = "defense.detector = \"" + s.detector.name + "\"";
-  if (reports && s.strategy != "coma" && s.eval_every == 0)
+  const std::string name = "defense.detector = \"" + f.detector.name + "\"";
+  const std::string strategy = f.strategy.name;
+  if (reports && !s.strategy_flags_agents() && f.eval_every == 0)
     p.fail(p.is_set("defense.eval_every") ? "defense.eval_every" : "defense.detector",
            "defense.eval_every >= 1 (or federation.strategy = \"coma\") with " + name +
                " (it needs cross-evaluations)",
-           "defense.eval_every = 0 with federation.strategy = \"" + s.strategy + "\"");
-  if (!reports && s.eval_every > 0)
+           "defense.eval_every = 0 with federation.strategy = \"" + strategy + "\"");
+  if (!reports && f.eval_every > 0)
     p.fail("defense.eval_every",
            "0 with " + name + " (cross-evaluations only serve a detector on rewards: reward_cusum)",
-           std::to_string(s.eval_every));
-  if (det != nullptr && s.response == "interval" && s.strategy == "coma")
+           std::to_string(f.eval_every));
+  if (det != nullptr && f.response == ResponseKind::kInterval && s.strategy_flags_agents())
     p.fail("defense.response",
-           "\"exclude\" with " + name +
-               " and federation.strategy = \"coma\" (ComA's Alg. 3 sets the intervals itself)",
+           "\"exclude\" with " + name + " and federation.strategy = \"" + strategy +
+               "\" (ComA's Alg. 3 sets the intervals itself)",
            "\"interval\"");
 }
 
 // Refuses knowledge an attack cannot use, and ALIE's z_max where it is infinite.
 void check_knowledge(const ParamSet& p, const AttackConfig& c) {
-  const KnowledgeUse use = make_attack(c)->knowledge_use();
+  const auto made = make_attack(c);
+  const KnowledgeUse use = made->knowledge_use();
   const std::string attack = "adversary.attack = \"" + c.name + "\"";
   // Name the key the user set (the knowledge, else the attack).
   const std::string key =
@@ -118,22 +110,7 @@ void check_knowledge(const ParamSet& p, const AttackConfig& c) {
            "adversary.knowledge = \"omniscient\" with " + attack +
                " (it needs the honest updates of the round)",
            "adversary.knowledge = \"" + c.knowledge + "\"");
-  if (c.name == "alie" && c.alie_z < 0.0 && std::isinf(alie_z_max(c.n_agents, c.n_adversaries)))
-    p.fail("adversary.alie_z",
-           "a z >= 0: z_max = Phi^-1((n - s)/n) is infinite for n = " + std::to_string(c.n_agents) +
-               " agents and f = " + std::to_string(c.n_adversaries) +
-               " adversaries (s = floor(n/2 + 1) - f <= 0)",
-           "a negative value (z_max)");
-}
-
-// Expands a per-entity list: one value for all, or exactly `n` values.
-template <class T>
-std::vector<T> per_entity(const ParamSet& p, const std::string& key, const std::vector<T>& v,
-                          std::size_t n, const std::string& what) {
-  if (v.size() == 1) return std::vector<T>(n, v.front());
-  if (v.size() == n) return v;
-  p.fail(key, fmt::format("1 value or {} values (one per {})", n, what),
-         fmt::format("{} values", v.size()));
+  made->check();
 }
 
 // For a check on several keys: the first of `keys` the user set (in the file, by --set or a
@@ -152,39 +129,84 @@ void check_episode_times(const ParamSet& p, const Scenario& s) {
   for (std::size_t i = 0; i < s.step_time.size(); ++i) {
     const Time step = from_seconds(s.step_time[i]), update = from_seconds(s.update_time[i]);
     try {
-      add_time(mul_time(step, s.max_steps), update);
+      add_time(mul_time(step, s.max_steps()), update);
     } catch (const ClockOverflow&) {
       p.fail(blame_key(p, {"timing.step_time", "env.max_steps", "timing.update_time"}),
              "an episode (env.max_steps x timing.step_time + timing.update_time) within " + clock,
-             fmt::format("{} x {} s + {} s for agent {}", s.max_steps, s.step_time[i],
+             fmt::format("{} x {} s + {} s for agent {}", s.max_steps(), s.step_time[i],
                          s.update_time[i], i));
     }
-    if (s.strategy != "coma") continue;
+    if (!s.strategy_flags_agents()) continue;
     try {
-      mul_time(mul_time(step, s.max_steps), s.coma.eval_episodes);
+      mul_time(mul_time(step, s.max_steps()), s.federation.coma().eval_episodes);
     } catch (const ClockOverflow&) {
       p.fail(blame_key(p, {"coma.eval_episodes", "timing.step_time", "env.max_steps"}),
              "a cross-evaluation (coma.eval_episodes x env.max_steps x timing.step_time) within " +
                  clock,
-             fmt::format("{} x {} x {} s for agent {}", s.coma.eval_episodes, s.max_steps,
+             fmt::format("{} x {} x {} s for agent {}", s.federation.coma().eval_episodes, s.max_steps(),
                          s.step_time[i], i));
     }
   }
 }
 
-}  // namespace
-
-std::string resolve_data_file(const ParamSet& p, const std::string& entry,
-                              const std::string& shipped_dir) {
-  const bool is_path = entry.find('/') != std::string::npos ||
-                       (entry.size() > 4 && entry.substr(entry.size() - 4) == ".txt");
-  if (!is_path) return data_root() + "/" + shipped_dir + "/" + entry + ".txt";
-  return p.resolve_path(entry);
+// The federation's rules and timing, as FederationConfig takes them.
+FederationConfig federation_config(const ParamSet& p, std::uint64_t seed, int episodes,
+                                   bool lossy) {
+  FederationConfig f;
+  f.seed = seed;
+  f.episodes = episodes;
+  f.max_steps = static_cast<int>(p.get_int("env.max_steps"));
+  f.strategy.name = p.get_string("federation.strategy");
+  ComaConfig& c = f.strategy.coma;
+  c.base_comm = static_cast<int>(p.get_int("coma.base_comm"));
+  c.wait_train = static_cast<int>(p.get_int("coma.wait_train"));
+  c.low_comm = static_cast<int>(p.get_int("coma.low_comm"));
+  c.high_comm = static_cast<int>(p.get_int("coma.high_comm"));
+  c.r_th = p.get_double("coma.r_th");
+  c.eval_episodes = static_cast<int>(p.get_int("coma.eval_episodes"));
+  c.eval_greedy = p.get_bool("coma.eval_greedy");
+  c.stale = p.get_bool("coma.stale");
+  c.window = static_cast<int>(p.get_int("coma.window"));
+  const std::string& rounds = p.get_string("federation.rounds");
+  f.rounds = rounds == "async" ? RoundMode::kAsync
+             : rounds == "deadline" ? RoundMode::kDeadline
+                                    : RoundMode::kSync;
+  f.alpha_schedule = p.get_string("federation.alpha_schedule");
+  f.alpha_t = p.get_double("federation.alpha_t");
+  f.alpha_min = p.get_double("federation.alpha_min");
+  f.aggregation_time = from_seconds(p.get_double("federation.aggregation_time"));
+  f.deadline = from_seconds(p.get_double("federation.deadline"));
+  const double reply_timeout = p.get_double("federation.reply_timeout");
+  f.reply_timeout = from_seconds(reply_timeout);
+  // The barrier timeout: federation.barrier_timeout, or if it is 0 the reply timeout under a lossy
+  // transport (a barrier that lost a message would wait forever), else none.
+  const double barrier = p.get_double("federation.barrier_timeout");
+  f.barrier_timeout = from_seconds(barrier > 0.0 ? barrier : lossy ? reply_timeout : 0.0);
+  f.eval_every = static_cast<int>(p.get_int("defense.eval_every"));
+  f.header_bytes = static_cast<std::uint64_t>(p.get_int("network.header_bytes"));
+  f.bytes_per_value = static_cast<std::uint64_t>(p.get_int("network.bytes_per_value"));
+  LearnerConfig& l = f.learner;
+  l.optimizer = p.get_string("learner.optimizer") == "sgd" ? Optimizer::kSgd : Optimizer::kAdam;
+  l.learning_rate = p.get_double("learner.lr");
+  l.gamma = p.get_double("learner.gamma");
+  l.entropy = p.get_double("learner.entropy");
+  l.clip_norm = p.get_double("learner.clip_norm");
+  l.normalize_returns = p.get_bool("learner.normalize_returns");
+  f.aggregator.name = p.get_string("defense.aggregator");
+  f.aggregator.scope = p.get_string("defense.scope");
+  f.aggregator.f = static_cast<int>(p.get_int("defense.f"));
+  f.aggregator.params = p;
+  f.detector.name = p.get_string("defense.detector");
+  f.detector.params = p;
+  f.response = p.get_string("defense.response") == "interval" ? ResponseKind::kInterval
+                                                               : ResponseKind::kExclude;
+  return f;
 }
 
+}  // namespace
+
 Scenario build_scenario(const ParamSet& p) {
-  Scenario s;
-  s.params = p;
+  Scenario s(p);
   s.name = p.get_string("run.name");
   s.seed = static_cast<std::uint64_t>(p.get_int("run.seed"));
   s.episodes = static_cast<int>(p.get_int("run.episodes"));
@@ -195,54 +217,13 @@ Scenario build_scenario(const ParamSet& p) {
   s.target_win_ratio = p.get_double("run.target_win_ratio");
   s.target_window = static_cast<int>(p.get_int("run.target_window"));
   s.n_agents = static_cast<int>(p.get_int("federation.n_agents"));
-  s.strategy = p.get_string("federation.strategy");
-  s.rounds = p.get_string("federation.rounds");
-  s.alpha_schedule = p.get_string("federation.alpha_schedule");
-  s.alpha_t = p.get_double("federation.alpha_t");
-  s.alpha_min = p.get_double("federation.alpha_min");
-  s.aggregation_time = p.get_double("federation.aggregation_time");
-  s.deadline = p.get_double("federation.deadline");
-  s.reply_timeout = p.get_double("federation.reply_timeout");
-  s.barrier_timeout = p.get_double("federation.barrier_timeout");
-  s.coma.base_comm = static_cast<int>(p.get_int("coma.base_comm"));
-  s.coma.wait_train = static_cast<int>(p.get_int("coma.wait_train"));
-  s.coma.low_comm = static_cast<int>(p.get_int("coma.low_comm"));
-  s.coma.high_comm = static_cast<int>(p.get_int("coma.high_comm"));
-  s.coma.r_th = p.get_double("coma.r_th");
-  s.coma.eval_episodes = static_cast<int>(p.get_int("coma.eval_episodes"));
-  s.coma.eval_greedy = p.get_bool("coma.eval_greedy");
-  s.coma.stale = p.get_bool("coma.stale");
-  s.coma.window = static_cast<int>(p.get_int("coma.window"));
-  s.init_value = p.get_double("federation.init_value");
-  s.env_kind = p.get_string("env.kind");
-  s.max_steps = static_cast<int>(p.get_int("env.max_steps"));
   const std::size_t n = static_cast<std::size_t>(s.n_agents);
-
-  const auto& mazes = p.get_string_list("env.mazes");
-  if (mazes.empty()) p.fail("env.mazes", "at least one maze", "an empty array");
-  if (s.env_kind == "autonav") build_autonav(p, s);
-  // Each listed maze is read once; the agents that cycle onto it share it.
-  std::vector<std::shared_ptr<const Maze>> listed(mazes.size());
-  for (std::size_t i = 0; i < n && s.env_kind == "gridworld"; ++i) {
-    std::shared_ptr<const Maze>& m = listed[i % mazes.size()];
-    if (m == nullptr) {
-      const std::string path =
-          resolve_data_file(p, mazes[i % mazes.size()], "scenarios/gridworld/mazes");
-      try {
-        m = std::make_shared<const Maze>(load_maze(path));
-      } catch (const InputError& e) {
-        throw InputError(fmt::format("{}: env.mazes: {}", p.location("env.mazes"), e.what()));
-      }
-    }
-    s.mazes.push_back(m);
-  }
-
-  s.learner.optimizer = p.get_string("learner.optimizer");
-  s.learner.learning_rate = p.get_double("learner.lr");
-  s.learner.gamma = p.get_double("learner.gamma");
-  s.learner.entropy = p.get_double("learner.entropy");
-  s.learner.clip_norm = p.get_double("learner.clip_norm");
-  s.learner.normalize_returns = p.get_bool("learner.normalize_returns");
+  s.env_kind = p.get_string("env.kind");
+  s.task = make_task(s.env_kind, TaskConfig{p, s.n_agents});
+  // The policy's size (and its keys' checks): every message must cross its link within the
+  // clock's range, and the largest carries theta.
+  const auto values =
+      static_cast<std::uint64_t>(make_policy(p, *s.task->make(0))->num_params());
 
   s.step_time =
       per_entity(p, "timing.step_time", p.get_double_list("timing.step_time"), n, "agent");
@@ -250,9 +231,23 @@ Scenario build_scenario(const ParamSet& p) {
       per_entity(p, "timing.update_time", p.get_double_list("timing.update_time"), n, "agent");
 
   s.network = build_network_spec(p, s.n_agents);
-  apply_traces(p, s);  // timing.device_trace, network.availability_trace
+  // timing.device_trace, network.availability_trace
+  const AgentTraces traces = load_traces(p, s.n_agents, s.seed, s.network.model);
+  if (!traces.device.empty()) {
+    s.network.bandwidth_down.assign(n, Dist{});
+    for (std::size_t i = 0; i < n; ++i) {
+      const DeviceRow& r = traces.device[i];
+      s.step_time[i] = r.step_time;
+      s.update_time[i] = r.update_time;
+      s.network.latency[i] = Dist{Dist::Kind::kConst, r.latency, 0.0};
+      s.network.bandwidth[i] = Dist{Dist::Kind::kConst, r.upload, 0.0};
+      s.network.bandwidth_down[i] = Dist{Dist::Kind::kConst, r.download, 0.0};
+    }
+  }
+  if (traces.availability) s.network.availability = *traces.availability;
+  s.federation = federation_config(p, s.seed, s.episodes, !s.network.reliable);
+  s.federation.availability = s.network.availability;
   check_episode_times(p, s);
-
   const auto& advs = p.get_int_list("adversary.agents");
   const std::size_t na = advs.size();
   if (na > 0) {
@@ -276,11 +271,10 @@ Scenario build_scenario(const ParamSet& p) {
       a.attack.name = attacks[j];
       a.attack.lambda = lambdas[j];
       a.attack.norm_match = p.get_bool("adversary.norm_match");
-      a.attack.sigma = p.get_double("adversary.sigma");
       a.attack.knowledge = knowledge[j];
-      a.attack.alie_z = p.get_double("adversary.alie_z");
       a.attack.n_agents = s.n_agents;
       a.attack.n_adversaries = static_cast<int>(na);
+      a.attack.params = p;
       check_knowledge(p, a.attack);
       a.start_episode = static_cast<int>(starts[j]);
       a.fake_eval = p.get_bool("adversary.fake_eval");
@@ -292,26 +286,10 @@ Scenario build_scenario(const ParamSet& p) {
       p.fail("adversary.agents", "at least one honest agent",
              fmt::format("{} adversaries among {} agents", na, s.n_agents));
   }
-  s.aggregator.name = p.get_string("defense.aggregator");
-  s.aggregator.scope = p.get_string("defense.scope");
-  s.aggregator.f = static_cast<int>(p.get_int("defense.f"));
-  s.aggregator.q = static_cast<int>(p.get_int("defense.q"));
-  s.aggregator.tau = p.get_double("defense.tau");
-  s.aggregator.clip_iterations = static_cast<int>(p.get_int("defense.clip_iterations"));
-  s.aggregator.gm_iterations = static_cast<int>(p.get_int("defense.gm_iterations"));
-  s.aggregator.gm_tolerance = p.get_double("defense.gm_tolerance");
   check_defense(p, s);
-  s.detector.name = p.get_string("defense.detector");
-  s.detector.n_agents = s.n_agents;
-  s.detector.cusum_kappa = p.get_double("defense.cusum_kappa");
-  s.detector.cusum_h = p.get_double("defense.cusum_h");
-  s.detector.reward_kappa = p.get_double("defense.reward_kappa");
-  s.detector.reward_h = p.get_double("defense.reward_h");
-  s.response = p.get_string("defense.response");
-  s.eval_every = static_cast<int>(p.get_int("defense.eval_every"));
   check_detector(p, s);
   // An agent whose update or reply is lost waits forever unless it has a reply timeout.
-  if (!s.network.reliable && s.reply_timeout <= 0.0) {
+  if (!s.network.reliable && s.federation.reply_timeout <= 0) {
     if (p.is_set("federation.reply_timeout") || !p.is_set("network.transport"))
       p.fail("federation.reply_timeout",
              "a timeout > 0 with network.transport = \"lossy\" (an agent whose message is lost "
@@ -322,9 +300,6 @@ Scenario build_scenario(const ParamSet& p) {
            "would wait forever)",
            "\"lossy\" with federation.reply_timeout = 0");
   }
-  // Every message must cross its link within the clock's range: the largest carries theta.
-  const auto env = make_environment(s, 0);
-  const auto values = static_cast<std::uint64_t>(make_policy(s, *env)->num_params());
   check_transfer_times(p, s.network,
                        values * static_cast<std::uint64_t>(s.network.bytes_per_value) +
                            static_cast<std::uint64_t>(s.network.header_bytes));
@@ -332,7 +307,7 @@ Scenario build_scenario(const ParamSet& p) {
 }
 
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
-  ParamSet p = ParamSet::from_file(path);
+  ParamSet p = read_params(path);
   for (const auto& o : overrides) p.apply_override(o);
   return build_scenario(p);
 }

@@ -1,6 +1,8 @@
 // A typed, validated scenario built from a ParamSet (scenario file + overrides). Everything that
 // can be checked before a run starts is checked here, so a bad input fails with exit code 2
-// before anything is written.
+// before anything is written. The federation's configuration is built here once, in the form
+// the federation takes it (FederationConfig); the task (env.kind) and the components read their
+// own keys (envs/task.hpp, engine/registry.hpp).
 #pragma once
 
 #include <cstdint>
@@ -8,16 +10,10 @@
 #include <string>
 #include <vector>
 
-#include "agents/aggregator.hpp"
-#include "agents/attack.hpp"
-#include "agents/cnn_policy.hpp"
-#include "agents/coma.hpp"
-#include "agents/detector.hpp"
-#include "agents/learner.hpp"
+#include "engine/params.hpp"
+#include "envs/task.hpp"
+#include "federation/federation.hpp"
 #include "network/network_spec.hpp"
-#include "scenarios/autonav/autonav.hpp"
-#include "scenarios/gridworld/gridworld.hpp"
-#include "scenarios/params.hpp"
 
 namespace fedrl {
 
@@ -42,39 +38,23 @@ struct Scenario {
   double target_win_ratio = 0.8;
   int target_window = 20;
   int n_agents = 12;
-  std::string strategy, rounds, alpha_schedule;
-  double alpha_t = 100;
-  double alpha_min = 0;          // floor of the alpha schedule (0: 1/m)
-  double aggregation_time = 0;   // s
-  double deadline = 1.0;         // s
-  double reply_timeout = 0.0;    // s
-  double barrier_timeout = 0.0;  // s; 0: see barrier_timeout_effective()
-  ComaConfig coma;
-  double init_value = 0;
   std::string env_kind;
-  std::vector<std::shared_ptr<const Maze>> mazes;  // per agent (gridworld; one per file)
-  std::vector<FloorPlan> floorplans;               // per agent (autonav)
-  AutoNavConfig autonav;                           // autonav
-  CnnConfig cnn;                                   // autonav: the policy network
-  int max_steps = 100;
-  LearnerConfig learner;
+  std::shared_ptr<const Task> task;  // the environments (env.kind)
+  FederationConfig federation;       // rounds, timing, the learner and the server's rules
   std::vector<double> step_time, update_time;  // per agent, s
   NetworkSpec network;
   std::vector<AdversarySpec> adversaries;
   // Not a scenario key: threads for the agents' episodes (Simulation::set_workers), set by
   // `fedrl run --jobs`. No result depends on it.
   int threads = 1;
-  AggregatorConfig aggregator;  // [defense]
-  DetectorConfig detector;      // [defense]: defense.detector and its keys
-  std::string response = "exclude";
-  int eval_every = 0;
 
+  explicit Scenario(ParamSet p) : params(std::move(p)) {}
   bool is_adversary(int agent) const;
-  // The barrier timeout the federation uses: federation.barrier_timeout, or if it is 0 the reply
-  // timeout under a lossy transport (a barrier that lost a message would wait forever), else none.
-  double barrier_timeout_effective() const;
-  // Whether the run flags agents: a detector, or ComA's Alg. 3.
-  bool detects() const { return detector.name != "none" || strategy == "coma"; }
+  int max_steps() const { return federation.max_steps; }
+  // Whether the strategy itself flags agents from cross-evaluations (ComA's Alg. 3).
+  bool strategy_flags_agents() const;
+  // Whether the run flags agents: a detector, or the strategy's own rule.
+  bool detects() const { return federation.detector.name != "none" || strategy_flags_agents(); }
   // The same scenario with every agent honest (the p_sa twin): no adversary, and every
   // adversary.* key at its default, so that twins of scenarios that differ only in their
   // adversaries are the same configuration (a sweep computes them once).
@@ -86,22 +66,9 @@ struct Scenario {
 Scenario build_scenario(const ParamSet& params);
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides);
 
-// Builds the [network] part (scenarios/params_network.cpp); throws InputError.
-NetworkSpec build_network_spec(const ParamSet& params, int n_agents);
-// Throws InputError unless a message of `max_bytes` crosses every link of `n` (its slowest draw:
-// the largest latency and jitter, the smallest bandwidth) within the clock's range.
-void check_transfer_times(const ParamSet& params, const NetworkSpec& n, std::uint64_t max_bytes);
-
-// Builds the [autonav] part (scenarios/params_autonav.cpp) into s; throws InputError.
-void build_autonav(const ParamSet& params, Scenario& s);
-
-// A data file named in a scenario: a shipped name ("maze03": shipped_dir/maze03.txt under
-// data_root()), or a path relative to the scenario file's directory, or absolute.
-std::string resolve_data_file(const ParamSet& p, const std::string& entry,
-                              const std::string& shipped_dir);
-
-// Where shipped data (mazes, floor plans) is found: $FEDRL_DATA if set, else PREFIX/share/fedrl
-// for an installed PREFIX/bin/fedrl, else the source tree.
-std::string data_root();
+// A digest of the resolved configuration (every key's value): equal for equal scenarios. A
+// finished sweep run's row.csv carries it, so a rerun reuses only runs whose configuration is
+// unchanged; a worker process checks with it that it rebuilt the scenario it was asked for.
+std::string config_hash(const ParamSet& p);
 
 }  // namespace fedrl

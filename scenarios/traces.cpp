@@ -9,139 +9,16 @@
 #include <numeric>
 
 #include "engine/rng.hpp"
-#include "scenarios/files.hpp"
-#include "scenarios/input_error.hpp"
-#include "scenarios/scenario.hpp"
+#include "engine/csv.hpp"
+#include "engine/files.hpp"
+#include "engine/input_error.hpp"
+#include "engine/params.hpp"
 
 namespace fedrl {
 
 namespace {
 
-struct Field {
-  std::string text;
-  int column = 1;  // of its first character, from 1
-};
-
-// A CSV file with a header: rows of fields, each with its line and column, checked against the
-// header's columns. Blank lines and lines beginning with '#' are skipped.
-class Csv {
- public:
-  Csv(std::string path, std::vector<std::string> columns)
-      : path_(std::move(path)),
-        text_(read_input_file(path_, "a trace file")),
-        columns_(std::move(columns)) {}
-
-  // Reads the next row into `row`; false at the end. The first call reads the header too.
-  bool next(std::vector<Field>& row) {
-    std::vector<Field> f;
-    while (read_line(f)) {
-      if (!header_done_) {
-        read_header(f);
-        continue;
-      }
-      if (f.size() != columns_.size())
-        fail(f.size() > columns_.size() ? f[columns_.size()].column : line_end_, "",
-             fmt::format("{} fields (the header's columns)", columns_.size()),
-             fmt::format("{} fields", f.size()));
-      row.resize(columns_.size());
-      for (std::size_t c = 0; c < columns_.size(); ++c) row[c] = f[order_[c]];
-      return true;
-    }
-    if (!header_done_) fail(1, "", "a header line naming the columns " + joined(), "an empty file");
-    return false;
-  }
-
-  int line() const { return line_; }
-  const std::string& path() const { return path_; }
-
-  [[noreturn]] void fail(int column, const std::string& name, const std::string& expected,
-                         const std::string& found) const {
-    throw InputError(fmt::format("{}:{}:{}: {}{}expected {}, found {}", path_, line_, column, name,
-                                 name.empty() ? "" : ": ", expected, found));
-  }
-  // Column c (in the constructor's order) of a row.
-  [[noreturn]] void fail(const std::vector<Field>& row, std::size_t c, const std::string& expected,
-                         const std::string& found) const {
-    fail(row[c].column, columns_[c], expected, found);
-  }
-
-  // Column c of the row as a number: a decimal floating-point literal, finite.
-  double number(const std::vector<Field>& row, std::size_t c) const {
-    const std::string& t = row[c].text;
-    const bool chars = !t.empty() && t.find_first_not_of("0123456789+-.eE") == std::string::npos;
-    char* end = nullptr;
-    errno = 0;
-    const double v = chars ? std::strtod(t.c_str(), &end) : 0.0;
-    if (!chars || end != t.c_str() + t.size() || !std::isfinite(v) || errno == ERANGE)
-      fail(row, c, "a finite decimal number", "\"" + t + "\"");
-    return v;
-  }
-
- private:
-  bool read_line(std::vector<Field>& f) {
-    while (pos_ < text_.size()) {
-      std::size_t end = text_.find('\n', pos_);
-      if (end == std::string::npos) end = text_.size();
-      std::string s = text_.substr(pos_, end - pos_);
-      pos_ = end + 1;
-      ++line_;
-      if (!s.empty() && s.back() == '\r') s.pop_back();
-      const std::size_t first = s.find_first_not_of(" \t");
-      if (first == std::string::npos || s[first] == '#') continue;
-      f.clear();
-      std::size_t start = 0;
-      for (;;) {
-        const std::size_t comma = std::min(s.find(',', start), s.size());
-        std::size_t b = start, e = comma;
-        while (b < e && (s[b] == ' ' || s[b] == '\t')) ++b;
-        while (e > b && (s[e - 1] == ' ' || s[e - 1] == '\t')) --e;
-        f.push_back(Field{s.substr(b, e - b), static_cast<int>(b) + 1});
-        if (comma == s.size()) break;
-        start = comma + 1;
-      }
-      line_end_ = static_cast<int>(s.size()) + 1;
-      return true;
-    }
-    return false;
-  }
-
-  void read_header(const std::vector<Field>& f) {
-    header_done_ = true;
-    order_.assign(columns_.size(), f.size());
-    for (std::size_t j = 0; j < f.size(); ++j) {
-      const auto it = std::find(columns_.begin(), columns_.end(), f[j].text);
-      if (it == columns_.end())
-        fail(f[j].column, "", "a header of the columns " + joined(),
-             "the column \"" + f[j].text + "\"");
-      const auto c = static_cast<std::size_t>(it - columns_.begin());
-      if (order_[c] != f.size())
-        fail(f[j].column, "", "a header naming each column once",
-             "the column \"" + f[j].text + "\" twice");
-      order_[c] = j;
-    }
-    for (std::size_t c = 0; c < columns_.size(); ++c)
-      if (order_[c] == f.size())
-        fail(1, "", "a header of the columns " + joined(), "no column \"" + columns_[c] + "\"");
-  }
-
-  std::string joined() const {
-    std::string s;
-    for (const auto& c : columns_) {
-      if (!s.empty()) s += ", ";
-      s += c;
-    }
-    return s;
-  }
-
-  std::string path_, text_;
-  std::vector<std::string> columns_;
-  std::vector<std::size_t> order_;  // column c is field order_[c] of a row
-  std::size_t pos_ = 0;
-  int line_ = 0, line_end_ = 1;
-  bool header_done_ = false;
-};
-
-void check_client_id(const Csv& csv, const std::vector<Field>& row) {
+void check_client_id(const CsvTable& csv, const std::vector<CsvField>& row) {
   const std::string& t = row[0].text;
   const bool ok = !t.empty() && std::all_of(t.begin(), t.end(), [](char ch) {
     return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == '.' ||
@@ -151,7 +28,7 @@ void check_client_id(const Csv& csv, const std::vector<Field>& row) {
 }
 
 // A time of the trace: a number in [0, the clock's range].
-Time trace_time(const Csv& csv, const std::vector<Field>& row, std::size_t c) {
+Time trace_time(const CsvTable& csv, const std::vector<CsvField>& row, std::size_t c) {
   const double v = csv.number(row, c);
   if (!(v >= 0 && v <= kClockMaxSeconds))
     csv.fail(row, c, fmt::format("a time in [0, {}] s (the clock's range)", kClockMaxSeconds),
@@ -175,10 +52,10 @@ auto under_key(const ParamSet& p, const std::string& key, F f) {
 }  // namespace
 
 DeviceTrace load_device_trace(const std::string& path) {
-  Csv csv(path, {"client_id", "step_time_s", "update_time_s", "upload_bytes_per_s",
+  CsvTable csv(path, "a trace file", {"client_id", "step_time_s", "update_time_s", "upload_bytes_per_s",
                  "download_bytes_per_s", "latency_s"});
   DeviceTrace t;
-  std::vector<Field> row;
+  std::vector<CsvField> row;
   std::vector<int> lines;
   while (csv.next(row)) {
     check_client_id(csv, row);
@@ -206,10 +83,10 @@ DeviceTrace load_device_trace(const std::string& path) {
 }
 
 AvailabilityTrace load_availability_trace(const std::string& path, double period) {
-  Csv csv(path, {"client_id", "offline_from_s", "offline_to_s"});
+  CsvTable csv(path, "a trace file", {"client_id", "offline_from_s", "offline_to_s"});
   const Time P = from_seconds(period);
   AvailabilityTrace t;
-  std::vector<Field> row;
+  std::vector<CsvField> row;
   std::vector<std::vector<std::pair<OfflineWindow, int>>> cols;  // window, its from column
   while (csv.next(row)) {
     check_client_id(csv, row);
@@ -296,7 +173,8 @@ std::vector<std::size_t> map_agents_to_clients(const ParamSet& p,
   return out;
 }
 
-void apply_traces(const ParamSet& p, Scenario& s) {
+AgentTraces load_traces(const ParamSet& p, int n_agents, std::uint64_t seed,
+                        const std::string& network_model) {
   const std::string& device = p.get_string("timing.device_trace");
   const std::string& avail = p.get_string("network.availability_trace");
   const double period = p.get_double("network.availability_period");
@@ -308,9 +186,9 @@ void apply_traces(const ParamSet& p, Scenario& s) {
     if (period > 0)
       p.fail("network.availability_period", "0 without network.availability_trace",
              fmt::format("{}", period));
-    return;
+    return {};
   }
-  const std::size_t n = static_cast<std::size_t>(s.n_agents);
+  const std::size_t n = static_cast<std::size_t>(n_agents);
   if (!device.empty())
     for (const char* k :
          {"timing.step_time", "timing.update_time", "network.latency", "network.bandwidth"})
@@ -320,9 +198,9 @@ void apply_traces(const ParamSet& p, Scenario& s) {
                            "step_time_s, update_time_s, upload_bytes_per_s, "
                            "download_bytes_per_s and latency_s)"),
                to_toml(p.value(k)));
-  if (!avail.empty() && s.network.model != "analytic")
+  if (!avail.empty() && network_model != "analytic")
     p.fail("network.availability_trace",
-           "no trace with network.model = \"" + s.network.model +
+           "no trace with network.model = \"" + network_model +
                "\" (availability traces need \"analytic\": ideal has no links, simgrid does not "
                "take them yet)",
            "\"" + avail + "\"");
@@ -348,20 +226,13 @@ void apply_traces(const ParamSet& p, Scenario& s) {
   } else {
     clients = at.clients;
   }
-  const std::vector<std::size_t> map = map_agents_to_clients(p, clients, s.n_agents, s.seed);
-  if (!device.empty()) {
-    s.network.bandwidth_down.assign(n, Dist{});
-    for (std::size_t i = 0; i < n; ++i) {
-      const DeviceRow& r = dt.rows[map[i]];
-      s.step_time[i] = r.step_time;
-      s.update_time[i] = r.update_time;
-      s.network.latency[i] = Dist{Dist::Kind::kConst, r.latency, 0.0};
-      s.network.bandwidth[i] = Dist{Dist::Kind::kConst, r.upload, 0.0};
-      s.network.bandwidth_down[i] = Dist{Dist::Kind::kConst, r.download, 0.0};
-    }
-  }
+  const std::vector<std::size_t> map = map_agents_to_clients(p, clients, n_agents, seed);
+  AgentTraces out;
+  if (!device.empty())
+    for (std::size_t i = 0; i < n; ++i) out.device.push_back(dt.rows[map[i]]);
   if (!avail.empty()) {
-    Availability& a = s.network.availability;
+    out.availability.emplace();
+    Availability& a = *out.availability;
     a.period = from_seconds(period);
     a.offline.assign(n, {});
     for (std::size_t i = 0; i < n; ++i) {
@@ -372,6 +243,7 @@ void apply_traces(const ParamSet& p, Scenario& s) {
       }
     }
   }
+  return out;
 }
 
 }  // namespace fedrl

@@ -5,16 +5,17 @@
 // characters from 1).
 #pragma once
 
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
 #include "engine/time.hpp"
+#include "network/availability.hpp"
 
 namespace fedrl {
 
 class ParamSet;
-struct Scenario;
 
 struct DeviceRow {
   std::string client;
@@ -54,9 +55,16 @@ std::vector<std::size_t> map_agents_to_clients(const ParamSet& p,
                                                const std::vector<std::string>& clients, int n,
                                                std::uint64_t seed);
 
-// Applies the scenario's traces to s (its timing and network), after build_network_spec. Refuses
-// a trace with a key it overrides, and an availability trace with any model but analytic. Does
-// nothing if the scenario names no trace.
-void apply_traces(const ParamSet& p, Scenario& s);
+// What the scenario's traces give each agent: its device trace row (the step and update times,
+// the link latency and bandwidths), and its offline windows.
+struct AgentTraces {
+  std::vector<DeviceRow> device;             // per agent (empty: no device trace)
+  std::optional<Availability> availability;  // no availability trace: none (always online)
+};
+
+// The scenario's traces for n_agents agents. Refuses a trace with a key it overrides, and an
+// availability trace with any `network_model` but analytic. Empty if the scenario names none.
+AgentTraces load_traces(const ParamSet& p, int n_agents, std::uint64_t seed,
+                        const std::string& network_model);
 
 }  // namespace fedrl

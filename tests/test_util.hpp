@@ -8,7 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "scenarios/input_error.hpp"
+#include "engine/input_error.hpp"
+#include "engine/params.hpp"
 #include "scenarios/params.hpp"
 #include "scenarios/scenario.hpp"
 
@@ -34,7 +35,7 @@ struct TempDir {
 
 // A scenario from TOML text plus overrides (as `fedrl run --set` would apply them).
 inline Scenario scenario_from(const std::string& toml, const std::vector<std::string>& sets = {}) {
-  ParamSet p = ParamSet::from_string(toml, "test.toml");
+  ParamSet p = params_from_string(toml, "test.toml");
   for (const auto& s : sets) p.apply_override(s);
   return build_scenario(p);
 }

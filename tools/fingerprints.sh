@@ -12,7 +12,7 @@ if [[ ${1:-} == --full ]]; then full=1; shift; fi
 fedrl=${1:-./build/fedrl}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-for f in scenarios/paper/*.toml scenarios/examples/*.toml scenarios/defenses/*.toml scenarios/detection/*.toml tests/golden/*.toml; do
+for f in scenarios/paper/*.toml scenarios/examples/*.toml scenarios/defenses/*.toml scenarios/detection/*.toml tests/data/golden/*.toml; do
   case $(basename "$f") in sweep-*) continue ;; esac
   extra=()
   if [[ $full -eq 0 && $(basename "$f") == autonav-* ]]; then extra=(--set run.episodes=100 --set run.eval_episodes=5); fi

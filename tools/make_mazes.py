@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Generates the twelve shipped GridWorld mazes (scenarios/gridworld/mazes/*.txt).
+"""Generates the twelve shipped GridWorld mazes (envs/gridworld/mazes/*.txt).
 
 Design: each maze has a monotone (right/down) corridor from the source to the goal, walled by
 hell. Wherever the corridor turns down, the cell to its right is hell, so one reactive SONAR
@@ -77,7 +77,7 @@ def main():
     rng = random.Random(20261212)
     for i, (src, goal, free) in enumerate(SPECS):
         grid = make(rng, src, goal, free)
-        with open('scenarios/gridworld/mazes/maze%02d.txt' % i, 'w') as f:
+        with open('envs/gridworld/mazes/maze%02d.txt' % i, 'w') as f:
             f.write('# fedrl GridWorld maze %02d: S source, G goal, X hell, . free\n' % i)
             for row in grid:
                 f.write(''.join(row) + '\n')

@@ -3,7 +3,7 @@
 the tabular softmax policies, a Python loop over agents and steps, REINFORCE with Adam, and the
 smoothing average over all agents after every episode. No simulated clock, no network.
 
-It reads the same mazes (scenarios/gridworld/mazes/), has the same rewards and SONAR states and
+It reads the same mazes (envs/gridworld/mazes/), has the same rewards and SONAR states and
 the same hyperparameters as scenarios/paper/gridworld-fedrl.toml (12 agents x 1000 episodes,
 max 100 steps, lr 1.25, gamma 0.95, Adam 0.9/0.999/1e-8, linear alpha schedule over 100 rounds
 down to 1/12). Its random numbers are NumPy's, so its runs are not fedrl's bit for bit; its

@@ -1,0 +1,113 @@
+// What a run gives: the metrics of one simulation of a scenario (and of its honest twin), per
+// agent, of detection and timing, and its records. Filled by the runner (runner.hpp), written by
+// the outputs (outputs.hpp).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "engine/trace.hpp"
+#include "federation/federation.hpp"
+
+namespace fedrl {
+
+struct AgentSummary {
+  int id = 0;
+  std::string role;  // "honest" or "adversary:<attack>"
+  std::string environment;
+  double win_ratio = 0;                    // evaluation episodes of the final parameters
+  double train_win_ratio = 0;              // over training episodes
+  double eval_return = 0;                  // mean cumulative reward of the evaluation episodes
+  // The task's progress metric (Task::progress_metric; AutoNav: the mean safe flight, metres
+  // flown per evaluation episode).
+  std::optional<double> mean_safe_flight;
+  // ComA: mean of the cross-evaluated rewards r[i] of this agent's shared policy, over the
+  // pre-train phase and over the whole run (how to choose coma.r_th).
+  std::optional<double> cross_eval_reward_pretrain, cross_eval_reward;
+  std::uint64_t bytes_sent = 0, messages_sent = 0, bytes_received = 0;
+  double mean_cycle_seconds = 0;  // simulated time between the agent's consecutive episode ends
+};
+
+// Detection (SPEC 11), from the flag decisions the server made (Federation::decisions): the
+// detector's (defense.detector), or ComA's Alg. 3 when there is none. An agent's flag at time t
+// is that of its last decision at or before t (not flagged before its first).
+struct AdversaryDetection {
+  int agent = 0;
+  int attack_start_episode = 1;
+  std::optional<long> attack_start_round;      // the round of its first attacking update
+  std::optional<double> attack_start_seconds;  // when it sent that update
+  std::optional<long> detected_round;          // the decision from which it stays flagged
+  std::optional<double> detected_seconds;      // that decision's simulated time
+  std::optional<double> latency_seconds;       // detected - attack start (negative: before it)
+  std::optional<int> latency_episodes;         // its episodes ended by then - (start - 1)
+  std::optional<long> latency_rounds;          // server rounds from the attack's to the decision's
+  bool flagged_before_attack = false;          // detected before it sent an attacking update
+};
+struct HonestDetection {
+  int agent = 0;
+  long rounds_flagged = 0;  // of the server's round closes, those at which it was flagged
+  bool flagged_at_end = false;
+};
+
+struct RunResult {
+  double win_ratio = 0;        // mean over honest agents
+  double train_win_ratio = 0;  // mean over honest agents
+  std::optional<double> baseline_win_ratio;
+  // From the task's progress metric where it has one (AutoNav: MSF), else from the win ratio.
+  std::optional<double> p_sa;
+  // The task's progress metric (AutoNav: MSF, the mean over honest agents of the evaluation
+  // episodes' metres flown before a crash or the step cap), and the same for the honest twin.
+  std::string progress_metric;  // its name; empty: the task has none
+  std::optional<double> mean_safe_flight, baseline_mean_safe_flight;
+  // Files the task draws of the evaluation episodes (Task::sketch; AutoNav: trajectories.svg).
+  std::vector<std::pair<std::string, std::string>> files;  // (name, content)
+  double consensus_std = 0;      // std of the elements of the honest agents' mean final theta
+  double consensus_norm = 0;     // its Euclidean norm
+  // Tabular policies: the mean total-variation distance between the honest agents' final
+  // policies over the visited states (analysis/metrics.hpp), and how many states that is.
+  std::optional<double> policy_disagreement;
+  int visited_states = 0;
+  // Parameters that outgrew the doubles: the agents whose final parameters hold an inf or NaN,
+  // and the first round close at which the consensus statistics (the honest mean's norm or std)
+  // were not finite (they overflow first: squares of parameters past 1e154).
+  std::vector<int> non_finite_agents;
+  std::optional<long> consensus_overflow_round;
+  std::optional<double> consensus_overflow_seconds;
+  std::vector<AgentSummary> agents;
+  bool detection = false;  // something flags: a detector or the strategy (the fields below)
+  std::string detector;    // the detector's name, or the strategy's (ComA's Alg. 3)
+  std::string response;    // "exclude" | "interval"
+  bool intervals = false;  // the intervals change (the strategy's rule or the interval response)
+  std::vector<AdversaryDetection> detection_adversaries;
+  std::vector<HonestDetection> detection_honest;
+  long honest_agent_rounds = 0;            // server round closes x honest agents
+  std::optional<double> false_alarm_rate;  // honest agent-rounds flagged / honest agent-rounds
+  int honest_flagged_at_end = 0;
+  std::uint64_t decisions = 0;                  // flag decisions recorded
+  std::optional<double> mean_comm_adversarial;  // mean interval (ComA: after pre-train)
+  std::optional<double> mean_comm_honest;
+  std::uint64_t cross_evals = 0, late_updates = 0, reply_timeouts = 0;
+  // Replies the aggregator computed, and those of them that fell back to the agent's own
+  // parameters (too few inputs for the rule; agents/aggregator.hpp).
+  std::uint64_t aggregated_replies = 0, fallback_replies = 0;
+  std::optional<double> mean_round_duration_seconds;  // first update -> replies, per round
+  std::optional<double> mean_round_period_seconds;    // between consecutive round closes
+  std::optional<double> time_to_target_seconds;       // training win ratio first >= run.target
+  std::optional<int> episode_at_target;
+  std::vector<EpisodeRecord> episodes;
+  std::vector<RoundRecord> rounds;
+  std::vector<ConsensusSample> consensus;  // the honest mean's norm and std at round closes
+  double sim_time_seconds = 0;
+  double wall_seconds = 0;
+  std::uint64_t events = 0, messages = 0, bytes = 0, retransmissions = 0, lost = 0;
+  // run.events: every traced event and the names of their kinds (else empty).
+  std::vector<TraceRecord> event_records;
+  std::vector<std::string> event_kinds;
+  std::string fingerprint;         // ordered event trace and final parameters
+  std::string params_fingerprint;  // final parameters only
+};
+
+}  // namespace fedrl

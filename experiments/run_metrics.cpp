@@ -1,0 +1,158 @@
+// Detection and timing metrics of a run, from the server's flag decisions and the records
+// (run_metrics.hpp).
+#include "experiments/run_metrics.hpp"
+
+#include <algorithm>
+#include <iterator>
+#include <set>
+
+namespace fedrl {
+
+// Detection (SPEC 11) from the server's flag decisions: when each adversary was flagged for good
+// against when it sent its first attacking update, and how often honest agents were flagged at
+// the server's round closes.
+void compute_detection(const Scenario& s, const Federation& fed, RunResult& r) {
+  const FederationConfig& f = s.federation;
+  const bool detector = f.detector.name != "none";
+  r.detection = true;
+  r.detector = detector ? f.detector.name : f.strategy.name;
+  r.response = detector && f.response == ResponseKind::kExclude ? "exclude" : "interval";
+  const int n = s.n_agents;
+  const auto& decisions = fed.decisions();
+  r.decisions = decisions.size();
+  std::vector<std::vector<const DetectionDecision*>> by_agent(static_cast<std::size_t>(n));
+  for (const auto& d : decisions) by_agent[static_cast<std::size_t>(d.agent)].push_back(&d);
+  std::vector<std::vector<Time>> ended(static_cast<std::size_t>(n));  // episode end times
+  for (const auto& e : r.episodes) ended[static_cast<std::size_t>(e.agent)].push_back(e.sim_time);
+  std::set<long> rounds;  // the rounds the server held
+  std::vector<Time> closes;
+  for (const auto& rr : r.rounds) {
+    rounds.insert(rr.round);
+    closes.push_back(rr.closed);
+  }
+  std::sort(closes.begin(), closes.end());
+  auto rounds_in = [&](long lo, long hi) {  // server rounds k with lo <= k <= hi
+    return hi < lo
+               ? 0L
+               : static_cast<long>(std::distance(rounds.lower_bound(lo), rounds.upper_bound(hi)));
+  };
+  long flagged_rounds = 0;
+  for (int i = 0; i < n; ++i) {
+    const auto& ds = by_agent[static_cast<std::size_t>(i)];
+    if (fed.is_adversary(i)) {
+      AdversaryDetection d;
+      d.agent = i;
+      d.attack_start_episode = fed.attack_start(i);
+      const std::optional<Time> sent = fed.attack_sent(i);
+      if (sent) {
+        d.attack_start_seconds = to_seconds(*sent);
+        d.attack_start_round = fed.attack_round(i);
+      }
+      // The decision from which it stays flagged: the one after its last clearing.
+      std::size_t from = ds.size();
+      while (from > 0 && ds[from - 1]->flagged) --from;
+      if (from < ds.size()) {
+        const DetectionDecision& at = *ds[from];
+        d.detected_round = at.round;
+        d.detected_seconds = to_seconds(at.time);
+        const auto& e = ended[static_cast<std::size_t>(i)];
+        const auto done = std::upper_bound(e.begin(), e.end(), at.time) - e.begin();
+        d.latency_episodes = static_cast<int>(done) - (d.attack_start_episode - 1);
+        d.flagged_before_attack = !sent || at.time < *sent;
+        if (sent) {
+          d.latency_seconds = to_seconds(at.time - *sent);
+          const long ka = *d.attack_start_round;
+          d.latency_rounds =
+              at.round >= ka ? rounds_in(ka, at.round) : -rounds_in(at.round, ka - 1);
+        }
+      }
+      r.detection_adversaries.push_back(d);
+    } else {
+      HonestDetection h;
+      h.agent = i;
+      std::size_t next = 0;
+      bool state = false;
+      for (Time t : closes) {
+        while (next < ds.size() && ds[next]->time <= t) state = ds[next++]->flagged;
+        h.rounds_flagged += state ? 1 : 0;
+      }
+      h.flagged_at_end = !ds.empty() && ds.back()->flagged;
+      flagged_rounds += h.rounds_flagged;
+      r.honest_agent_rounds += static_cast<long>(closes.size());
+      r.honest_flagged_at_end += h.flagged_at_end ? 1 : 0;
+      r.detection_honest.push_back(h);
+    }
+  }
+  if (r.honest_agent_rounds > 0)
+    r.false_alarm_rate = static_cast<double>(flagged_rounds) / r.honest_agent_rounds;
+  // Mean communication intervals (ComA after pre-train; the interval response over the run).
+  if (!r.intervals) return;
+  const int from_episode = fed.strategy().pretrain_rounds();
+  double adv_sum = 0, hon_sum = 0;
+  long adv_n = 0, hon_n = 0;
+  for (const auto& e : r.episodes) {
+    if (e.episode <= from_episode) continue;
+    (fed.is_adversary(e.agent) ? adv_sum : hon_sum) += e.interval;
+    ++(fed.is_adversary(e.agent) ? adv_n : hon_n);
+  }
+  if (adv_n > 0) r.mean_comm_adversarial = adv_sum / adv_n;
+  if (hon_n > 0) r.mean_comm_honest = hon_sum / hon_n;
+}
+
+// Round times, and the simulated time at which the honest agents' training win ratio (each
+// over its last `window` episodes, averaged over honest agents) first reaches the target.
+void compute_timing(const Scenario& s, const Federation& fed, RunResult& r) {
+  double dur = 0, period = 0;
+  long nd = 0, np = 0;
+  Time last_close = -1;
+  for (const auto& rr : r.rounds) {
+    dur += to_seconds(rr.closed - rr.opened);
+    ++nd;
+    if (last_close >= 0 && rr.closed > last_close) {
+      period += to_seconds(rr.closed - last_close);
+      ++np;
+    }
+    last_close = std::max(last_close, rr.closed);
+  }
+  if (nd > 0) r.mean_round_duration_seconds = dur / nd;
+  if (np > 0) r.mean_round_period_seconds = period / np;
+  const int window = s.target_window;
+  std::vector<const EpisodeRecord*> order;
+  for (const auto& e : r.episodes) order.push_back(&e);
+  std::stable_sort(order.begin(), order.end(), [](const EpisodeRecord* a, const EpisodeRecord* b) {
+    return a->sim_time < b->sim_time;
+  });
+  std::vector<std::vector<int>> wins(s.n_agents);
+  std::vector<int> sum(s.n_agents, 0);
+  int honest = 0;
+  for (int i = 0; i < s.n_agents; ++i) honest += fed.is_adversary(i) ? 0 : 1;
+  int ready = 0;
+  long total = 0;  // sum of sum[i] over honest agents
+  for (const EpisodeRecord* e : order) {
+    if (fed.is_adversary(e->agent)) continue;
+    auto& w = wins[e->agent];
+    w.push_back(e->win ? 1 : 0);
+    sum[e->agent] += e->win ? 1 : 0;
+    total += e->win ? 1 : 0;
+    if (static_cast<int>(w.size()) > window) {
+      sum[e->agent] -= w[w.size() - 1 - window];
+      total -= w[w.size() - 1 - window];
+    }
+    if (static_cast<int>(w.size()) == window) ++ready;
+    if (ready < honest) continue;
+    // The exact ratio, from integers, decides when it is clearly short of the target; near it, the
+    // mean is summed as always (agent order), so the reported time does not depend on this
+    // shortcut.
+    if (static_cast<double>(total) / window / honest < s.target_win_ratio - 1e-9) continue;
+    double m = 0;
+    for (int i = 0; i < s.n_agents; ++i)
+      if (!fed.is_adversary(i)) m += static_cast<double>(sum[i]) / window;
+    if (m / honest >= s.target_win_ratio) {
+      r.time_to_target_seconds = to_seconds(e->sim_time);
+      r.episode_at_target = e->episode;
+      break;
+    }
+  }
+}
+
+}  // namespace fedrl

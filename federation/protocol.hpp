@@ -1,0 +1,39 @@
+// The messages between the agents and the server (SPEC 8): their kinds and what they carry. A
+// message's simulated size is computed from what it carries (wire_values x network.bytes_per_value
+// + network.header_bytes), never from the size of its in-memory body:
+//  - update (agent -> server): theta^- (an omniscient adversary's is filled when the server uses
+//    it, with the size of the parameters);
+//  - reply (server -> agent): theta^+ or nothing (its own parameters stand), with the weights
+//    that produced it and the agent's communication interval from now on;
+//  - evaluation request (server -> agent): another agent's policy to run;
+//  - evaluation result (agent -> server): one reward.
+#pragma once
+
+#include <cstdint>
+
+#include "agents/policy.hpp"
+#include "federation/aggregation.hpp"
+
+namespace fedrl {
+
+enum MessageKind : int { kUpdate = 1, kReply = 2, kEvalRequest = 3, kEvalResult = 4 };
+
+struct MessageBody {
+  bool has_theta = false;
+  bool deferred = false;  // an omniscient adversary's update: theta is filled when it is used
+  Params theta;
+  SmoothingWeights weights;  // replies: the weights that produced theta
+  int comm = 1;              // replies: the agent's communication interval from now on
+  int target = -1;           // evaluation: whose policy theta is
+  double reward = 0.0;       // evaluation result
+};
+
+// The number of values a message of `kind` carrying `body` puts on the wire; `params` is the size
+// of the federation's parameter vector (what a deferred update will carry).
+inline std::uint64_t wire_values(int kind, const MessageBody& body, Eigen::Index params) {
+  if (body.has_theta)
+    return static_cast<std::uint64_t>(body.deferred ? params : body.theta.size());
+  return kind == kEvalResult ? 1 : 0;
+}
+
+}  // namespace fedrl
