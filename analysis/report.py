@@ -85,13 +85,12 @@ def describe(summary):
         "lambda": lams[0] if agents else None,
         "lr": c.get("learner", {}).get("lr"),
         "env": c.get("env", {}).get("kind", "gridworld"),
-        "r_th": c.get("coma", {}).get("r_th"),
     }
 
 
 class Config:
-    """One configuration: per metric the mean, std, count (n) and Student-t 95% half-width (ci95)
-    over the seeds that gave a value, and the run directories behind them."""
+    """One configuration: per metric the mean, count (n) and Student-t 95% half-width (ci95) over
+    the seeds that gave a value, and the run directories behind them."""
 
     def __init__(self, label, swept, metrics, seeds, run_dirs):
         self.label, self.swept, self.metrics, self.seeds = label, swept, metrics, seeds
@@ -102,9 +101,6 @@ class Config:
 
     def mean(self, m):
         return self.metrics.get(m + "_mean")
-
-    def std(self, m):
-        return self.metrics.get(m + "_std")
 
     def ci95(self, m):
         return self.metrics.get(m + "_ci95")
@@ -130,8 +126,10 @@ class Config:
 
 
 class Input:
-    def __init__(self, path, name, keys, configs):
-        self.path, self.name, self.keys, self.configs = path, name, keys, configs
+    """A sweep (or the single runs, gathered): its name, swept keys and configs."""
+
+    def __init__(self, name, keys, configs):
+        self.name, self.keys, self.configs = name, keys, configs
 
     def values(self, key):
         return sorted({c.swept[key] for c in self.configs}, key=lambda v: (fnum(v) is None, fnum(v), v))
@@ -171,19 +169,20 @@ def load_sweep(path):
         if not dirs:
             sys.stderr.write(f"report.py: {path}: config {cid} has no run directory; skipped\n")
             continue
-        metrics = {k: fnum(v) for k, v in row.items() if k.endswith(("_mean", "_std", "_n", "_ci95"))}
+        metrics = {k: fnum(v) for k, v in row.items() if k.endswith(("_mean", "_n", "_ci95"))}
         configs.append(Config(row["label"], {k: row[k] for k in keys}, metrics,
                               int(row["seeds"]), dirs))
-    return Input(path, os.path.basename(os.path.normpath(path)), keys, configs)
+    return Input(os.path.basename(os.path.normpath(path)), keys, configs)
 
 
 def run_metrics(summary):
+    """A single run's metrics, named as aggregate.csv's columns (one seed: no interval)."""
     det = summary.get("detection") or {}
     m = {}
-    for k in ("win_ratio", "train_win_ratio", "baseline_win_ratio", "p_sa", "consensus_std",
-              "consensus_norm", "policy_disagreement", "sim_time_seconds"):
+    for k in ("win_ratio", "baseline_win_ratio", "p_sa", "consensus_std", "consensus_norm",
+              "policy_disagreement"):
         v = summary.get(k)
-        m[k + "_mean"], m[k + "_std"] = (float(v) if v is not None else None), 0.0
+        m[k + "_mean"] = float(v) if v is not None else None
         m[k + "_n"] = 0 if v is None else 1
     m["mean_comm_adversarial_mean"] = det.get("mean_comm_interval_adversarial")
     m["mean_comm_honest_mean"] = det.get("mean_comm_interval_honest")
@@ -201,7 +200,7 @@ def load_runs(paths):
             s = json.load(f)
         c = Config(os.path.basename(os.path.normpath(p)), {}, run_metrics(s), 1, [p])
         configs.append(c)
-    return Input(", ".join(paths), "runs", [], configs)
+    return Input("runs", [], configs)
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -457,7 +456,7 @@ def consensus_curves(rep, inp):
         ax.grid(alpha=0.3)
     axes[1].legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
     fig.suptitle(f"Consensus of the honest agents over training ({inp.name})")
-    fig.tight_layout()
+    fig.tight_layout()  # and again in rep.save: one pass lays out the outside legend otherwise
     rep.save(fig, f"consensus-curves-{slug(inp.name)}", f"Norm and element standard deviation of "
              f"the honest agents' mean parameters at every round close, first seed of each config "
              f"in {inp.name} (paper Figs. theta_norm_adam_lr and vary_lr_theta_std); overflowed "
