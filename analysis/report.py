@@ -66,8 +66,19 @@ def read_csv(path):
         return list(csv.DictReader(f))
 
 
+def read_summary(run_dir):
+    with open(os.path.join(run_dir, "summary.json")) as f:
+        return json.load(f)
+
+
 def short_key(k):
     return k.split(".")[-1]
+
+
+def rest_of(swept, key):
+    """The swept (key, value) pairs other than key's, sorted: what a config shares with the
+    configs that differ from it only in key."""
+    return tuple((k, v) for k, v in sorted(swept.items()) if k != key)
 
 
 def describe(summary):
@@ -85,6 +96,7 @@ def describe(summary):
         "lambda": lams[0] if agents else None,
         "lr": c.get("learner", {}).get("lr"),
         "env": c.get("env", {}).get("kind", "gridworld"),
+        "aggregator": c.get("defense", {}).get("aggregator", "mean"),
     }
 
 
@@ -92,11 +104,10 @@ class Config:
     """One configuration: per metric the mean, count (n) and Student-t 95% half-width (ci95) over
     the seeds that gave a value, and the run directories behind them."""
 
-    def __init__(self, label, swept, metrics, seeds, run_dirs):
+    def __init__(self, label, swept, metrics, seeds, run_dirs, summary=None):
         self.label, self.swept, self.metrics, self.seeds = label, swept, metrics, seeds
         self.run_dirs = run_dirs
-        with open(os.path.join(run_dirs[0], "summary.json")) as f:
-            self.summary = json.load(f)
+        self.summary = read_summary(run_dirs[0]) if summary is None else summary
         self.info = describe(self.summary)
 
     def mean(self, m):
@@ -147,8 +158,7 @@ class Input:
     def _is_grid_axis(self, key):
         groups = {}
         for c in self.configs:
-            rest = tuple((k, v) for k, v in sorted(c.swept.items()) if k != key)
-            groups.setdefault(rest, set()).add(c.swept[key])
+            groups.setdefault(rest_of(c.swept, key), set()).add(c.swept[key])
         return len(self.values(key)) >= 2 and all(len(v) >= 2 for v in groups.values())
 
 
@@ -196,10 +206,9 @@ def run_metrics(summary):
 def load_runs(paths):
     configs = []
     for p in paths:
-        with open(os.path.join(p, "summary.json")) as f:
-            s = json.load(f)
-        c = Config(os.path.basename(os.path.normpath(p)), {}, run_metrics(s), 1, [p])
-        configs.append(c)
+        s = read_summary(p)
+        configs.append(Config(os.path.basename(os.path.normpath(p)), {}, run_metrics(s), 1, [p],
+                              summary=s))
     return Input("runs", [], configs)
 
 
@@ -218,12 +227,17 @@ def opt_num(v, fmt, unit=""):
     return "n/a" if v is None else num(v, fmt) + unit
 
 
+def attack_label(attack):
+    """The paper's name of an attack (fedrl's own for the attacks the paper does not have)."""
+    return ATTACK_NAME.get(attack, attack)
+
+
 def strategy_name(c):
     return STRATEGY_NAME.get(c.info["strategy"], c.info["strategy"])
 
 
 def attack_name(c):
-    a = ATTACK_NAME.get(c.info["attack"], c.info["attack"])
+    a = attack_label(c.info["attack"])
     if c.info["n_adv"] > 1:
         a = f"{c.info['n_adv']}x {a}"
     return a
@@ -312,25 +326,22 @@ def slug(s):
 # ----------------------------------------------------------------------------- figures
 def bars_by_attack(rep, inp, configs, strategy, tag):
     """p_sa per attack, one bar per remaining label (e.g. lambda), error bars = ci95 over seeds."""
-    attacks = []
-    for c in configs:
-        if attack_name(c) not in attacks:
-            attacks.append(attack_name(c))
+    attacks = list(dict.fromkeys(attack_name(c) for c in configs))
     drop = ["adversary.attack", "federation.strategy"]
-    hues = []
+    hue = []  # per config: its bar within its attack's group
     for c in configs:
         h = series_label(c, drop) if inp.keys else c.label
         if h == c.label and inp.keys and set(inp.keys) <= set(drop):
             h = ""
-        c._hue = h
-        if h not in hues:
-            hues.append(h)
-    fig, ax = plt.subplots(figsize=(max(5.0, 1.4 * len(attacks) * max(1, len(hues)) ** 0.5 + 2), 3.8))
+        hue.append(h)
+    hues = list(dict.fromkeys(hue))
+    fig, ax = plt.subplots(figsize=(max(5.0, 1.4 * len(attacks) * max(1, len(hues)) ** 0.5 + 2),
+                                    3.8))
     width = 0.8 / max(1, len(hues))
     for j, h in enumerate(hues):
         xs, ys, es = [], [], []
-        for c in configs:
-            if c._hue == h and c.mean("p_sa") is not None:
+        for c, ch in zip(configs, hue):
+            if ch == h and c.mean("p_sa") is not None:
                 xs.append(attacks.index(attack_name(c)) + (j - (len(hues) - 1) / 2) * width)
                 ys.append(100 * c.mean("p_sa"))
                 es.append(100 * (c.ci95("p_sa") or 0.0))
@@ -349,12 +360,15 @@ def bars_by_attack(rep, inp, configs, strategy, tag):
 
 
 def line_plot(rep, inp, key):
+    """p_sa and consensus std against key; returns the series drawn: label -> configs in the
+    order of key's values."""
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     series = {}
     for c in inp.configs:
         series.setdefault(series_label(c, [key]), []).append(c)
+    for cs in series.values():
+        cs.sort(key=lambda c: fnum(c.swept[key]))
     for name, cs in series.items():
-        cs = sorted(cs, key=lambda c: fnum(c.swept[key]))
         x = [fnum(c.swept[key]) for c in cs]
         for ax, m, scale in ((axes[0], "p_sa", 100), (axes[1], "consensus_std", 1)):
             y = [None if c.mean(m) is None else scale * c.mean(m) for c in cs]
@@ -495,8 +509,7 @@ def rth_plot(rep, inp):
     # One line per combination of the other swept keys (e.g. coma.wait_train), r_th along it.
     groups = {}
     for c in inp.configs:
-        other = tuple(sorted((k, v) for k, v in c.swept.items() if k != RTH_KEY))
-        groups.setdefault(other, []).append(c)
+        groups.setdefault(rest_of(c.swept, RTH_KEY), []).append(c)
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for other, cs in sorted(groups.items()):
         cs = sorted(cs, key=lambda c: fnum(c.swept[RTH_KEY]))
@@ -504,7 +517,7 @@ def rth_plot(rep, inp):
         pts = [p for p in pts if p[0] is not None and p[1] is not None]
         if not pts:
             continue
-        name = ", ".join(f"{k.split('.')[-1]}={v}" for k, v in other) or "r_th"
+        name = ", ".join(f"{short_key(k)}={v}" for k, v in other) or "r_th"
         ax.errorbar([p[0] for p in pts], [p[1] for p in pts],
                     xerr=[100 * (p[2].ci95("detection_false_alarm_rate") or 0) for p in pts],
                     yerr=[p[2].ci95("detection_latency_episodes") or 0 for p in pts],
@@ -544,12 +557,16 @@ def network_of(c):
     return f"{net.get('model')}, latency {'/'.join(map(str, lat))} s, {'/'.join(map(str, bw))} B/s"
 
 
+def attack_start(c):
+    """The episode from which the (first) adversary attacks."""
+    return int(c.summary["config"]["adversary"]["start_episode"][0])
+
+
 def detection_per_seed(c):
     """Per seed: (latency episodes, latency seconds, false-alarm rate) of the first adversary."""
     out = []
     for d in c.run_dirs:
-        with open(os.path.join(d, "summary.json")) as f:
-            det = json.load(f).get("detection") or {}
+        det = read_summary(d).get("detection") or {}
         adv = (det.get("adversaries") or [{}])[0]
         out.append((adv.get("latency_episodes"), adv.get("latency_seconds"),
                     det.get("false_alarm_rate")))
@@ -559,8 +576,7 @@ def detection_per_seed(c):
 def detection_curves(rep, inp):
     """Per network: median detection latency (episodes, seconds) against the mean false-alarm
     rate, one line per detector and attack start, one point per threshold."""
-    starts = sorted({int(c.summary["config"]["adversary"]["start_episode"][0])
-                     for c in inp.configs if c.info["n_adv"]})
+    starts = sorted({attack_start(c) for c in inp.configs if c.info["n_adv"]})
     styles = ["-", "--", ":", "-."]
     markers = ["o", "s", "^", "D"]
     for net in sorted({network_of(c) for c in inp.configs}):
@@ -569,8 +585,7 @@ def detection_curves(rep, inp):
             name, th = detector_of(c)
             if name is None or network_of(c) != net or not c.info["n_adv"]:
                 continue
-            start = int(c.summary["config"]["adversary"]["start_episode"][0])
-            lines.setdefault((name, start), []).append((th, c))
+            lines.setdefault((name, attack_start(c)), []).append((th, c))
         if not lines:
             continue
         fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
@@ -691,7 +706,7 @@ def claim_matches(claim, c):
     i = c.info
     if i["env"] != "gridworld" or i["n_adv"] != 1 or i["lambda"] is None:
         return False
-    if c.summary.get("config", {}).get("defense", {}).get("aggregator", "mean") != "mean":
+    if i["aggregator"] != "mean":
         return False  # the paper's server is the smoothing average
     return (i["strategy"] == strat and i["attack"] == attack and (n is None or i["n"] == n) and
             (lam is None or float(i["lambda"]) == lam))
@@ -732,9 +747,9 @@ def paper_table(rep, inputs):
 
 
 def monotone_note(series, key):
+    """Per series (configs in the order of key's values): whether our p_sa falls as key grows."""
     notes = []
     for name, cs in series.items():
-        cs = sorted(cs, key=lambda c: fnum(c.swept[key]))
         y = [c.mean("p_sa") for c in cs]
         if None in y or len(y) < 2:
             continue
@@ -816,7 +831,7 @@ GRID_TARGET = ("adaming", 0.25)  # the bar: AdAMInG held to p_sa <= 25% (one adv
 
 def grid_defense(c):
     """The server's rule of a config: FedRL with its aggregator, or ComA-FedRL."""
-    agg = c.summary.get("config", {}).get("defense", {}).get("aggregator", "mean")
+    agg = c.info["aggregator"]
     if c.info["strategy"] == "coma":
         return "ComA-FedRL" if agg == "mean" else f"ComA-FedRL + {agg}"
     return GRID_MEAN if agg == "mean" else agg
@@ -825,8 +840,7 @@ def grid_defense(c):
 def grid_attack(c):
     """The attack of a config; * marks omniscient knowledge (it sees the round's honest updates)."""
     know = (c.summary.get("config", {}).get("adversary", {}).get("knowledge") or ["own"])[0]
-    name = ATTACK_NAME.get(c.info["attack"], c.info["attack"])
-    return name + ("*" if know == "omniscient" else "")
+    return attack_label(c.info["attack"]) + ("*" if know == "omniscient" else "")
 
 
 def _grid_order(names, known, key):
@@ -878,9 +892,13 @@ class GridPanel:
                 return c
         return None
 
+    def _twins(self, d):
+        """(defense d's honest twin, FedRL mean's), None where the panel has none."""
+        return self.honest(d), self.honest(GRID_MEAN) if GRID_MEAN in self.cells else None
+
     def cost(self, d):
         """Defense d's honest win ratio over FedRL mean's (1.0: no cost; None: no reference)."""
-        c, ref = self.honest(d), self.honest(GRID_MEAN) if GRID_MEAN in self.cells else None
+        c, ref = self._twins(d)
         if c is None or ref is None or not ref.mean("baseline_win_ratio"):
             return None
         return c.mean("baseline_win_ratio") / ref.mean("baseline_win_ratio")
@@ -888,7 +906,7 @@ class GridPanel:
     def other_learner(self, d):
         """How defense d's learner differs from FedRL mean's (e.g. ComA-FedRL's own settings), so
         that its cost compares more than the rule; "" when they agree."""
-        c, ref = self.honest(d), self.honest(GRID_MEAN) if GRID_MEAN in self.cells else None
+        c, ref = self._twins(d)
         if c is None or ref is None:
             return ""
         mine, theirs = (x.summary.get("config", {}).get("learner", {}) for x in (c, ref))
@@ -1009,12 +1027,6 @@ def grid_table(rep, p):
     rep.table(header, rows)
 
 
-def run_p_sa(run_dir):
-    with open(os.path.join(run_dir, "summary.json")) as f:
-        v = json.load(f).get("p_sa")
-    return None if v is None else float(v)
-
-
 def grid_notes(p):
     """Sentences computed from the panel: the best worst cases, and the AdAMInG bar with the
     worst seed of each defense that meets it on average."""
@@ -1032,14 +1044,15 @@ def grid_notes(p):
         notes.append(f"lowest worst-case p_sa: {', '.join(ds)} ({pct(low)}, under "
                      f"{p.worst(ds[0])[1]})")
     attack, bar = GRID_TARGET
-    name = ATTACK_NAME.get(attack, attack)
+    name = attack_label(attack)
     if p.n_adv == 1 and name in p.attacks:
         held = []
         for d in p.defenses:
             c = p.cells[d].get(name)
             if c is None or c.mean("p_sa") is None or c.mean("p_sa") > bar:
                 continue
-            per_seed = [v for v in (run_p_sa(r) for r in c.run_dirs) if v is not None]
+            per_seed = [float(v) for v in (read_summary(r).get("p_sa") for r in c.run_dirs)
+                        if v is not None]
             held.append(f"{d} ({pct(c.mean('p_sa'))}, at most {pct(max(per_seed))} over "
                         f"{len(per_seed)} seed(s))")
         notes.append(f"{name} held to p_sa <= {100 * bar:.0f}% on average by: " +
