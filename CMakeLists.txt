@@ -53,7 +53,7 @@ set(FEDRL_INCLUDE_ROOT ${CMAKE_BINARY_DIR}/include)
 function(fedrl_layer folder)
   cmake_parse_arguments(L "" "" "DEPS;PRIVATE_DEPS" ${ARGN})
   file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
-  list(FILTER sources EXCLUDE REGEX "/network/simgrid_network\\.cpp$")
+  list(FILTER sources EXCLUDE REGEX "/network/simgrid_(network|platform)\\.cpp$")
   set(root ${FEDRL_INCLUDE_ROOT}/${folder})
   file(MAKE_DIRECTORY ${root})
   file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/${folder} ${root}/${folder} SYMBOLIC)
@@ -82,7 +82,7 @@ set(FEDRL_LAYERS fedrl_engine fedrl_network fedrl_envs fedrl_agents fedrl_federa
 # process would cost each start-up tens of milliseconds of static initialisers. Only the module
 # links SimGrid; it resolves fedrl's own symbols against the executable that loads it (hence
 # ENABLE_EXPORTS on the executables). Built next to the fedrl binary, where the loader looks first.
-add_library(fedrl_simgrid MODULE network/simgrid_network.cpp)
+add_library(fedrl_simgrid MODULE network/simgrid_network.cpp network/simgrid_platform.cpp)
 target_include_directories(fedrl_simgrid PRIVATE ${FEDRL_INCLUDE_ROOT}/engine
                            ${FEDRL_INCLUDE_ROOT}/network)
 target_link_libraries(fedrl_simgrid PRIVATE PkgConfig::SIMGRID fmt::fmt)
@@ -129,6 +129,8 @@ file(GLOB FEDRL_SCENARIO_DIRS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/
 list(FILTER FEDRL_SCENARIO_DIRS EXCLUDE REGEX "\\.(cpp|hpp|md)$")
 install(DIRECTORY ${FEDRL_SCENARIO_DIRS} DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/scenarios)
 install(FILES analysis/report.py analysis/gfunc.py DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/analysis)
+install(DIRECTORY analysis/fedrl_report DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/analysis
+        FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
 
 enable_testing()
 add_subdirectory(tests)

@@ -1,9 +1,9 @@
 // Running one episode of a policy in an environment.
 #pragma once
 
-#include "envs/environment.hpp"
 #include "agents/learner.hpp"
 #include "agents/policy.hpp"
+#include "envs/environment.hpp"
 
 namespace fedrl {
 

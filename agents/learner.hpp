@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "envs/environment.hpp"
 #include "agents/policy.hpp"
+#include "envs/environment.hpp"
 
 namespace fedrl {
 

@@ -10,9 +10,9 @@ ParamSpecs policy_params() {
   using T = ParamType;
   using IL = std::vector<std::int64_t>;
   ParamSpecs v;
-  v.push_back(
-      make_spec("federation.init_value", T::kDouble, 0.0, "",
-                "every agent's initial parameter value, tabular policies (the CNN: autonav.init_seed)"));
+  v.push_back(make_spec(
+      "federation.init_value", T::kDouble, 0.0, "",
+      "every agent's initial parameter value, tabular policies (the CNN: autonav.init_seed)"));
   v.push_back(make_spec("autonav.conv_channels", T::kIntList, IL{4, 8, 8}, "",
                         "output channels of each conv layer (the list sets the layer count)", 1.0,
                         256.0));

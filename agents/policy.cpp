@@ -1,7 +1,7 @@
 #include "agents/policy.hpp"
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "engine/check.hpp"

@@ -28,7 +28,6 @@ double element_std(const Eigen::VectorXd& v) {
   return std::sqrt((v.array() - mu).square().mean());
 }
 
-
 double mean(const std::vector<double>& v) {
   if (v.empty()) return 0.0;
   double s = 0.0;

@@ -1,10 +1,9 @@
 // Metrics over run outputs; pure functions, no simulation state.
 #pragma once
 
+#include <Eigen/Core>
 #include <optional>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace fedrl {
 
@@ -15,7 +14,6 @@ std::optional<double> probability_successful_attack(double with_adversary, doubl
 Eigen::VectorXd mean_params(const std::vector<const Eigen::VectorXd*>& ps);
 // Population standard deviation of the elements of v.
 double element_std(const Eigen::VectorXd& v);
-
 
 double mean(const std::vector<double>& v);
 double stddev(const std::vector<double>& v);  // sample standard deviation (n - 1); 0 if n < 2

@@ -9,16 +9,16 @@
 #include <chrono>
 #include <cstdio>
 
-#include "federation/aggregators/aggregator.hpp"
 #include "agents/episode.hpp"
 #include "agents/learner.hpp"
+#include "agents/policies.hpp"
 #include "engine/event_queue.hpp"
 #include "engine/process.hpp"
 #include "engine/rng.hpp"
 #include "engine/simulation.hpp"
 #include "engine/workers.hpp"
-#include "agents/policies.hpp"
 #include "experiments/runner.hpp"
+#include "federation/aggregators/aggregator.hpp"
 #include "scenarios/scenario.hpp"
 
 namespace fedrl {

@@ -23,19 +23,19 @@
 #include <utility>
 #include <vector>
 
-#include "experiments/outputs.hpp"
-#include "engine/process.hpp"
-#include "engine/workers.hpp"
 #include "cli/bench.hpp"
 #include "cli/command_line.hpp"
+#include "cli/worker.hpp"
 #include "engine/files.hpp"
 #include "engine/input_error.hpp"
+#include "engine/process.hpp"
+#include "engine/workers.hpp"
+#include "experiments/outputs.hpp"
 #include "experiments/runner.hpp"
+#include "experiments/sweep.hpp"
+#include "experiments/worker_client.hpp"
 #include "scenarios/params.hpp"
 #include "scenarios/scenario.hpp"
-#include "experiments/sweep.hpp"
-#include "cli/worker.hpp"
-#include "experiments/worker_client.hpp"
 
 namespace {
 
@@ -48,7 +48,7 @@ std::vector<std::string> g_argv;
 // Runs of at least this many agents, on any network model but simgrid, run in fedrl-mimalloc:
 // the same program linked with mimalloc on 2 MiB pages, which serves a federation's many
 // blocks of a few kB well: 100,000 agents x 100 episodes take about half the time they take
-// under glibc's malloc (README, Benchmarks).
+// under glibc's malloc (docs/benchmarks.md).
 // Smaller runs stay here: mimalloc costs a process about 1.5 ms more to start. simgrid runs stay
 // here too: under mimalloc SimGrid's actor stacks are cleared in full (calloc), 5 GB at 10,000
 // agents.
@@ -329,7 +329,7 @@ int cmd_report(const std::vector<std::string>& args) {
 
 int cmd_explain(const std::vector<std::string>& args) {
   CommandLine cl = command_line(kExplain);
-  cl.flag("markdown", "the reference as a Markdown table (the README's)");
+  cl.flag("markdown", "the reference as Markdown (docs/reference.md)");
   if (!cl.parse(args)) return 0;
   fmt::print("{}", cl.has("markdown") ? fedrl::explain_params_markdown() : fedrl::explain_params());
   return 0;

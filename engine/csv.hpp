@@ -4,14 +4,14 @@
 // its columns (the traces), with FILE:LINE:COLUMN messages.
 #pragma once
 
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <string>
 #include <vector>
-
-#include <fmt/core.h>
 
 #include "engine/files.hpp"
 #include "engine/input_error.hpp"
@@ -72,8 +72,8 @@ class CsvTable {
                                  name.empty() ? "" : ": ", expected, found));
   }
   // Column c (in the constructor's order) of a row.
-  [[noreturn]] void fail(const std::vector<CsvField>& row, std::size_t c, const std::string& expected,
-                         const std::string& found) const {
+  [[noreturn]] void fail(const std::vector<CsvField>& row, std::size_t c,
+                         const std::string& expected, const std::string& found) const {
     fail(row[c].column, columns_[c], expected, found);
   }
 
@@ -151,6 +151,5 @@ class CsvTable {
   int line_ = 0, line_end_ = 1;
   bool header_done_ = false;
 };
-
 
 }  // namespace fedrl

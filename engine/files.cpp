@@ -6,12 +6,12 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
-#include <cerrno>
-#include <cstring>
 
 #include "engine/input_error.hpp"
 

@@ -248,10 +248,10 @@ void read_table(const toml::table& t, const std::string& prefix, ParamSet& out,
     if (const auto* sub = node.as_table()) {
       // A table is a section only if some declared key lives under it.
       if (!table.is_section(key))
-        throw InputError(input_message(
-            file, line, "[" + key + "]",
-            "a declared section (did you mean [" + table.closest_section(key) + "]?)",
-            "an unknown section"));
+        throw InputError(
+            input_message(file, line, "[" + key + "]",
+                          "a declared section (did you mean [" + table.closest_section(key) + "]?)",
+                          "an unknown section"));
       read_table(*sub, key, out, file);
       continue;
     }

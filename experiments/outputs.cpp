@@ -28,7 +28,6 @@ Json optional_json(const std::optional<T>& v) {
 
 }  // namespace
 
-
 namespace {
 // The first adversary's detection latency in episodes, seconds or rounds; "" if none or never
 // flagged for good.
@@ -240,7 +239,6 @@ std::string intervals_csv(const Scenario& s, const RunResult& r) {
   return out;
 }
 
-
 std::string events_csv(const RunResult& r) {
   std::string csv = "time_ns,kind,entity,a,b\n";
   for (const TraceRecord& e : r.event_records)
@@ -255,8 +253,7 @@ void write_outputs(const std::string& dir, const Scenario& s, const RunResult& r
   if (ec) throw std::runtime_error(dir + ": cannot create the output directory: " + ec.message());
   // episodes.csv first: summary.json's presence marks a complete run.
   write_file_atomic(dir + "/episodes.csv", episodes_csv(s, r));
-  if (r.intervals)
-    write_file_atomic(dir + "/intervals.csv", intervals_csv(s, r));
+  if (r.intervals) write_file_atomic(dir + "/intervals.csv", intervals_csv(s, r));
   write_file_atomic(dir + "/consensus.csv", consensus_csv(r));
   if (s.events) write_file_atomic(dir + "/events.csv", events_csv(r));
   for (const auto& [name, content] : r.files) write_file_atomic(dir + "/" + name, content);

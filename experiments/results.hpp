@@ -18,9 +18,9 @@ struct AgentSummary {
   int id = 0;
   std::string role;  // "honest" or "adversary:<attack>"
   std::string environment;
-  double win_ratio = 0;                    // evaluation episodes of the final parameters
-  double train_win_ratio = 0;              // over training episodes
-  double eval_return = 0;                  // mean cumulative reward of the evaluation episodes
+  double win_ratio = 0;        // evaluation episodes of the final parameters
+  double train_win_ratio = 0;  // over training episodes
+  double eval_return = 0;      // mean cumulative reward of the evaluation episodes
   // The task's progress metric (Task::progress_metric; AutoNav: the mean safe flight, metres
   // flown per evaluation episode).
   std::optional<double> mean_safe_flight;
@@ -64,8 +64,8 @@ struct RunResult {
   std::optional<double> mean_safe_flight, baseline_mean_safe_flight;
   // Files the task draws of the evaluation episodes (Task::sketch; AutoNav: trajectories.svg).
   std::vector<std::pair<std::string, std::string>> files;  // (name, content)
-  double consensus_std = 0;      // std of the elements of the honest agents' mean final theta
-  double consensus_norm = 0;     // its Euclidean norm
+  double consensus_std = 0;   // std of the elements of the honest agents' mean final theta
+  double consensus_norm = 0;  // its Euclidean norm
   // Tabular policies: the mean total-variation distance between the honest agents' final
   // policies over the visited states (analysis/metrics.hpp), and how many states that is.
   std::optional<double> policy_disagreement;

@@ -197,8 +197,8 @@ void evaluate(const Scenario& s, PreparedRun& run, RunResult& r) {
     // (every base_comm episodes up to wait_train) and over the whole run.
     const std::vector<double>& rj = fed.eval_rewards()[static_cast<std::size_t>(i)];
     if (strategy.flags_agents()) {
-      const std::size_t pre =
-          std::min<std::size_t>(rj.size(), static_cast<std::size_t>(strategy.pretrain_evaluations()));
+      const std::size_t pre = std::min<std::size_t>(
+          rj.size(), static_cast<std::size_t>(strategy.pretrain_evaluations()));
       auto mean_of = [&](std::size_t n) {
         double t = 0.0;
         for (std::size_t q = 0; q < n; ++q) t += rj[q];

@@ -32,59 +32,11 @@
 
 #include <cstddef>
 #include <string>
-#include <utility>
 #include <vector>
 
-#include "engine/params.hpp"
-#include "scenarios/params.hpp"
+#include "experiments/sweep_plan.hpp"
 
 namespace fedrl {
-
-struct SweepRun {
-  int index = 0;
-  int config = 0;
-  std::string label;  // the configuration: case label and grid values
-  std::vector<std::pair<std::string, std::string>> swept;  // key -> value (TOML text)
-  std::vector<std::string> overrides;                      // key=value for ParamSet
-  long seed = 1;
-};
-
-// One assignment of the sweep file ([set], a [[case]] or a [grid] value) and its line.
-struct SweepAssign {
-  std::string key, text;  // text: the value in TOML syntax
-  int line = 0;
-};
-
-// A sweep, expanded lazily: run i is configuration i / seeds.size() (case x grid point, in
-// odometer order, last grid key fastest) with seed seeds[i % seeds.size()]. Nothing per run is
-// held, so a sweep of any number of seeds costs the memory of one.
-struct SweepPlan {
-  struct Case {
-    std::string label;
-    std::vector<SweepAssign> sets;
-  };
-  std::string file;
-  std::string scenario;      // resolved path
-  ParamSet scenario_params = default_params();  // the scenario file, read once
-  std::vector<std::string> swept_keys;
-  std::vector<long> seeds;
-  int seeds_line = 0;
-  std::vector<SweepAssign> base;  // [set]
-  std::vector<Case> cases;        // [[case]], crossed over its axes (one empty case without)
-  std::vector<std::pair<std::string, std::vector<SweepAssign>>> grid;
-  int configs = 0;
-
-  std::size_t size() const { return static_cast<std::size_t>(configs) * seeds.size(); }
-  SweepRun run(std::size_t i) const;
-  // Run i's parameters: the scenario file, then the sweep's overrides, each blamed on its line.
-  ParamSet params(std::size_t i) const;
-};
-
-// Parses a sweep file and validates all of it before any run: every override against the
-// scenario, every configuration's whole scenario (the cross-key checks), the seeds (distinct;
-// run.seed is refused in [set], [[case]] and [grid]). Throws InputError naming the sweep file's
-// line.
-SweepPlan load_sweep(const std::string& path);
 
 struct SweepOptions {
   int jobs = 1;
@@ -102,10 +54,10 @@ bool in_selection(std::size_t index, const SweepOptions& opt);
 
 // Runs the plan's selection; returns the number of runs executed (not reused). Throws on I/O
 // errors. Each run's scenario is built when a worker takes it. Runs that need a process of their
-// own (simgrid) run in worker processes (scenarios/worker.hpp), with the same results. Without a
-// shard it rewrites results.csv and aggregate.csv at most about once a second and at the end (each
-// run's row.csv is written as it finishes) and prints a table per configuration (unless quiet); a
-// shard writes only its runs' folders.
+// own (simgrid) run in worker processes (experiments/worker_client.hpp), with the same results.
+// Without a shard it rewrites results.csv and aggregate.csv at most about once a second and at the
+// end (each run's row.csv is written as it finishes) and prints a table per configuration (unless
+// quiet); a shard writes only its runs' folders.
 int run_sweep(const SweepPlan& plan, const SweepOptions& opt);
 
 // merge_sweep's result when runs are missing (fedrl sweep --merge's exit code).
@@ -121,7 +73,6 @@ int merge_sweep(const SweepPlan& plan, const SweepOptions& opt);
 // config, seed, state (done; missing: no row.csv; stale: a row.csv of another configuration or
 // unreadable), dir (the run's folder relative to opt.out) and label. Reads opt.out, writes nothing.
 std::string sweep_list_tsv(const SweepPlan& plan, const SweepOptions& opt);
-
 
 // One run of a sweep, in this process: load_scenario(scenario, overrides), run it (and its twin if
 // asked), write its outputs and row.csv into dir. What a worker process does for run_sweep.

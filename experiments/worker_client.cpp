@@ -37,7 +37,6 @@ std::string ask_worker(const std::string& req, const std::string& what) {
   return r.out;
 }
 
-
 }  // namespace
 
 bool needs_own_process(const Scenario& s) { return s.network.model == "simgrid"; }

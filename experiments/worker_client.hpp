@@ -1,9 +1,9 @@
-// The worker client: runs that need a process of their own. SimGrid's engine is a process-wide singleton that cannot
-// be re-created (network/README.md), so every simgrid run of a sweep, and the honest twin of a
-// simgrid run, runs in a worker process: this fedrl executable again (posix_spawn + exec, never a
-// bare fork of a multi-threaded process), as `fedrl worker` (cli/worker.cpp), which reads its
-// request on standard input. A worker rebuilds its scenario from the scenario file and the same overrides, so it runs
-// exactly what the caller would have.
+// The worker client: runs that need a process of their own. SimGrid's engine is a process-wide
+// singleton that cannot be re-created (network/README.md), so every simgrid run of a sweep, and the
+// honest twin of a simgrid run, runs in a worker process: this fedrl executable again (posix_spawn
+// + exec, never a bare fork of a multi-threaded process), as `fedrl worker` (cli/worker.cpp), which
+// reads its request on standard input. A worker rebuilds its scenario from the scenario file and
+// the same overrides, so it runs exactly what the caller would have.
 #pragma once
 
 #include <string>
@@ -25,6 +25,5 @@ RunResult run_twin_in_worker(const Scenario& s);
 // outputs and row.csv into dir (sweep_run_to_dir), in a worker process.
 void run_sweep_run_in_worker(const std::string& scenario, const std::vector<std::string>& overrides,
                              const std::string& dir);
-
 
 }  // namespace fedrl

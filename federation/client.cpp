@@ -3,7 +3,7 @@
 #include <algorithm>
 
 #include "engine/check.hpp"
-#include "federation/state.hpp"
+#include "federation/federation_impl.hpp"
 
 namespace fedrl {
 

@@ -4,7 +4,7 @@
 #include <algorithm>
 
 #include "engine/check.hpp"
-#include "federation/state.hpp"
+#include "federation/federation_impl.hpp"
 
 namespace fedrl {
 
@@ -62,8 +62,8 @@ Federation::Federation(Simulation& sim, NetworkModel& net, FederationConfig cfg,
   k_eval_ = t.kind("cross_eval");
   k_lost_ = t.kind("lost");
   k_timeout_ = t.kind("reply_timeout");
-  response_ = Response(cfg_.response, detector_.get(), strategy_.get(), cfg_.coma(), n, &t,
-                       t.kind("flag"));
+  response_ =
+      Response(cfg_.response, detector_.get(), strategy_.get(), cfg_.coma(), n, &t, t.kind("flag"));
 }
 
 Federation::~Federation() = default;

@@ -35,10 +35,11 @@
 // uses it, from the honest updates it then sees: those of the round when the round stops taking
 // updates (or, for a late update, of the round it missed), under async the latest honest
 // parameters the server holds.
-// The files, one job each: protocol.{hpp,cpp} (the messages and their dispatch), client.cpp (an
-// agent: episodes, updates, evaluations, replies), server.cpp (the rounds: opening, closing,
-// late and async answers, cross-evaluation barriers), response.{hpp,cpp} (the flag decisions and
-// the detector's response), federation.cpp (construction, the scheduling rule, accessors).
+// The files, one job each: protocol.hpp (the messages), messaging.cpp (sending them, dispatching
+// deliveries), client.cpp (an agent: episodes, updates, evaluations, replies), server.cpp (the
+// rounds: opening, closing, late and async answers, cross-evaluation barriers), response.{hpp,cpp}
+// (the flag decisions and the detector's response), federation.cpp (construction, the scheduling
+// rule, accessors).
 #pragma once
 
 #include <cstdint>
@@ -76,8 +77,8 @@ enum class RoundMode { kSync, kDeadline, kAsync };
 struct FederationConfig {
   std::uint64_t seed = 1;
   int episodes = 1000;
-  int max_steps = 100;           // per episode
-  StrategyConfig strategy;       // its name in strategy_registry(), and ComA's keys
+  int max_steps = 100;      // per episode
+  StrategyConfig strategy;  // its name in strategy_registry(), and ComA's keys
   RoundMode rounds = RoundMode::kSync;
   std::string alpha_schedule = "linear";
   double alpha_t = 100;    // rounds until alpha reaches its floor

@@ -31,8 +31,7 @@ struct MessageBody {
 // The number of values a message of `kind` carrying `body` puts on the wire; `params` is the size
 // of the federation's parameter vector (what a deferred update will carry).
 inline std::uint64_t wire_values(int kind, const MessageBody& body, Eigen::Index params) {
-  if (body.has_theta)
-    return static_cast<std::uint64_t>(body.deferred ? params : body.theta.size());
+  if (body.has_theta) return static_cast<std::uint64_t>(body.deferred ? params : body.theta.size());
   return kind == kEvalResult ? 1 : 0;
 }
 

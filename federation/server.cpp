@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "engine/check.hpp"
-#include "federation/state.hpp"
+#include "federation/federation_impl.hpp"
 
 namespace fedrl {
 
@@ -81,16 +81,14 @@ void Federation::on_update(const Message& m) {
   }
 }
 
-std::vector<const Params*> Federation::honest_updates(
-    const std::map<int, Body>& got) const {
+std::vector<const Params*> Federation::honest_updates(const std::map<int, Body>& got) const {
   std::vector<const Params*> out;
   for (const auto& [id, p] : got)
     if (!is_adversary(id)) out.push_back(&p->theta);
   return out;
 }
 
-Federation::Body Federation::fill(
-    int i, Body p, const std::vector<const Params*>& honest) {
+Federation::Body Federation::fill(int i, Body p, const std::vector<const Params*>& honest) {
   if (!p->deferred) return p;
   Agent& a = *agents_[i];
   std::optional<HonestView> view;

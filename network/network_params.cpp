@@ -1,5 +1,7 @@
 // The [network] section of the scenario reference. Syntax of link values and outage windows:
 // network/link_params.hpp and network/README.md.
+#include "network/network_params.hpp"
+
 #include <fmt/core.h>
 
 #include <algorithm>
@@ -7,7 +9,6 @@
 #include <filesystem>
 
 #include "engine/params.hpp"
-#include "network/network_params.hpp"
 
 namespace fedrl {
 
@@ -84,7 +85,8 @@ namespace {
 // bandwidth (`positive` true) finite and > 0, so exp(mean), which draws 0 too, is no bandwidth.
 std::vector<Dist> dists(const ParamSet& p, const std::string& key, int n, bool positive) {
   std::vector<Dist> out;
-  for (const std::string& text : per_entity(p, key, p.get_string_list(key), static_cast<std::size_t>(n), "agent")) {
+  for (const std::string& text :
+       per_entity(p, key, p.get_string_list(key), static_cast<std::size_t>(n), "agent")) {
     auto d = parse_dist(text);
     const std::string expected =
         positive ? "a positive number, uniform(a,b) with 0 < a <= b, normal(m,sd) or "
@@ -123,9 +125,9 @@ NetworkSpec build_network_spec(const ParamSet& p, int n_agents) {
   n.latency = dists(p, "network.latency", n_agents, false);
   n.bandwidth = dists(p, "network.bandwidth", n_agents, true);
   n.jitter = per_entity(p, "network.jitter", p.get_double_list("network.jitter"),
-                       static_cast<std::size_t>(n_agents), "agent");
+                        static_cast<std::size_t>(n_agents), "agent");
   n.loss = per_entity(p, "network.loss", p.get_double_list("network.loss"),
-                     static_cast<std::size_t>(n_agents), "agent");
+                      static_cast<std::size_t>(n_agents), "agent");
   n.reliable = p.get_string("network.transport") == "reliable";
   n.retransmit_timeout = p.get_double("network.retransmit_timeout");
   if (n.reliable)

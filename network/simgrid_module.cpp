@@ -6,10 +6,10 @@
 #include <cstdlib>
 #include <mutex>
 
+#include "engine/input_error.hpp"
 #include "engine/process.hpp"
 #include "network/network_model.hpp"
 #include "network/network_spec.hpp"
-#include "engine/input_error.hpp"
 
 namespace fedrl {
 

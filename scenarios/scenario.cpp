@@ -143,8 +143,8 @@ void check_episode_times(const ParamSet& p, const Scenario& s) {
       p.fail(blame_key(p, {"coma.eval_episodes", "timing.step_time", "env.max_steps"}),
              "a cross-evaluation (coma.eval_episodes x env.max_steps x timing.step_time) within " +
                  clock,
-             fmt::format("{} x {} x {} s for agent {}", s.federation.coma().eval_episodes, s.max_steps(),
-                         s.step_time[i], i));
+             fmt::format("{} x {} x {} s for agent {}", s.federation.coma().eval_episodes,
+                         s.max_steps(), s.step_time[i], i));
     }
   }
 }
@@ -168,7 +168,7 @@ FederationConfig federation_config(const ParamSet& p, std::uint64_t seed, int ep
   c.stale = p.get_bool("coma.stale");
   c.window = static_cast<int>(p.get_int("coma.window"));
   const std::string& rounds = p.get_string("federation.rounds");
-  f.rounds = rounds == "async" ? RoundMode::kAsync
+  f.rounds = rounds == "async"      ? RoundMode::kAsync
              : rounds == "deadline" ? RoundMode::kDeadline
                                     : RoundMode::kSync;
   f.alpha_schedule = p.get_string("federation.alpha_schedule");
@@ -199,7 +199,7 @@ FederationConfig federation_config(const ParamSet& p, std::uint64_t seed, int ep
   f.detector.name = p.get_string("defense.detector");
   f.detector.params = p;
   f.response = p.get_string("defense.response") == "interval" ? ResponseKind::kInterval
-                                                               : ResponseKind::kExclude;
+                                                              : ResponseKind::kExclude;
   return f;
 }
 
@@ -222,8 +222,7 @@ Scenario build_scenario(const ParamSet& p) {
   s.task = make_task(s.env_kind, TaskConfig{p, s.n_agents});
   // The policy's size (and its keys' checks): every message must cross its link within the
   // clock's range, and the largest carries theta.
-  const auto values =
-      static_cast<std::uint64_t>(make_policy(p, *s.task->make(0))->num_params());
+  const auto values = static_cast<std::uint64_t>(make_policy(p, *s.task->make(0))->num_params());
 
   s.step_time =
       per_entity(p, "timing.step_time", p.get_double_list("timing.step_time"), n, "agent");

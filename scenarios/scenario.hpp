@@ -39,8 +39,8 @@ struct Scenario {
   int target_window = 20;
   int n_agents = 12;
   std::string env_kind;
-  std::shared_ptr<const Task> task;  // the environments (env.kind)
-  FederationConfig federation;       // rounds, timing, the learner and the server's rules
+  std::shared_ptr<const Task> task;            // the environments (env.kind)
+  FederationConfig federation;                 // rounds, timing, the learner and the server's rules
   std::vector<double> step_time, update_time;  // per agent, s
   NetworkSpec network;
   std::vector<AdversarySpec> adversaries;

@@ -8,11 +8,11 @@
 #include <cstdlib>
 #include <numeric>
 
-#include "engine/rng.hpp"
 #include "engine/csv.hpp"
 #include "engine/files.hpp"
 #include "engine/input_error.hpp"
 #include "engine/params.hpp"
+#include "engine/rng.hpp"
 
 namespace fedrl {
 
@@ -52,8 +52,9 @@ auto under_key(const ParamSet& p, const std::string& key, F f) {
 }  // namespace
 
 DeviceTrace load_device_trace(const std::string& path) {
-  CsvTable csv(path, "a trace file", {"client_id", "step_time_s", "update_time_s", "upload_bytes_per_s",
-                 "download_bytes_per_s", "latency_s"});
+  CsvTable csv(path, "a trace file",
+               {"client_id", "step_time_s", "update_time_s", "upload_bytes_per_s",
+                "download_bytes_per_s", "latency_s"});
   DeviceTrace t;
   std::vector<CsvField> row;
   std::vector<int> lines;

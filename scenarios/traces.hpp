@@ -1,7 +1,7 @@
 // Device capacity and availability traces (timing.device_trace, network.availability_trace):
 // plain-text CSV files with a header line, one row per client (device) or per offline window
-// (availability). Format and meaning: README.md, "Device and availability traces". A bad file
-// throws InputError "FILE:LINE:COLUMN: COLUMN_NAME: expected ..., found ..." (COLUMN counts
+// (availability). Format and meaning: docs/networks.md, "Device and availability traces". A bad
+// file throws InputError "FILE:LINE:COLUMN: COLUMN_NAME: expected ..., found ..." (COLUMN counts
 // characters from 1).
 #pragma once
 

@@ -44,3 +44,7 @@ if(NOT FEDRL_SANITIZE)
   fedrl_e2e(e2e-parallel cluster_e2e.sh parallel $<TARGET_FILE:fedrl> ${CMAKE_SOURCE_DIR})
   set_tests_properties(e2e-slurm e2e-parallel PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
 endif()
+
+# No two modules include each other (the layers themselves are enforced by the build).
+add_test(NAME includes COMMAND python3 ${CMAKE_SOURCE_DIR}/tools/check_includes.py ${CMAKE_SOURCE_DIR})
+set_tests_properties(includes PROPERTIES LABELS contract)

@@ -5,7 +5,7 @@
         [--horizon 604800] [--latency 0] [--step-samples 1] [--update-samples 100]
 
 Writes OUT_DIR/devices.csv (timing.device_trace) and OUT_DIR/availability.csv
-(network.availability_trace); formats in fedrl's README, "Device and availability traces".
+(network.availability_trace); formats in fedrl's docs/networks.md, "Device and availability traces".
 
 FedScale's files (its client manager reads them with pickle.load):
 - client_device_capacity: {client_id: {'computation': ms per sample (a model's inference

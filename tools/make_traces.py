@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Writes a synthetic device capacity trace and availability trace (fedrl's CSV formats, README
+"""Writes a synthetic device capacity trace and availability trace (fedrl's CSV formats, docs/networks.md
 "Device and availability traces") for N clients, from a fixed seed (the same files every time).
 
     tools/make_traces.py OUT_DIR [--clients 100] [--seed 17] [--day 600]

@@ -8,9 +8,9 @@
 #include <sstream>
 
 #include "engine/check.hpp"
-#include "engine/rng.hpp"
 #include "engine/files.hpp"
 #include "engine/input_error.hpp"
+#include "engine/rng.hpp"
 
 namespace fedrl {
 namespace {

@@ -19,7 +19,8 @@ class FlightSketch final : public EvaluationSketch {
  public:
   explicit FlightSketch(const std::vector<FloorPlan>& plans) : plans_(plans) {}
   void episode(int, const Environment& env, int episode) override {
-    if (episode < kSvgPathsPerAgent) panel_.paths.push_back(dynamic_cast<const AutoNav&>(env).path());
+    if (episode < kSvgPathsPerAgent)
+      panel_.paths.push_back(dynamic_cast<const AutoNav&>(env).path());
   }
   void agent_done(int agent, const std::string& role, double msf) override {
     const FloorPlan& plan = plans_.at(static_cast<std::size_t>(agent));
@@ -61,8 +62,8 @@ class AutoNavTask final : public Task {
       try {
         plans_.push_back(load_floorplan(path));
       } catch (const InputError& e) {
-        throw InputError(fmt::format("{}: autonav.floorplans: {}",
-                                     p.location("autonav.floorplans"), e.what()));
+        throw InputError(
+            fmt::format("{}: autonav.floorplans: {}", p.location("autonav.floorplans"), e.what()));
       }
     }
   }

@@ -27,9 +27,9 @@
 #include <string>
 #include <vector>
 
-#include "federation/aggregation.hpp"
 #include "agents/policy.hpp"
 #include "engine/registry.hpp"
+#include "federation/aggregation.hpp"
 
 namespace fedrl {
 

@@ -8,8 +8,8 @@
 #include <algorithm>
 #include <numeric>
 
-#include "federation/aggregators/aggregator.hpp"
 #include "engine/check.hpp"
+#include "federation/aggregators/aggregator.hpp"
 
 namespace fedrl {
 

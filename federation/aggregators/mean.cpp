@@ -11,8 +11,8 @@
 // theta_0^+ = (1.5, 1).
 #include <algorithm>
 
-#include "federation/aggregators/aggregator.hpp"
 #include "engine/check.hpp"
+#include "federation/aggregators/aggregator.hpp"
 
 namespace fedrl {
 namespace {

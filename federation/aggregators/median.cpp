@@ -5,8 +5,8 @@
 #include <algorithm>
 #include <numeric>
 
-#include "federation/aggregators/aggregator.hpp"
 #include "engine/check.hpp"
+#include "federation/aggregators/aggregator.hpp"
 
 namespace fedrl {
 

@@ -17,7 +17,8 @@ class MultiKrumAggregator final : public Aggregator {
   int min_inputs() const override { return 2 * cfg_.f + 3; }
   void check_inputs(int c, const std::string& where) const override {
     if (q_ > c - cfg_.f)
-      cfg_.params.fail("defense.q", "at most c - f = " + std::to_string(c - cfg_.f) + " for " + where,
+      cfg_.params.fail("defense.q",
+                       "at most c - f = " + std::to_string(c - cfg_.f) + " for " + where,
                        std::to_string(q_));
   }
   Params aggregate(const AggInputs& xs) const override {

@@ -22,8 +22,8 @@ class AlieAttack final : public Attack {
     if (z_ < 0.0 && std::isinf(alie_z_max(cfg_.n_agents, cfg_.n_adversaries)))
       cfg_.params.fail("adversary.alie_z",
                        "a z >= 0: z_max = Phi^-1((n - s)/n) is infinite for n = " +
-                           std::to_string(cfg_.n_agents) + " agents and f = " +
-                           std::to_string(cfg_.n_adversaries) +
+                           std::to_string(cfg_.n_agents) +
+                           " agents and f = " + std::to_string(cfg_.n_adversaries) +
                            " adversaries (s = floor(n/2 + 1) - f <= 0)",
                        "a negative value (z_max)");
   }

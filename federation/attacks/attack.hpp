@@ -13,11 +13,11 @@
 #include <string>
 #include <vector>
 
-#include "federation/aggregation.hpp"
-#include "envs/environment.hpp"
 #include "agents/learner.hpp"
 #include "agents/policy.hpp"
 #include "engine/registry.hpp"
+#include "envs/environment.hpp"
+#include "federation/aggregation.hpp"
 
 namespace fedrl {
 

@@ -2,8 +2,8 @@
 // theta_l^- = theta_local + N(0, sigma^2) per coordinate (sigma = adversary.sigma), drawn from
 // the adversary's own stream, fresh every round.
 // Example: sigma = 0.5 over 20000 coordinates: the added noise has mean ~0 and std ~0.5.
-#include "federation/attacks/attack.hpp"
 #include "engine/rng.hpp"
+#include "federation/attacks/attack.hpp"
 
 namespace fedrl {
 namespace {

@@ -4,8 +4,8 @@
 // - `random_fixed` (opt-in): the paper's other reading, "the adversary maintains a set of
 //   random policy parameter sampled from a Gaussian": one draw, made at the adversary's first
 //   share and kept for the whole run; only its norm follows ||mu|| each round.
-#include "federation/attacks/attack.hpp"
 #include "engine/rng.hpp"
+#include "federation/attacks/attack.hpp"
 
 namespace fedrl {
 namespace {

@@ -25,8 +25,8 @@
 #include <utility>
 #include <vector>
 
-#include "federation/aggregators/aggregator.hpp"
 #include "engine/registry.hpp"
+#include "federation/aggregators/aggregator.hpp"
 
 namespace fedrl {
 

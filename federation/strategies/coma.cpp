@@ -1,9 +1,9 @@
 // `coma` (ComA-FedRL, paper Alg. 2-3, SPEC 4). Pre-train, rounds 1..wait_train: no aggregation;
 // every base_comm rounds all agents communicate and the server cross-evaluates their policies.
 // After pre-train, agent i communicates at its rounds k with k % comm[i] == 0; a round in which
-// all n communicate cross-evaluates again. UpdateCommInt (Alg. 3, coma_rules.hpp) runs after the last
-// pre-train cross-evaluation and after every later one (on the agents whose policy was evaluated
-// there: a report lost on a lossy network decides nothing). An agent is flagged while its
+// all n communicate cross-evaluates again. UpdateCommInt (Alg. 3, coma_rules.hpp) runs after the
+// last pre-train cross-evaluation and after every later one (on the agents whose policy was
+// evaluated there: a report lost on a lossy network decides nothing). An agent is flagged while its
 // interval is not low_comm. coma.stale: rounds after pre-train also aggregate the latest
 // parameters of the agents that did not communicate.
 // Example (base_comm 8, wait_train 600, low_comm 1): rounds 8, 16, ..., 600 cross-evaluate with

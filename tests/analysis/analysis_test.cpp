@@ -16,9 +16,9 @@
 
 #include "analysis/json.hpp"
 #include "analysis/metrics.hpp"
-#include "experiments/outputs.hpp"
-#include "engine/rng.hpp"
 #include "engine/files.hpp"
+#include "engine/rng.hpp"
+#include "experiments/outputs.hpp"
 #include "experiments/runner.hpp"
 #include "test_util.hpp"
 

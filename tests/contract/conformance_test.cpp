@@ -13,14 +13,14 @@
 #include <set>
 #include <sstream>
 
+#include "engine/rng.hpp"
 #include "experiments/outputs.hpp"
+#include "experiments/runner.hpp"
 #include "federation/aggregators/aggregator.hpp"
 #include "federation/detectors/detector.hpp"
 #include "federation/federation.hpp"
 #include "federation/strategies/strategy.hpp"
-#include "engine/rng.hpp"
 #include "network/network_model.hpp"
-#include "experiments/runner.hpp"
 #include "test_util.hpp"
 
 using namespace fedrl;

@@ -389,12 +389,13 @@ rc=$?
 [[ $rc -eq 0 ]] && grep -qE '^  simulated time       1000000000\.[0-9]+ s$' "$work/stdout" && ok ||
   { bad "a run with a 1e9 s outage: exit $rc"; cat "$work/stdout"; }
 
-# The README's scenario reference is exactly what fedrl explain --markdown prints.
-missing=0
-while IFS= read -r row; do
-  grep -qxF -- "$row" README.md || { missing=1; echo "README lacks: $row"; }
-done < <("$fedrl" explain --markdown)
-[[ $missing -eq 0 ]] && ok || bad "README scenario reference is out of date (fedrl explain --markdown)"
+# docs/reference.md is exactly what fedrl explain --markdown prints.
+if diff -u "$src/docs/reference.md" <("$fedrl" explain --markdown) >"$work/reference.diff"; then
+  ok
+else
+  bad "docs/reference.md is out of date (regenerate: fedrl explain --markdown > docs/reference.md)"
+  head -20 "$work/reference.diff"
+fi
 
 # explain prints the reference and every registered component.
 "$fedrl" explain | grep -q "federation.n_agents (int, agents) = 12" && ok || bad "explain"

@@ -6,8 +6,8 @@
 #include <numbers>
 #include <string>
 
-#include "engine/rng.hpp"
 #include "engine/input_error.hpp"
+#include "engine/rng.hpp"
 #include "scenarios/scenario.hpp"
 #include "test_util.hpp"
 
@@ -202,8 +202,7 @@ TEST_CASE("crashes: a wall ahead within 3.5 m, crossing a wall, the floor") {
 }
 
 TEST_CASE("reset: the start pose, jitter kept clear of walls, deterministic") {
-  const FloorPlan f =
-      load_floorplan(data_root() + "/envs/autonav/floorplans/indoor_twist.txt");
+  const FloorPlan f = load_floorplan(data_root() + "/envs/autonav/floorplans/indoor_twist.txt");
   AutoNavConfig cfg;
   cfg.start_jitter = 0.5;
   cfg.start_yaw_jitter = 10;

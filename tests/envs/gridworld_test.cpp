@@ -6,8 +6,8 @@
 #include <set>
 #include <string>
 
-#include "engine/rng.hpp"
 #include "engine/input_error.hpp"
+#include "engine/rng.hpp"
 #include "scenarios/scenario.hpp"
 #include "test_util.hpp"
 

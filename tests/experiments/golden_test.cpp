@@ -82,7 +82,7 @@ TEST_CASE("determinism: the same scenario and seed give the same fingerprint twi
 TEST_CASE("golden: defense.aggregator = mean is the paper's smoothing average, bit for bit") {
   // The fingerprints of the runs before the server's rule became a component: small.toml as it
   // was then (lr 1.25, no return normalisation, the mean), and the paper GridWorld FedRL run on
-  // seed 1 (README).
+  // seed 1 (docs/paper.md).
   const std::string dir = std::string(FEDRL_TEST_DATA_DIR) + "/golden/";
   const RunResult small = run_scenario(
       load_scenario(dir + "small.toml", {"defense.aggregator=\"mean\"", "defense.scope=others",

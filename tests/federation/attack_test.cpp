@@ -5,12 +5,12 @@
 #include <cmath>
 
 #include "agents/episode.hpp"
-#include "federation/federation.hpp"
 #include "agents/learner.hpp"
+#include "agents/policies.hpp"
 #include "engine/rng.hpp"
 #include "engine/simulation.hpp"
-#include "agents/policies.hpp"
 #include "experiments/runner.hpp"
+#include "federation/federation.hpp"
 #include "test_util.hpp"
 
 using namespace fedrl;
@@ -35,7 +35,7 @@ TEST_CASE("AdAMInG with lambda = n-1 cancels the others exactly after the second
 TEST_CASE("AdAMInG cancellation holds approximately for any n >= 3") {
   // The mean rule computes alpha x + beta (S - x) (the bits the fingerprints pin): outside n = 4
   // and 8 the cancellation leaves rounding residue, stated as 1e-14 for parameters of order 1
-  // (README, Metrics).
+  // (docs/model.md, Metrics).
   for (int n : {3, 5, 7, 12}) {
     const Scenario s = test::scenario_from(
         "", {"federation.n_agents=" + std::to_string(n), "run.episodes=2", "learner.lr=0",

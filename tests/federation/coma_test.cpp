@@ -1,13 +1,12 @@
-#include "federation/strategies/coma_rules.hpp"
-
 #include <doctest/doctest.h>
 
 #include <algorithm>
 #include <set>
 
-#include "federation/strategies/strategy.hpp"
 #include "engine/rng.hpp"
 #include "experiments/runner.hpp"
+#include "federation/strategies/coma_rules.hpp"
+#include "federation/strategies/strategy.hpp"
 #include "test_util.hpp"
 
 using namespace fedrl;

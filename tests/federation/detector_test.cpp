@@ -1,7 +1,6 @@
 // The online detectors (SPEC 11): each detector's statistic on the example worked by hand in its
 // header, and the detection metrics measured at the server's decision on a scenario whose clock is
 // worked out by hand.
-#include "experiments/outputs.hpp"
 #include "federation/detectors/detector.hpp"
 
 #include <doctest/doctest.h>
@@ -10,6 +9,7 @@
 #include <limits>
 #include <sstream>
 
+#include "experiments/outputs.hpp"
 #include "experiments/runner.hpp"
 #include "test_util.hpp"
 

@@ -1,7 +1,6 @@
 // Properties of the federation inside real runs: what an adversary changes and what it cannot,
 // the server's averaged parameters against sums done here, and the numbers of answers of a
 // schedule worked out by hand.
-#include "experiments/outputs.hpp"
 #include "federation/federation.hpp"
 
 #include <doctest/doctest.h>
@@ -14,8 +13,9 @@
 
 #include "agents/episode.hpp"
 #include "agents/learner.hpp"
-#include "engine/simulation.hpp"
 #include "agents/policies.hpp"
+#include "engine/simulation.hpp"
+#include "experiments/outputs.hpp"
 #include "experiments/runner.hpp"
 #include "scenarios/scenario.hpp"
 #include "test_util.hpp"

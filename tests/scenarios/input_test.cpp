@@ -12,12 +12,12 @@
 #include <fstream>
 #include <limits>
 
+#include "engine/files.hpp"
 #include "engine/rng.hpp"
 #include "engine/time.hpp"
-#include "network/link_params.hpp"
-#include "engine/files.hpp"
 #include "experiments/runner.hpp"
 #include "experiments/sweep.hpp"
+#include "network/link_params.hpp"
 #include "test_util.hpp"
 
 using namespace fedrl;
@@ -223,8 +223,7 @@ TEST_CASE("input files must be readable regular files; a FIFO is refused without
   CHECK(error((d.path / "none.toml").string()).find("found nothing (no such file or directory)") !=
         std::string::npos);
   // The scenario loader goes through it.
-  CHECK(test::input_error_of([&] { read_params(fifo); }).find("found a FIFO") !=
-        std::string::npos);
+  CHECK(test::input_error_of([&] { read_params(fifo); }).find("found a FIFO") != std::string::npos);
 }
 
 TEST_CASE("an output directory is made and probed before a run, and removed if unused") {

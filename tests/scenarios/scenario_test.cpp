@@ -2,10 +2,10 @@
 
 #include <doctest/doctest.h>
 
-#include "experiments/outputs.hpp"
-#include "engine/params.hpp"
-#include "experiments/runner.hpp"
 #include "analysis/json.hpp"
+#include "engine/params.hpp"
+#include "experiments/outputs.hpp"
+#include "experiments/runner.hpp"
 #include "test_util.hpp"
 
 using namespace fedrl;
@@ -23,7 +23,8 @@ TEST_CASE("defaults and the paper GridWorld scenario") {
   CHECK(p.n_agents == 12);
   CHECK(p.adversaries.empty());
   CHECK(p.federation.learner.gamma == 0.95);
-  // coma.r_th: one value, the README's (-0.9), as the default and in the GridWorld ComA scenarios.
+  // coma.r_th: one value, docs/model.md's (-0.9), as the default and in the GridWorld ComA
+  // scenarios.
   CHECK(d.federation.coma().r_th == -0.9);
   CHECK(ComaConfig{}.r_th == -0.9);
   for (const char* attack : {"none", "adaming", "random", "opposite"}) {

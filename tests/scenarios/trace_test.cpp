@@ -10,8 +10,8 @@
 #include <map>
 #include <set>
 
-#include "network/availability.hpp"
 #include "experiments/runner.hpp"
+#include "network/availability.hpp"
 #include "scenarios/traces.hpp"
 #include "test_util.hpp"
 

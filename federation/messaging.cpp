@@ -1,8 +1,8 @@
-// Sending and dispatching the federation's messages (protocol.hpp).
-#include "federation/protocol.hpp"
-
+// The federation's messaging: sending its messages (protocol.hpp) and dispatching their deliveries.
 #include "engine/check.hpp"
 #include "federation/federation.hpp"
+#include "federation/federation_impl.hpp"
+#include "federation/protocol.hpp"
 #include "network/network_model.hpp"
 
 namespace fedrl {
@@ -13,7 +13,8 @@ void Federation::send(int src, int dst, int kind, long round, Body body) {
   m.dst = dst;
   m.kind = kind;
   m.round = round;
-  m.wire_bytes = wire_values(kind, *body, initial_.size()) * cfg_.bytes_per_value + cfg_.header_bytes;
+  m.wire_bytes =
+      wire_values(kind, *body, initial_.size()) * cfg_.bytes_per_value + cfg_.header_bytes;
   m.payload = std::move(body);
   sim_.trace().record(sim_.now(), k_send_, src, dst, static_cast<std::int64_t>(m.wire_bytes));
   net_.send(
