@@ -14,7 +14,11 @@ struct EpisodeOutcome {
   int steps = 0;
   bool win = false;
   double progress = 0.0;  // Environment::progress() at the end
+  int trajectories = 1;   // a batch's outcome: its episodes (the others are their means and sums)
 };
+
+// The outcome of a batch of episodes: the mean return, win ratio and progress, the total steps.
+EpisodeOutcome batch_outcome(const std::vector<EpisodeOutcome>& episodes);
 
 // Runs until the environment ends the episode or max_steps (> 0) steps were taken. Actions are
 // sampled from the policy, or the most probable one if greedy (ties: the lowest index).

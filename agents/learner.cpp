@@ -20,6 +20,25 @@ std::vector<double> discounted_returns(const Trajectory& traj, double gamma) {
 void Learner::gradient(const Policy& policy, const Trajectory& traj, Params& grad,
                        const std::vector<double>* probs) const {
   grad = Params::Zero(policy.num_params());
+  add_gradient(policy, traj, 1.0, probs, grad);
+}
+
+void Learner::batch_gradient(const Policy& policy, const std::vector<Trajectory>& batch,
+                             Params& grad) const {
+  grad = Params::Zero(policy.num_params());
+  // 1/B scales every weight: for B = 1 nothing is scaled, which changes no bit.
+  const double scale = 1.0 / static_cast<double>(std::max<std::size_t>(batch.size(), 1));
+  for (const Trajectory& traj : batch) add_gradient(policy, traj, scale, nullptr, grad);
+}
+
+void Learner::update_batch(Policy& policy, const std::vector<Trajectory>& batch) {
+  thread_local Params grad;
+  batch_gradient(policy, batch, grad);
+  step(policy.params(), grad);
+}
+
+void Learner::add_gradient(const Policy& policy, const Trajectory& traj, double scale,
+                           const std::vector<double>* probs, Params& grad) const {
   if (traj.empty()) return;
   std::vector<double> g = discounted_returns(traj, cfg_.gamma);
   if (cfg_.normalize_returns && g.size() > 1) {
@@ -31,15 +50,9 @@ void Learner::gradient(const Policy& policy, const Trajectory& traj, Params& gra
     const double sd = std::sqrt(var / static_cast<double>(g.size()));
     for (double& x : g) x = (x - mean) / (sd + 1e-8);
   }
-  FEDRL_CHECK(probs == nullptr || probs->size() % traj.size() == 0);
-  const std::size_t stride = probs != nullptr ? probs->size() / traj.size() : 0;  // actions
-  for (std::size_t t = 0; t < traj.size(); ++t) {
-    if (probs != nullptr)
-      policy.accumulate_gradient_from(probs->data() + t * stride, traj[t].obs, traj[t].action, g[t],
-                                      cfg_.entropy, grad);
-    else
-      policy.accumulate_gradient(traj[t].obs, traj[t].action, g[t], cfg_.entropy, grad);
-  }
+  if (scale != 1.0)
+    for (double& x : g) x *= scale;
+  policy.accumulate_trajectory_gradient(traj, g.data(), cfg_.entropy, probs, grad);
 }
 
 void Learner::update(Policy& policy, const Trajectory& traj, const std::vector<double>* probs) {

@@ -31,6 +31,23 @@ ParamSpecs policy_params() {
   v.push_back(make_spec("autonav.output_gain", T::kDouble, 0.1, "",
                         "scale of the output layer's initial weights (small: near-uniform policy)",
                         0.0));
+  v.push_back(make_spec("policy.hidden", T::kIntList, IL{16, 16}, "units",
+                        "mlp (feature-vector tasks): units of each hidden layer (the list sets "
+                        "the layer count; [] a linear policy)",
+                        1.0, 65536.0));
+  v.push_back(make_spec("policy.activation", T::kString, std::string("relu"), "",
+                        "mlp: the hidden layers' activation", std::nullopt, std::nullopt,
+                        {"relu", "tanh"}));
+  v.push_back(make_spec("policy.output_tanh", T::kBool, true, "",
+                        "mlp: tanh on the output layer (the logits, or the Gaussian mean)"));
+  v.push_back(make_spec("policy.log_std_init", T::kDouble, 0.0, "",
+                        "mlp, continuous actions: the initial log standard deviation of the "
+                        "Gaussian head (state-independent parameters)",
+                        -20.0, 20.0));
+  v.push_back(make_spec("policy.init_seed", T::kInt, std::int64_t{1}, "",
+                        "mlp: seed of the initial weights, U(-1/sqrt(fan_in), 1/sqrt(fan_in)) "
+                        "(the same for every agent)",
+                        0.0));
   return v;
 }
 
@@ -79,8 +96,23 @@ CnnConfig cnn_config(const ParamSet& p, const std::vector<int>& shape, int actio
   return n;
 }
 
+MlpConfig mlp_config(const ParamSet& p, const Environment& env) {
+  MlpConfig c;
+  c.obs_dim = env.feature_shape().at(0);
+  c.hidden.clear();
+  for (std::int64_t h : p.get_int_list("policy.hidden")) c.hidden.push_back(static_cast<int>(h));
+  c.activation = parse_mlp_activation(p.get_string("policy.activation"));
+  c.output_tanh = p.get_bool("policy.output_tanh");
+  c.actions = env.num_actions();
+  c.action_dim = env.num_actions() > 0 ? 0 : env.action_dim();
+  c.log_std_init = p.get_double("policy.log_std_init");
+  c.init_seed = static_cast<std::uint64_t>(p.get_int("policy.init_seed"));
+  return c;
+}
+
 std::unique_ptr<Policy> make_policy(const ParamSet& p, const Environment& env) {
   const std::vector<int> shape = env.feature_shape();
+  if (shape.size() == 1) return std::make_unique<MlpPolicy>(mlp_config(p, env));
   if (shape.size() == 3) {
     auto cnn = std::make_unique<CnnPolicy>(cnn_config(p, shape, env.num_actions()));
     return cnn;  // initialised from autonav.init_seed

@@ -131,6 +131,24 @@ std::optional<Policy::Population> TabularSoftmaxPolicy::population(
   return Population{d->mean_tv, d->visited_states};
 }
 
+void Policy::accumulate_trajectory_gradient(const Trajectory& traj, const double* weights,
+                                            double entropy_weight, const std::vector<double>* probs,
+                                            Params& grad) const {
+  if (traj.empty()) return;
+  FEDRL_CHECK(probs == nullptr || probs->size() % traj.size() == 0);
+  const std::size_t stride = probs != nullptr ? probs->size() / traj.size() : 0;  // actions
+  for (std::size_t t = 0; t < traj.size(); ++t) {
+    const Transition& x = traj[t];
+    if (action_dim() > 0)
+      accumulate_gradient_continuous(x.obs, x.value.data(), weights[t], grad);
+    else if (probs != nullptr)
+      accumulate_gradient_from(probs->data() + t * stride, x.obs, x.action, weights[t],
+                               entropy_weight, grad);
+    else
+      accumulate_gradient(x.obs, x.action, weights[t], entropy_weight, grad);
+  }
+}
+
 void Policy::sample_continuous(const Observation&, Rng&, bool, double*) const {
   FEDRL_CHECK(false && "sample_continuous: not a continuous policy");
 }

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <memory>
 #include <optional>
 #include <string>
@@ -18,6 +19,18 @@ namespace fedrl {
 
 class Rng;
 using Params = Eigen::VectorXd;
+
+// The largest continuous action fedrl's tasks take (Pendulum: 1).
+inline constexpr int kMaxActionDim = 4;
+
+// One step of an episode: the observation acted on, the action and the reward it brought.
+struct Transition {
+  Observation obs;
+  int action;  // discrete: the action taken; continuous: -1
+  double reward;
+  std::array<double, kMaxActionDim> value{};  // continuous: the action's components
+};
+using Trajectory = std::vector<Transition>;
 
 class Policy {
  public:
@@ -63,6 +76,15 @@ class Policy {
                                                const Params& /*initial*/) const {
     return std::nullopt;
   }
+
+  // Adds sum_t weights[t] d/dtheta log pi(a_t|s_t) (+ entropy_weight dH_t, discrete policies)
+  // over the steps of `traj` to grad: the REINFORCE / GPOMDP sum. `probs`, if not null, holds
+  // each step's action probabilities as accumulate_gradient_from takes them. The default calls
+  // accumulate_gradient_from, accumulate_gradient or accumulate_gradient_continuous per step, in
+  // order; a policy may do the whole trajectory at once (the MLP's batch kernels).
+  virtual void accumulate_trajectory_gradient(const Trajectory& traj, const double* weights,
+                                              double entropy_weight,
+                                              const std::vector<double>* probs, Params& grad) const;
 
   virtual std::unique_ptr<Policy> clone() const = 0;
 

@@ -1,9 +1,14 @@
 #include "envs/task.hpp"
 
+#include <fmt/core.h>
+
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 
+#include "engine/distribution.hpp"
 #include "engine/process.hpp"
+#include "engine/rng.hpp"
 
 #ifndef FEDRL_SOURCE_DIR
 #define FEDRL_SOURCE_DIR "."
@@ -13,8 +18,16 @@ namespace fedrl {
 
 std::unique_ptr<Task> make_gridworld_task(const TaskConfig& cfg);
 std::unique_ptr<Task> make_autonav_task(const TaskConfig& cfg);
+std::unique_ptr<Task> make_cartpole_task(const TaskConfig& cfg);
+std::unique_ptr<Task> make_acrobot_task(const TaskConfig& cfg);
+std::unique_ptr<Task> make_mountain_car_task(const TaskConfig& cfg);
+std::unique_ptr<Task> make_pendulum_task(const TaskConfig& cfg);
 ParamSpecs gridworld_params();
 ParamSpecs autonav_params();
+ParamSpecs cartpole_params();
+ParamSpecs acrobot_params();
+ParamSpecs mountain_car_params();
+ParamSpecs pendulum_params();
 
 const std::vector<TaskEntry>& task_registry() {
   static const std::vector<TaskEntry> table = {
@@ -23,6 +36,20 @@ const std::vector<TaskEntry>& task_registry() {
       {"autonav", make_autonav_task,
        "SPEC 6: a drone in an indoor floor plan, depth images, 25 actions (keys autonav.*)",
        autonav_params},
+      {"cartpole", make_cartpole_task,
+       "Gymnasium's CartPole-v1: 2 actions, 4 float32 observations, 500 steps (keys cartpole.*)",
+       cartpole_params},
+      {"acrobot", make_acrobot_task,
+       "Gymnasium's Acrobot-v1 (book dynamics, RK4): 3 torques, 6 observations, 500 steps "
+       "(keys acrobot.*)",
+       acrobot_params},
+      {"mountain_car", make_mountain_car_task,
+       "Gymnasium's MountainCar-v0: 3 actions, 2 observations, 200 steps (keys mountain_car.*)",
+       mountain_car_params},
+      {"pendulum", make_pendulum_task,
+       "Gymnasium's Pendulum-v1: a continuous torque in [-2, 2], 3 observations, 200 steps "
+       "(keys pendulum.*)",
+       pendulum_params},
   };
   return table;
 }
@@ -43,6 +70,38 @@ std::string data_root() {
     return !dir.empty() && std::filesystem::is_directory(share + "/scenarios") ? share : "";
   }();
   return installed.empty() ? std::string(FEDRL_SOURCE_DIR) : installed;
+}
+
+std::vector<double> per_agent_constants(const ParamSet& p, const std::string& key, int n,
+                                        std::uint64_t seed, double lo, bool lo_open, double hi) {
+  const auto n_agents = static_cast<std::size_t>(n);
+  const std::vector<std::string> entries =
+      per_entity(p, key, p.get_string_list(key), n_agents, "agent");
+  const std::string range = fmt::format("{}{}, {}]", lo_open ? "(" : "[", lo, hi);
+  std::vector<double> out;
+  for (std::size_t i = 0; i < n_agents; ++i) {
+    const std::optional<Dist> d = parse_dist(entries[i]);
+    if (!d)
+      p.fail(key,
+             "a number >= 0 or a distribution (uniform(a,b), normal(m,sd), lognormal(mu,sigma), "
+             "exp(mean))",
+             "\"" + entries[i] + "\"");
+    const double a = d->min_value(), b = d->max_value();
+    if (!(lo_open ? a > lo : a >= lo) || !(b <= hi))
+      p.fail(key, "values in " + range + " (every value the distribution can draw)",
+             fmt::format("\"{}\", which draws values in [{}, {}]", entries[i], a, b));
+    Rng rng = Rng::stream(seed, i, "task:" + key);
+    out.push_back(d->draw(rng));
+  }
+  return out;
+}
+
+ParamSpec per_agent_spec(const std::string& key, const std::string& def, const std::string& unit,
+                         const std::string& doc) {
+  return make_spec(key, ParamType::kStringList, std::vector<std::string>{def}, unit,
+                   doc +
+                       "; per agent (1 value: all), each a number or a distribution drawn for "
+                       "that agent");
 }
 
 std::string resolve_data_file(const ParamSet& p, const std::string& entry,

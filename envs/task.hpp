@@ -7,6 +7,7 @@
 // of the evaluation episodes (a file beside the run's outputs).
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -20,6 +21,7 @@ namespace fedrl {
 struct TaskConfig {
   ParamSet params;  // the scenario's values (the task reads its own keys)
   int n_agents = 1;
+  std::uint64_t seed = 1;  // the run's root seed (constants drawn per agent)
 };
 
 // What a task draws of each agent's evaluation episodes (AutoNav: the flight paths over the floor
@@ -42,6 +44,9 @@ class Task {
   virtual ~Task() = default;
   // Agent i's environment (i in [0, n_agents)).
   virtual std::unique_ptr<Environment> make(int agent) const = 0;
+  // The step cap of an episode when env.max_steps is 0: the task's own time limit (CartPole-v1:
+  // 500), or its customary cap (GridWorld: 100).
+  virtual int max_steps() const = 0;
   // The name under which the mean of Environment::progress() over an agent's evaluation episodes
   // is reported (AutoNav: "mean_safe_flight", metres), and p_sa computed from it instead of the
   // win ratio; empty: the task has none.
@@ -59,6 +64,16 @@ std::vector<std::string> task_names();
 // Where shipped data (mazes, floor plans, scenarios) is found: $FEDRL_DATA if set, else
 // PREFIX/share/fedrl for an installed PREFIX/bin/fedrl, else the source tree.
 std::string data_root();
+// The values of a per-agent constant `key` (a string list of 1 or n entries, each a number or a
+// distribution, engine/distribution.hpp), agent i's drawn from the stream (seed, i, "task:KEY"),
+// so that adding an agent changes no other's. Every value a distribution can draw must lie in
+// [lo, hi] (lo excluded if `lo_open`): else InputError naming the key.
+std::vector<double> per_agent_constants(const ParamSet& p, const std::string& key, int n,
+                                        std::uint64_t seed, double lo, bool lo_open, double hi);
+// The declaration of such a key: one value for every agent by default.
+ParamSpec per_agent_spec(const std::string& key, const std::string& def, const std::string& unit,
+                         const std::string& doc);
+
 // A data file named by key `key`: a shipped name ("maze03": shipped_dir/maze03.txt under
 // data_root()), or a path relative to the scenario file's directory, or absolute.
 std::string resolve_data_file(const ParamSet& p, const std::string& entry,

@@ -54,6 +54,8 @@ std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult&
           {"train_win_ratio", csv_number(r.train_win_ratio)},
           {"baseline_win_ratio", opt(r.baseline_win_ratio)},
           {"p_sa", opt(r.p_sa)},
+          {"eval_return", csv_number(r.eval_return)},
+          {"trajectories_to_target", opt(r.trajectories_to_target)},
           {"consensus_std", csv_number(r.consensus_std)},
           {"consensus_norm", csv_number(r.consensus_norm)},
           {"policy_disagreement", opt(r.policy_disagreement)},
@@ -91,6 +93,10 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
   j["train_win_ratio"] = r.train_win_ratio;
   j["baseline_win_ratio"] = optional_json(r.baseline_win_ratio);
   j["p_sa"] = optional_json(r.p_sa);
+  j["eval_return"] = r.eval_return;
+  j["target_return"] = s.target_return;
+  j["trajectories_to_target"] = optional_json(r.trajectories_to_target);
+  j["seconds_to_target_return"] = optional_json(r.seconds_to_target_return);
   if (!r.progress_metric.empty()) {
     j[r.progress_metric] = optional_json(r.mean_safe_flight);
     j["baseline_" + r.progress_metric] = optional_json(r.baseline_mean_safe_flight);
@@ -201,7 +207,7 @@ void append_number(std::string& out, double d) {
 }  // namespace
 
 std::string episodes_csv(const Scenario&, const RunResult& r) {
-  std::string out = "episode,agent,return,steps,win,progress,sim_time,interval\n";
+  std::string out = "episode,agent,return,steps,win,progress,sim_time,interval,trajectories\n";
   out.reserve(out.size() + 48 * r.episodes.size());
   for (const auto& e : r.episodes) {
     fmt::format_to(std::back_inserter(out), FMT_COMPILE("{},{},"), e.episode, e.agent);
@@ -210,7 +216,7 @@ std::string episodes_csv(const Scenario&, const RunResult& r) {
     append_number(out, e.progress);
     out += ',';
     append_number(out, to_seconds(e.sim_time));
-    fmt::format_to(std::back_inserter(out), FMT_COMPILE(",{}\n"), e.interval);
+    fmt::format_to(std::back_inserter(out), FMT_COMPILE(",{},{}\n"), e.interval, e.trajectories);
   }
   return out;
 }
@@ -239,6 +245,14 @@ std::string intervals_csv(const Scenario& s, const RunResult& r) {
   return out;
 }
 
+std::string curve_csv(const RunResult& r) {
+  std::string out = "agent,round,trajectories,sim_time,eval_return\n";
+  for (const CurvePoint& c : r.curve)
+    fmt::format_to(std::back_inserter(out), "{},{},{},{},{}\n", c.agent, c.round, c.trajectories,
+                   csv_number(to_seconds(c.time)), csv_number(c.eval_return));
+  return out;
+}
+
 std::string events_csv(const RunResult& r) {
   std::string csv = "time_ns,kind,entity,a,b\n";
   for (const TraceRecord& e : r.event_records)
@@ -255,6 +269,7 @@ void write_outputs(const std::string& dir, const Scenario& s, const RunResult& r
   write_file_atomic(dir + "/episodes.csv", episodes_csv(s, r));
   if (r.intervals) write_file_atomic(dir + "/intervals.csv", intervals_csv(s, r));
   write_file_atomic(dir + "/consensus.csv", consensus_csv(r));
+  if (!r.curve.empty()) write_file_atomic(dir + "/curve.csv", curve_csv(r));
   if (s.events) write_file_atomic(dir + "/events.csv", events_csv(r));
   for (const auto& [name, content] : r.files) write_file_atomic(dir + "/" + name, content);
   write_file_atomic(dir + "/summary.json", summary_json(s, r));

@@ -26,6 +26,8 @@ std::string episodes_csv(const Scenario& s, const RunResult& r);
 std::string consensus_csv(const RunResult& r);
 // ComA-FedRL: every agent's communication interval per episode (one column per agent).
 std::string intervals_csv(const Scenario& s, const RunResult& r);
+// run.curve_every: the learning curve (agent, round, trajectories, sim_time, eval_return).
+std::string curve_csv(const RunResult& r);
 // run.events: every traced event (time_ns, kind, entity, a, b).
 std::string events_csv(const RunResult& r);
 void write_outputs(const std::string& dir, const Scenario& s, const RunResult& r);

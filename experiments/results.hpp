@@ -52,9 +52,26 @@ struct HonestDetection {
   bool flagged_at_end = false;
 };
 
+// A point of the learning curve (run.curve_every): agent i's policy after `round` rounds,
+// evaluated greedily (run.curve_episodes episodes in its own environment), at simulated time
+// `time`; `trajectories`: the episodes it had trained on by then.
+struct CurvePoint {
+  int agent = 0;
+  int round = 0;
+  Time time = 0;
+  long trajectories = 0;
+  double eval_return = 0;
+};
+
 struct RunResult {
-  double win_ratio = 0;        // mean over honest agents
-  double train_win_ratio = 0;  // mean over honest agents
+  double win_ratio = 0;    // mean over honest agents
+  double eval_return = 0;  // mean over honest agents of their evaluation episodes' return
+  // The trajectories per agent (mean over honest agents) until the honest agents' mean training
+  // return of one round first reaches run.target_return, and that round's simulated time.
+  std::optional<double> trajectories_to_target;
+  std::optional<double> seconds_to_target_return;
+  std::vector<CurvePoint> curve;  // run.curve_every
+  double train_win_ratio = 0;     // mean over honest agents
   std::optional<double> baseline_win_ratio;
   // From the task's progress metric where it has one (AutoNav: MSF), else from the win ratio.
   std::optional<double> p_sa;

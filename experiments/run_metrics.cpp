@@ -155,4 +155,38 @@ void compute_timing(const Scenario& s, const Federation& fed, RunResult& r) {
   }
 }
 
+void compute_returns(const Scenario& s, const Federation& fed, RunResult& r) {
+  const auto n = static_cast<std::size_t>(s.n_agents);
+  // Per round k (from 1), the honest agents' training returns and cumulative trajectories.
+  std::vector<double> ret(static_cast<std::size_t>(s.episodes) + 1, 0.0);
+  std::vector<double> traj(ret.size(), 0.0);
+  std::vector<int> count(ret.size(), 0);
+  std::vector<Time> at(ret.size(), 0);
+  std::vector<std::vector<long>> cum(n, std::vector<long>(ret.size(), 0));
+  for (const EpisodeRecord& e : r.episodes) {
+    const auto k = static_cast<std::size_t>(e.episode), i = static_cast<std::size_t>(e.agent);
+    cum[i][k] = e.trajectories;
+    if (fed.is_adversary(e.agent)) continue;
+    ret[k] += e.total_reward;
+    ++count[k];
+    at[k] = std::max(at[k], e.sim_time);
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t k = 1; k < ret.size(); ++k) cum[i][k] += cum[i][k - 1];
+  for (std::size_t i = 0; i < n; ++i) {
+    if (fed.is_adversary(static_cast<int>(i))) continue;
+    for (std::size_t k = 1; k < ret.size(); ++k) traj[k] += static_cast<double>(cum[i][k]);
+  }
+  for (std::size_t k = 1; k < ret.size(); ++k) {
+    if (count[k] == 0) continue;
+    if (ret[k] / count[k] >= s.target_return) {
+      r.trajectories_to_target = traj[k] / count[k];
+      r.seconds_to_target_return = to_seconds(at[k]);
+      break;
+    }
+  }
+  for (CurvePoint& c : r.curve)
+    c.trajectories = cum[static_cast<std::size_t>(c.agent)][static_cast<std::size_t>(c.round)];
+}
+
 }  // namespace fedrl

@@ -16,5 +16,8 @@ void compute_detection(const Scenario& s, const Federation& fed, RunResult& r);
 // Round times, and the simulated time at which the honest agents' training win ratio (each over
 // its last run.target_window episodes, averaged over honest agents) first reaches the target.
 void compute_timing(const Scenario& s, const Federation& fed, RunResult& r);
+// The trajectories per agent to run.target_return (RunResult::trajectories_to_target), and each
+// curve point's trajectories, from the episode records.
+void compute_returns(const Scenario& s, const Federation& fed, RunResult& r);
 
 }  // namespace fedrl

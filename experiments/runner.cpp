@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 #include "agents/episode.hpp"
@@ -92,11 +93,45 @@ const std::vector<std::string> kTimeKeys = {"timing.step_time",
 }  // namespace
 
 namespace {
+// The learning curve (run.curve_every): each agent's policy evaluated greedily, in a clone of its
+// own environment, from its own stream (seed, i, "curve"): it changes nothing in the run.
+class CurveObserver {
+ public:
+  CurveObserver(const Scenario& s, Federation& fed) : s_(s), fed_(fed) {
+    for (int i = 0; i < s.n_agents; ++i) rng_.push_back(Rng::stream(s.seed, i, "curve"));
+  }
+  void point(int i, int done, const Policy& policy, Time now) {
+    if (done == 0 || done % s_.curve_every != 0) return;
+    auto env = fed_.environment(i).clone();
+    env->set_objective(Objective::kNormal);
+    double total = 0.0;
+    for (int e = 0; e < s_.curve_episodes; ++e)
+      total += run_episode(*env, policy, rng_[static_cast<std::size_t>(i)], true, s_.max_steps(),
+                           nullptr)
+                   .total_reward;
+    points.push_back(CurvePoint{i, done, now, 0, total / s_.curve_episodes});
+  }
+  std::vector<CurvePoint> points;
+
+ private:
+  const Scenario& s_;
+  Federation& fed_;
+  std::vector<Rng> rng_;
+};
+
 // Pass 1: the simulation, to its end.
-void simulate(const Scenario& s, PreparedRun& run, const ProgressFn& progress) {
+void simulate(const Scenario& s, PreparedRun& run, const ProgressFn& progress,
+              std::vector<CurvePoint>& curve) {
   Simulation& sim = *run.sim;
   Federation& fed = *run.fed;
   sim.trace().keep_records(s.events);
+  std::optional<CurveObserver> observer;
+  if (s.curve_every > 0) {
+    observer.emplace(s, fed);
+    fed.set_begin_hook([&](int i, int done, const Policy& policy) {
+      observer->point(i, done, policy, sim.now());
+    });
+  }
   // Progress is reported per episode (the callback looks at the wall clock), so it costs nothing
   // per simulated second: a long idle stretch is one jump of the clock.
   const double total = static_cast<double>(s.episodes) * s.n_agents;
@@ -108,18 +143,24 @@ void simulate(const Scenario& s, PreparedRun& run, const ProgressFn& progress) {
                                          to_seconds(sim.now()), fed.episodes().size(), total));
   }
   fed.set_episode_hook({});
+  fed.set_begin_hook({});
   if (!fed.finished()) {
     throw std::runtime_error(
         "the run stopped before every agent finished its episodes (an agent waits for a "
         "message that was lost: set federation.reply_timeout, or use a reliable transport)");
   }
+  if (observer) {  // the final policies
+    for (int i = 0; i < s.n_agents; ++i) observer->point(i, s.episodes, fed.policy(i), sim.now());
+    curve = std::move(observer->points);
+  }
 }
 
 // Pass 2: what the simulation recorded, and the metrics computed from it.
-RunResult gather(const Scenario& s, PreparedRun& run) {
+RunResult gather(const Scenario& s, PreparedRun& run, std::vector<CurvePoint> curve) {
   const Simulation& sim = *run.sim;
   Federation& fed = *run.fed;
   RunResult r;
+  r.curve = std::move(curve);
   r.sim_time_seconds = to_seconds(sim.last_event_time());
   const NetworkStats& ns = run.net->stats();
   r.messages = ns.messages;
@@ -138,6 +179,7 @@ RunResult gather(const Scenario& s, PreparedRun& run) {
                                               s.federation.response == ResponseKind::kInterval);
   if (s.detects()) compute_detection(s, fed, r);
   compute_timing(s, fed, r);
+  compute_returns(s, fed, r);
   for (const ConsensusSample& c : r.consensus)
     if (!std::isfinite(c.norm) || !std::isfinite(c.std)) {
       r.consensus_overflow_round = c.round;
@@ -170,7 +212,7 @@ void evaluate(const Scenario& s, PreparedRun& run, RunResult& r) {
   const std::unique_ptr<EvaluationSketch> sketch = s.task->sketch();
   const Strategy& strategy = fed.strategy();
   std::vector<const Params*> honest;
-  std::vector<double> wr, twr, msf;
+  std::vector<double> wr, twr, msf, returns;
   for (int i = 0; i < s.n_agents; ++i) {
     AgentSummary a;
     a.id = i;
@@ -220,11 +262,13 @@ void evaluate(const Scenario& s, PreparedRun& run, RunResult& r) {
       honest.push_back(&fed.params(i));
       wr.push_back(a.win_ratio);
       twr.push_back(a.train_win_ratio);
+      returns.push_back(a.eval_return);
       if (a.mean_safe_flight) msf.push_back(*a.mean_safe_flight);
     }
     r.agents.push_back(a);
   }
   r.win_ratio = mean(wr);
+  r.eval_return = mean(returns);
   r.train_win_ratio = mean(twr);
   if (has_progress) r.mean_safe_flight = mean(msf);
   if (sketch) r.files.emplace_back(sketch->file_name(), sketch->render());
@@ -265,8 +309,9 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress, const ObserveF
   const auto wall0 = std::chrono::steady_clock::now();
   auto run = prepare_run(s);
   if (observe) observe(*run->fed);
-  simulate(s, *run, progress);
-  RunResult r = gather(s, *run);
+  std::vector<CurvePoint> curve;
+  simulate(s, *run, progress, curve);
+  RunResult r = gather(s, *run, std::move(curve));
   evaluate(s, *run, r);
   seal(s, *run, r);
   r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();

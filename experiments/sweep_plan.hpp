@@ -36,7 +36,7 @@ struct SweepPlan {
     std::vector<SweepAssign> sets;
   };
   std::string file;
-  std::string scenario;      // resolved path
+  std::string scenario;                         // resolved path
   ParamSet scenario_params = default_params();  // the scenario file, read once
   std::vector<std::string> swept_keys;
   std::vector<long> seeds;

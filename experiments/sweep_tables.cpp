@@ -30,10 +30,6 @@ std::shared_ptr<const Header> Headers::get(const std::vector<std::string>& keys)
   return h;
 }
 
-
-
-
-
 // A run's folder, relative to the sweep's output folder.
 std::string run_subdir(int config, long seed) {
   return fmt::format("runs/c{:03}/seed-{}", config, seed);
@@ -81,7 +77,6 @@ bool read_row(const std::string& path, const std::string& hash, Headers& headers
   return false;
 }
 
-
 const char* state_name(RunState s) {
   switch (s) {
     case RunState::done:
@@ -124,8 +119,8 @@ class Cells {
 
 // The values of metric `k` over the finished seeds of configuration `config` that gave one
 // (empty and null cells left out). A configuration's runs are consecutive.
-static std::vector<double> metric_values(const SweepPlan& plan, const std::vector<Row>& rows, int config,
-                                  const std::string& k) {
+static std::vector<double> metric_values(const SweepPlan& plan, const std::vector<Row>& rows,
+                                         int config, const std::string& k) {
   std::vector<double> out;
   const std::size_t ns = plan.seeds.size();
   for (std::size_t i = config * ns; i < (config + 1) * ns; ++i) {

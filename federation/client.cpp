@@ -18,6 +18,7 @@ void Federation::begin_episode(int i) {
     return;
   }
   Agent& a = *agents_[i];
+  if (begin_hook_) begin_hook_(i, a.episode, *a.policy);
   const int k = ++a.episode;
   sim_.trace().record(sim_.now(), k_begin_, i, k);
   const bool atk = attacking(a);
@@ -44,16 +45,33 @@ void Federation::begin_episode(int i) {
         // One trajectory and probability buffer per thread serve every episode on it (their
         // capacity stays). The gradient reuses the probabilities the agent acted with when its
         // own policy acted on experience no attack rewrites.
-        thread_local Trajectory traj;
-        thread_local std::vector<double> probs;
-        traj.clear();
-        probs.clear();
         const Policy* actor = atk_trains ? ag.attack->actor(*ag.env) : nullptr;
-        std::vector<double>* acted = atk_trains ? nullptr : &probs;
-        ag.outcome = run_episode(*ag.env, actor != nullptr ? *actor : *ag.policy, ag.rng_train,
-                                 false, cfg_.max_steps, &traj, acted);
-        if (atk_trains) ag.attack->rewrite(traj);
-        ag.learner.update(*ag.policy, traj, acted);
+        const Policy& acting = actor != nullptr ? *actor : *ag.policy;
+        const int batch = ag.learner.config().batch;
+        if (batch > 1) {  // GPOMDP over a batch of episodes, one update
+          thread_local std::vector<Trajectory> trajs;
+          thread_local std::vector<EpisodeOutcome> outs;
+          trajs.resize(static_cast<std::size_t>(batch));
+          outs.clear();
+          for (Trajectory& traj : trajs) {
+            traj.clear();
+            outs.push_back(
+                run_episode(*ag.env, acting, ag.rng_train, false, cfg_.max_steps, &traj));
+            if (atk_trains) ag.attack->rewrite(traj);
+          }
+          ag.outcome = batch_outcome(outs);
+          ag.learner.update_batch(*ag.policy, trajs);
+        } else {
+          thread_local Trajectory traj;
+          thread_local std::vector<double> probs;
+          traj.clear();
+          probs.clear();
+          std::vector<double>* acted = atk_trains ? nullptr : &probs;
+          ag.outcome =
+              run_episode(*ag.env, acting, ag.rng_train, false, cfg_.max_steps, &traj, acted);
+          if (atk_trains) ag.attack->rewrite(traj);
+          ag.learner.update(*ag.policy, traj, acted);
+        }
       }
       if (prepare) {
         ag.update = ag.policy->params();
@@ -69,7 +87,7 @@ void Federation::begin_episode(int i) {
     Agent& ag = *agents_[i];
     const EpisodeOutcome& out = ag.outcome;
     records_.push_back(EpisodeRecord{ag.episode, i, out.total_reward, out.steps, out.win,
-                                     out.progress, 0, ag.begin_comm});
+                                     out.progress, 0, ag.begin_comm, out.trajectories});
     ag.record = records_.size() - 1;
     if (episode_hook_) episode_hook_(records_.size());
     const Time duration = ag.update_time + ag.step_time * out.steps;

@@ -16,7 +16,7 @@ Federation::Federation(Simulation& sim, NetworkModel& net, FederationConfig cfg,
       strategy_(make_strategy(cfg_.strategy)),
       aggregator_(make_aggregator(cfg_.aggregator)),
       rng_server_(Rng::stream(cfg_.seed, 0, "server")) {
-  FEDRL_CHECK(setups.size() >= 2);
+  FEDRL_CHECK(!setups.empty());
   FEDRL_CHECK(strategy_ != nullptr);
   FEDRL_CHECK(aggregator_ != nullptr);
   aggregator_->set_pool(sim_.pool());  // the simulation's workers are set before it is built

@@ -124,6 +124,8 @@ struct EpisodeRecord {
   double progress;
   Time sim_time;  // when the episode (and its update) ended
   int interval;   // the agent's communication interval at that episode's end
+  // Episodes in it: the learner's batch (learner.batch: its mean return and total steps), else 1.
+  int trajectories = 1;
 };
 
 struct RoundRecord {
@@ -205,6 +207,11 @@ class Federation {
   long attack_round(int i) const;
   // Called after every finished episode (for progress reports); may be empty.
   void set_episode_hook(std::function<void(std::size_t)> f) { episode_hook_ = std::move(f); }
+  // Called when agent i begins an episode, with the episodes it has done and the policy it begins
+  // with (for observers measuring the policies over training); may be empty. It must not change
+  // the simulation.
+  using BeginHook = std::function<void(int agent, int done, const Policy& policy)>;
+  void set_begin_hook(BeginHook f) { begin_hook_ = std::move(f); }
   // Called at every aggregation; may be empty.
   void set_aggregation_hook(std::function<void(const AggregationView&)> f) {
     aggregation_hook_ = std::move(f);
@@ -281,6 +288,7 @@ class Federation {
   Params initial_;
   Rng rng_server_;
   std::function<void(std::size_t)> episode_hook_;
+  BeginHook begin_hook_;
   std::function<void(const AggregationView&)> aggregation_hook_;
   std::uint32_t k_begin_, k_end_, k_send_, k_recv_, k_round_, k_eval_, k_lost_, k_timeout_;
 };

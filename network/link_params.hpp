@@ -1,8 +1,6 @@
 // Link parameter syntax shared by the analytic and simgrid models: a value that is either a
-// constant or a distribution drawn once per link, and outage windows.
+// constant or a distribution drawn once per link (engine/distribution.hpp), and outage windows.
 //
-//   Dist:   "0.01" | "uniform(a,b)" | "normal(mean,sd)" | "lognormal(mu,sigma)" | "exp(mean)"
-//           (normal draws are clamped at 0; lognormal is exp(normal(mu, sigma)))
 //   Outage: "agent:I@A-B" | "uplink:I@A-B" | "downlink:I@A-B" | "server@A-B"
 //           (A, B in seconds of simulated time, 0 <= A < B <= kClockMaxSeconds; the window is
 //           [A, B))
@@ -13,28 +11,12 @@
 #include <string>
 #include <vector>
 
+#include "engine/distribution.hpp"
 #include "engine/time.hpp"
 
 namespace fedrl {
 
 class Rng;
-
-struct Dist {
-  enum class Kind { kConst, kUniform, kNormal, kLogNormal, kExp };
-  Kind kind = Kind::kConst;
-  double a = 0.0, b = 0.0;
-  // A value >= 0 (constants draw nothing from `rng`).
-  double draw(Rng& rng) const;
-  // The smallest and the largest value draw() can return, from the exact bounds of Rng's draws
-  // (a normal draw lies within Rng::normal_max() standard deviations of its mean; exp(mean) draws
-  // 0 too): what validation checks, so that no draw is unusable (a zero bandwidth, a latency
-  // beyond the clock).
-  double min_value() const;
-  double max_value() const;
-};
-
-// Parses the Dist syntax above; nullopt if `text` is not in it.
-std::optional<Dist> parse_dist(const std::string& text);
 
 struct Outage {
   enum class Target { kAgent, kUplink, kDownlink, kServer };

@@ -4,8 +4,6 @@
 // includes it.
 #pragma once
 
-#include "network/simgrid_network.hpp"
-
 #include <fmt/core.h>
 #include <malloc.h>
 #include <xbt/log.h>
@@ -27,12 +25,13 @@
 #include <unordered_map>
 
 #include "engine/check.hpp"
+#include "engine/input_error.hpp"
 #include "engine/rng.hpp"
 #include "network/link_params.hpp"
 #include "network/network_spec.hpp"
 #include "network/platform_scan.hpp"
 #include "network/simgrid_module.hpp"
-#include "engine/input_error.hpp"
+#include "network/simgrid_network.hpp"
 
 namespace sg4 = simgrid::s4u;
 
@@ -298,6 +297,5 @@ struct SimgridNetwork::Impl {
     }
   }
 };
-
 
 }  // namespace fedrl

@@ -51,11 +51,21 @@ ParamSpecs own_specs() {
                    "window of run.target_win_ratio", 1.0));
   v.push_back(spec("run.events", T::kBool, false, "",
                    "also write DIR/events.csv: every traced event (time, kind, entity, a, b)"));
+  v.push_back(spec("run.target_return", T::kDouble, 475.0, "return",
+                   "report the trajectories per agent until the honest agents' mean training "
+                   "return (of one round) first reaches this level (CartPole-v1: 475)"));
+  v.push_back(spec("run.curve_every", T::kInt, std::int64_t{0}, "rounds",
+                   "every curve_every rounds, evaluate each agent's policy greedily (curve.csv: "
+                   "the learning curve; 0: none). The evaluation costs no simulated time",
+                   0.0));
+  v.push_back(spec("run.curve_episodes", T::kInt, std::int64_t{10}, "episodes",
+                   "greedy evaluation episodes per point of the learning curve", 1.0));
   v.push_back(spec("run.baseline", T::kBool, false, "",
                    "also run the no-adversary twin (same seed, every agent honest) for p_sa"));
   // federation
   v.push_back(spec("federation.n_agents", T::kInt, std::int64_t{12}, "agents",
-                   "number of agents, each in its own environment", 2.0, 100000.0));
+                   "number of agents, each in its own environment (1: a lone learner)", 1.0,
+                   100000.0));
   v.push_back(spec("federation.strategy", T::kString, std::string("fedrl"), "",
                    "server strategy: fedrl (paper Alg. 1) or coma (ComA-FedRL, Alg. 2-3)",
                    std::nullopt, std::nullopt, strategy_names()));
@@ -113,8 +123,11 @@ ParamSpecs own_specs() {
   v.push_back(spec("env.kind", T::kString, std::string("gridworld"), "",
                    "environment family: gridworld (SPEC 5) or autonav (SPEC 6, keys autonav.*)",
                    std::nullopt, std::nullopt, task_names()));
-  v.push_back(spec("env.max_steps", T::kInt, std::int64_t{100}, "steps",
-                   "step cap of an episode (reaching it is no win)", 1.0));
+  v.push_back(spec("env.max_steps", T::kInt, std::int64_t{0}, "steps",
+                   "step cap of an episode (reaching it is no win: a truncation); 0: the task's "
+                   "own (gridworld, autonav 100; cartpole, acrobot 500; mountain_car, pendulum "
+                   "200, as Gymnasium's time limits)",
+                   0.0));
   // learner
   v.push_back(spec("learner.optimizer", T::kString, std::string("adam"), "",
                    "sgd (theta += lr * grad) or adam (per agent, state kept across rounds)",
@@ -124,6 +137,10 @@ ParamSpecs own_specs() {
   v.push_back(spec("learner.entropy", T::kDouble, 0.0, "", "weight of the entropy bonus", 0.0));
   v.push_back(spec("learner.clip_norm", T::kDouble, 0.0, "",
                    "clip the gradient to this global norm (0: no clipping)", 0.0));
+  v.push_back(spec("learner.batch", T::kInt, std::int64_t{1}, "episodes",
+                   "episodes per update: GPOMDP over a batch (the mean of their gradients); 1: "
+                   "REINFORCE, an update per episode. One round of the federation is one batch",
+                   1.0));
   v.push_back(spec("learner.normalize_returns", T::kBool, false, "",
                    "normalise the returns of an episode to zero mean and unit variance"));
   // timing
@@ -226,7 +243,7 @@ ParamSpecs all_specs() {
 const std::shared_ptr<const ParamTable>& scenario_table() {
   // The seeds are 64-bit; every other int key a C++ int (ParamTable).
   static const std::shared_ptr<const ParamTable> table = std::make_shared<const ParamTable>(
-      all_specs(), std::vector<std::string>{"run.seed", "autonav.init_seed"});
+      all_specs(), std::vector<std::string>{"run.seed", "autonav.init_seed", "policy.init_seed"});
   return table;
 }
 

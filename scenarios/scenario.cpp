@@ -47,6 +47,7 @@ namespace {
 // Refuses a defense whose rule cannot work even in a round with every agent (c inputs per reply).
 void check_defense(const ParamSet& p, const Scenario& s) {
   const AggregatorConfig& a = s.federation.aggregator;
+  if (s.n_agents == 1) return;  // every reply is the agent's own parameters (m = 1)
   const bool all = a.scope == "all";
   const int c = all ? s.n_agents : s.n_agents - 1;
   const std::string where = "defense.aggregator = \"" + a.name +
@@ -150,12 +151,13 @@ void check_episode_times(const ParamSet& p, const Scenario& s) {
 }
 
 // The federation's rules and timing, as FederationConfig takes them.
-FederationConfig federation_config(const ParamSet& p, std::uint64_t seed, int episodes,
-                                   bool lossy) {
+FederationConfig federation_config(const ParamSet& p, const Task& task, std::uint64_t seed,
+                                   int episodes, bool lossy) {
   FederationConfig f;
   f.seed = seed;
   f.episodes = episodes;
-  f.max_steps = static_cast<int>(p.get_int("env.max_steps"));
+  const int steps = static_cast<int>(p.get_int("env.max_steps"));
+  f.max_steps = steps > 0 ? steps : task.max_steps();
   f.strategy.name = p.get_string("federation.strategy");
   ComaConfig& c = f.strategy.coma;
   c.base_comm = static_cast<int>(p.get_int("coma.base_comm"));
@@ -192,6 +194,7 @@ FederationConfig federation_config(const ParamSet& p, std::uint64_t seed, int ep
   l.entropy = p.get_double("learner.entropy");
   l.clip_norm = p.get_double("learner.clip_norm");
   l.normalize_returns = p.get_bool("learner.normalize_returns");
+  l.batch = static_cast<int>(p.get_int("learner.batch"));
   f.aggregator.name = p.get_string("defense.aggregator");
   f.aggregator.scope = p.get_string("defense.scope");
   f.aggregator.f = static_cast<int>(p.get_int("defense.f"));
@@ -216,10 +219,13 @@ Scenario build_scenario(const ParamSet& p) {
   s.events = p.get_bool("run.events");
   s.target_win_ratio = p.get_double("run.target_win_ratio");
   s.target_window = static_cast<int>(p.get_int("run.target_window"));
+  s.target_return = p.get_double("run.target_return");
+  s.curve_every = static_cast<int>(p.get_int("run.curve_every"));
+  s.curve_episodes = static_cast<int>(p.get_int("run.curve_episodes"));
   s.n_agents = static_cast<int>(p.get_int("federation.n_agents"));
   const std::size_t n = static_cast<std::size_t>(s.n_agents);
   s.env_kind = p.get_string("env.kind");
-  s.task = make_task(s.env_kind, TaskConfig{p, s.n_agents});
+  s.task = make_task(s.env_kind, TaskConfig{p, s.n_agents, s.seed});
   // The policy's size (and its keys' checks): every message must cross its link within the
   // clock's range, and the largest carries theta.
   const auto values = static_cast<std::uint64_t>(make_policy(p, *s.task->make(0))->num_params());
@@ -244,7 +250,7 @@ Scenario build_scenario(const ParamSet& p) {
     }
   }
   if (traces.availability) s.network.availability = *traces.availability;
-  s.federation = federation_config(p, s.seed, s.episodes, !s.network.reliable);
+  s.federation = federation_config(p, *s.task, s.seed, s.episodes, !s.network.reliable);
   s.federation.availability = s.network.availability;
   check_episode_times(p, s);
   const auto& advs = p.get_int_list("adversary.agents");

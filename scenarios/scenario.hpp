@@ -37,6 +37,9 @@ struct Scenario {
   bool events = false;
   double target_win_ratio = 0.8;
   int target_window = 20;
+  double target_return = 475.0;
+  int curve_every = 0;  // rounds between the learning curve's points (0: none)
+  int curve_episodes = 10;
   int n_agents = 12;
   std::string env_kind;
   std::shared_ptr<const Task> task;            // the environments (env.kind)

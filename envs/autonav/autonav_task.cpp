@@ -67,6 +67,7 @@ class AutoNavTask final : public Task {
       }
     }
   }
+  int max_steps() const override { return 100; }
   std::unique_ptr<Environment> make(int agent) const override {
     return std::make_unique<AutoNav>(plans_.at(static_cast<std::size_t>(agent)), config_);
   }

@@ -29,6 +29,7 @@ class GridWorldTask final : public Task {
       mazes_.push_back(m);
     }
   }
+  int max_steps() const override { return 100; }
   std::unique_ptr<Environment> make(int agent) const override {
     return std::make_unique<GridWorld>(mazes_.at(static_cast<std::size_t>(agent)));
   }

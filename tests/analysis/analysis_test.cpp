@@ -114,7 +114,8 @@ TEST_CASE("summary.json: keys in order, numbers read back exactly, non-finite as
   CHECK(j["fingerprint"] == "ab\x01\"\\");
   CHECK(j["agents"][0]["environment"] == "maze\xef\xbf\xbd");  // U+FFFD
   CHECK(text.find("\"consensus_std\": null,\n") != std::string::npos);
-  CHECK(text.find("\n  \"config\": {\n    \"adversary\": {\n") != std::string::npos);
+  // Sections in sorted order: "acrobot" (a task's keys) first.
+  CHECK(text.find("\n  \"config\": {\n    \"acrobot\": {\n") != std::string::npos);
 }
 
 TEST_CASE("sample_stats: the Student-t 95% half-width, worked by hand") {

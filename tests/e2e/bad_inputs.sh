@@ -54,7 +54,7 @@ short=(--set run.episodes=3 --set run.eval_episodes=2)
 bad episodes-file "bad/episodes.toml:3: run.episodes: expected an integer in [1, 2147483647], found 4294967297" run bad/episodes.toml
 bad episodes-2^31 "--set: run.episodes: expected an integer in [1, 2147483647], found 2147483648" run $F --set run.episodes=2147483648
 bad eval-episodes "--set: run.eval_episodes: expected an integer in [0, 2147483647], found 4294967297" run $F --set run.eval_episodes=4294967297
-bad max-steps "--set: env.max_steps: expected an integer in [1, 2147483647], found 4294967297" run $F --set env.max_steps=4294967297
+bad max-steps "--set: env.max_steps: expected an integer in [0, 2147483647], found 4294967297" run $F --set env.max_steps=4294967297
 bad start-episode "--set: adversary.start_episode: expected an integer or an array of integers in [1, 2147483647], found 4294967297" run $F --set adversary.agents=0 --set adversary.start_episode=4294967297
 bad base-comm-file "bad/base-comm.toml:5: coma.base_comm: expected an integer in [1, 2147483647], found 4294967296" run bad/base-comm.toml
 bad base-comm "--set: coma.base_comm: expected an integer in [1, 2147483647], found 4294967296" run $C --set coma.base_comm=4294967296

@@ -32,7 +32,7 @@ if [[ $rc -eq 0 && -s $work/good/summary.json && -s $work/good/episodes.csv ]]; 
 grep -q '"fingerprint": "[0-9a-f]\{32\}"' "$work/good/summary.json" && ok || bad "summary has no fingerprint"
 grep -q '"win_ratio"' "$work/good/summary.json" && ok || bad "summary has no win_ratio"
 grep -q '"n_agents": 4' "$work/good/summary.json" && ok || bad "summary lacks the resolved config"
-[[ $(head -1 "$work/good/episodes.csv") == "episode,agent,return,steps,win,progress,sim_time,interval" ]] && ok || bad "episodes.csv header"
+[[ $(head -1 "$work/good/episodes.csv") == "episode,agent,return,steps,win,progress,sim_time,interval,trajectories" ]] && ok || bad "episodes.csv header"
 rows=$(($(wc -l <"$work/good/episodes.csv") - 1))
 [[ $rows -eq 600 ]] && ok || bad "episodes.csv has $rows rows, expected 4 agents x 150 episodes"
 grep -q "win ratio" "$work/stdout" && ok || bad "no summary table on stdout"
@@ -64,8 +64,8 @@ cat >"$work/unknown.toml" <<'T'
 n_agent = 4
 T
 expect_error unknown-key "unknown.toml:2: federation.n_agent: expected a declared key (did you mean 'federation.n_agents'?)" run "$work/unknown.toml"
-printf '[federation]\nn_agents = 1\n' >"$work/few.toml"
-expect_error few-agents "few.toml:2: federation.n_agents: expected an integer in [2, 100000], found 1" run "$work/few.toml"
+printf '[federation]\nn_agents = 0\n' >"$work/few.toml"
+expect_error few-agents "few.toml:2: federation.n_agents: expected an integer in [1, 100000], found 0" run "$work/few.toml"
 printf '[timing]\nstep_time = -1.0\n' >"$work/neg.toml"
 expect_error negative-time "neg.toml:2: timing.step_time: expected a number or an array of numbers in [0, 9223372036], found -1.0" run "$work/neg.toml"
 printf '[learner]\nlr = nan\n' >"$work/nan.toml"
@@ -76,7 +76,7 @@ printf '[run\nseed = 1\n' >"$work/syntax.toml"
 expect_error syntax "syntax.toml:1: TOML syntax error" run "$work/syntax.toml"
 printf '[adversary]\nagents = [12]\n' >"$work/adv.toml"
 expect_error adversary-index "adv.toml:2: adversary.agents: expected agent indices in [0, 11], found 12" run "$work/adv.toml"
-expect_error set-range "--set: federation.n_agents: expected an integer in [2, 100000], found 0" run "$small" --set federation.n_agents=0
+expect_error set-range "--set: federation.n_agents: expected an integer in [1, 100000], found 0" run "$small" --set federation.n_agents=0
 expect_error set-unknown "--set: run.sede: expected a declared key (did you mean 'run.seed'?)" run "$small" --set run.sede=3
 expect_error missing-file "nosuch.toml: expected a scenario file (a readable regular file), found nothing (no such file or directory)" run "$work/nosuch.toml"
 { echo '# bad maze'; for i in 1 2 3 4 5 6 7 8 9; do echo '..........'; done; echo 'S........?'; } >"$work/bad_maze.txt"
@@ -302,9 +302,9 @@ printf 'scenario = "%s/tests/data/golden/small.toml"\n[grid]\n"adversary.lamda" 
 "$fedrl" sweep "$work/badsweep.toml" --out "$work/badsw" >/dev/null 2>"$work/stderr"
 rc=$?
 [[ $rc -eq 2 ]] && grep -q "badsweep.toml:3: adversary.lamda: expected a declared key (did you mean 'adversary.lambda'?)" "$work/stderr" && [[ ! -e $work/badsw ]] && ok || { bad "bad sweep key: exit $rc"; cat "$work/stderr"; }
-printf 'scenario = "%s/tests/data/golden/small.toml"\n[grid]\n"federation.n_agents" = [1, 2]\n' "$src" >"$work/badsweep2.toml"
+printf 'scenario = "%s/tests/data/golden/small.toml"\n[grid]\n"federation.n_agents" = [0, 2]\n' "$src" >"$work/badsweep2.toml"
 "$fedrl" sweep "$work/badsweep2.toml" --out "$work/badsw" >/dev/null 2>"$work/stderr"
-[[ $? -eq 2 ]] && grep -q "badsweep2.toml:3: federation.n_agents: expected an integer in \[2, 100000\], found 1" "$work/stderr" && ok || { bad "bad sweep value"; cat "$work/stderr"; }
+[[ $? -eq 2 ]] && grep -q "badsweep2.toml:3: federation.n_agents: expected an integer in \[1, 100000\], found 0" "$work/stderr" && ok || { bad "bad sweep value"; cat "$work/stderr"; }
 # Case axes: the cases of one axis are alternatives, two axes (2 x 3 cases) and a grid of 2 make
 # 12 configurations, the first axis varying slowest, each with its cases' keys applied.
 cat >"$work/axes.toml" <<TOML

@@ -13,18 +13,18 @@
 #include <string>
 #include <vector>
 
+#include "engine/input_error.hpp"
+#include "engine/params.hpp"
 #include "engine/process.hpp"
 #include "engine/rng.hpp"
 #include "engine/simulation.hpp"
 #include "network/analytic_network.hpp"
 #include "network/link_params.hpp"
 #include "network/network_model.hpp"
+#include "network/network_params.hpp"
 #include "network/network_spec.hpp"
 #include "network/platform_scan.hpp"
 #include "network/simgrid_module.hpp"
-#include "engine/input_error.hpp"
-#include "engine/params.hpp"
-#include "network/network_params.hpp"
 #include "scenarios/params.hpp"
 #include "scenarios/scenario.hpp"
 #include "test_util.hpp"
@@ -43,7 +43,7 @@ inline int g_direct_comms = 1000;
   SUBCASE("actor transfers") { g_direct_comms = 0; }
 
 inline NetworkSpec spec_for(int n, const std::string& model, const std::string& latency,
-                     const std::string& bandwidth, double jitter = 0.0, double loss = 0.0) {
+                            const std::string& bandwidth, double jitter = 0.0, double loss = 0.0) {
   NetworkSpec s;
   s.simgrid_direct_comms = g_direct_comms;
   s.model = model;
@@ -61,7 +61,7 @@ struct Outcome {
 
 // Sends messages[i] (src, dst, bytes) at times at[i] and runs the simulation to the end.
 inline Outcome run_messages(NetworkModel& net, const std::vector<Message>& msgs,
-                     const std::vector<Time>& at) {
+                            const std::vector<Time>& at) {
   Simulation sim;
   Outcome o;
   o.delivered.assign(msgs.size(), -1);

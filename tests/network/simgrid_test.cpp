@@ -13,21 +13,21 @@
 #include <string>
 #include <vector>
 
+#include "engine/input_error.hpp"
+#include "engine/params.hpp"
 #include "engine/process.hpp"
 #include "engine/rng.hpp"
 #include "engine/simulation.hpp"
 #include "network/analytic_network.hpp"
 #include "network/link_params.hpp"
 #include "network/network_model.hpp"
+#include "network/network_params.hpp"
 #include "network/network_spec.hpp"
+#include "network/network_util.hpp"
 #include "network/platform_scan.hpp"
 #include "network/simgrid_module.hpp"
-#include "engine/input_error.hpp"
-#include "engine/params.hpp"
-#include "network/network_params.hpp"
 #include "scenarios/params.hpp"
 #include "scenarios/scenario.hpp"
-#include "network/network_util.hpp"
 #include "test_util.hpp"
 
 using namespace fedrl;
@@ -256,4 +256,3 @@ TEST_CASE("simgrid: a delivery just before a kernel event runs before it, at its
   });
   CHECK(out == "0@999998000 event@1000000000 1@1999993000 ");
 }
-

@@ -36,7 +36,7 @@ TEST_CASE("every int key has the range of the int that holds it; the seeds are 6
   for (const ParamSpec& s : param_specs()) {
     if (s.type != ParamType::kInt && s.type != ParamType::kIntList) continue;
     INFO(s.key);
-    if (s.key == "run.seed" || s.key == "autonav.init_seed") {
+    if (s.key == "run.seed" || s.key == "autonav.init_seed" || s.key == "policy.init_seed") {
       CHECK_FALSE(s.max);
     } else {
       REQUIRE(s.max);

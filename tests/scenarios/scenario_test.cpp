@@ -47,11 +47,11 @@ TEST_CASE("unknown keys are rejected with the closest valid name") {
 }
 
 TEST_CASE("wrong types and out-of-range values name file, line, key, expected and found") {
-  CHECK(load_error("[federation]\n\nn_agents = 1\n") ==
-        "test.toml:3: federation.n_agents: expected an integer in [2, 100000], found 1 (an "
+  CHECK(load_error("[federation]\n\nn_agents = 0\n") ==
+        "test.toml:3: federation.n_agents: expected an integer in [1, 100000], found 0 (an "
         "integer)");
   CHECK(load_error("[federation]\nn_agents = \"twelve\"\n") ==
-        "test.toml:2: federation.n_agents: expected an integer in [2, 100000], found \"twelve\" "
+        "test.toml:2: federation.n_agents: expected an integer in [1, 100000], found \"twelve\" "
         "(a string)");
   CHECK(load_error("[timing]\nstep_time = -0.5\n") ==
         "test.toml:2: timing.step_time: expected a number or an array of numbers in [0, "
