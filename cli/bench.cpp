@@ -12,6 +12,7 @@
 #include "agents/episode.hpp"
 #include "agents/learner.hpp"
 #include "agents/policies.hpp"
+#include "cli/bench_control.hpp"
 #include "engine/event_queue.hpp"
 #include "engine/process.hpp"
 #include "engine/rng.hpp"
@@ -290,6 +291,7 @@ int run_bench(bool quick) {
         "ms/episode\n",
         policy->num_params(), episodes, done, done / s, 1e3 * s / episodes);
   }
+  bench_control(quick, checksum);
   fmt::print("(checksum {})\n", checksum);
   return 0;
 }

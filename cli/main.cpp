@@ -168,7 +168,14 @@ int cmd_run(const std::vector<std::string>& args) {
   fmt::print("fedrl run {} (seed {})\n", path, s.seed);
   fmt::print("  {:<20} {} ({} adversarial)\n", "agents", s.n_agents, n_adv);
   fmt::print("  {:<20} {}\n", "episodes per agent", s.episodes);
-  if (!r.mean_safe_flight) {  // GridWorld: win ratios; AutoNav reports the safe flight below
+  if (r.worst_return) {  // the control tasks: returns
+    fmt::print("  {:<20} {:.2f}\n", "eval return", r.eval_return);
+    if (r.baseline_eval_return)
+      fmt::print("  {:<20} {:.2f}\n", "baseline return", *r.baseline_eval_return);
+    if (r.trajectories_to_target)
+      fmt::print("  {:<20} {:.0f} (training return >= {})\n", "trajectories to target",
+                 *r.trajectories_to_target, s.target_return);
+  } else if (!r.mean_safe_flight) {  // GridWorld: win ratios; AutoNav: the safe flight below
     fmt::print("  {:<20} {:.4f}\n", "win ratio", r.win_ratio);
     fmt::print("  {:<20} {:.4f}\n", "train win ratio", r.train_win_ratio);
     if (r.baseline_win_ratio)

@@ -44,7 +44,8 @@ int worker_main() {
     throw std::runtime_error("fedrl worker: the scenario rebuilt from " + f[1] +
                              " and its overrides is not the one asked for");
   const RunResult r = run_once(twin);
-  fmt::print("win_ratio {}\nmean_safe_flight {}\nwall_seconds {}\n", exact(r.win_ratio),
+  fmt::print("win_ratio {}\neval_return {}\nmean_safe_flight {}\nwall_seconds {}\n",
+             exact(r.win_ratio), exact(r.eval_return),
              r.mean_safe_flight ? exact(*r.mean_safe_flight) : "none", exact(r.wall_seconds));
   return 0;
 }

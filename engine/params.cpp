@@ -89,7 +89,8 @@ std::string expected_text(const ParamSpec& s) {
       base = "a number or an array of numbers";
       break;
     case ParamType::kStringList:
-      base = "a string or an array of strings";
+      base = s.numbers_as_text ? "a number, a string or an array of them"
+                               : "a string or an array of strings";
       break;
   }
   const bool is_int = s.type == ParamType::kInt || s.type == ParamType::kIntList;
@@ -208,6 +209,11 @@ ParamValue convert(const ParamSpec& s, const toml::node& n, const std::string& f
       SL out;
       elements([&](const toml::node& e) {
         auto v = e.as_string();
+        double d;
+        if (!v && s.numbers_as_text && scalar_to_double(e, d)) {
+          out.push_back(e.is_integer() ? fmt::format("{}", e.as_integer()->get()) : num(d));
+          return;
+        }
         if (!v)
           throw InputError(input_message(file, line, s.key, expected_text(s), describe_node(e)));
         check_choice(s, v->get(), file, line);
@@ -264,7 +270,7 @@ void read_table(const toml::table& t, const std::string& prefix, ParamSet& out,
 bool same_declaration(const ParamSpec& a, const ParamSpec& b) {
   return a.type == b.type && a.def == b.def && a.unit == b.unit && a.doc == b.doc &&
          a.min == b.min && a.max == b.max && a.min_exclusive == b.min_exclusive &&
-         a.choices == b.choices;
+         a.choices == b.choices && a.numbers_as_text == b.numbers_as_text;
 }
 }  // namespace
 

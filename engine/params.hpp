@@ -30,6 +30,9 @@ struct ParamSpec {
   std::optional<double> max;
   bool min_exclusive = false;
   std::vector<std::string> choices;  // for strings (and string lists): the allowed values
+  // String lists of values that may be numbers or texts (a distribution, "uniform(a,b)"): a
+  // number given in TOML is taken as its text (0.5 -> "0.5").
+  bool numbers_as_text = false;
 };
 
 // Builds a spec (the arguments in ParamSpec's order).

@@ -98,10 +98,12 @@ std::vector<double> per_agent_constants(const ParamSet& p, const std::string& ke
 
 ParamSpec per_agent_spec(const std::string& key, const std::string& def, const std::string& unit,
                          const std::string& doc) {
-  return make_spec(key, ParamType::kStringList, std::vector<std::string>{def}, unit,
-                   doc +
-                       "; per agent (1 value: all), each a number or a distribution drawn for "
-                       "that agent");
+  ParamSpec s = make_spec(key, ParamType::kStringList, std::vector<std::string>{def}, unit,
+                          doc +
+                              "; per agent (1 value: all), each a number or a distribution "
+                              "drawn for that agent");
+  s.numbers_as_text = true;
+  return s;
 }
 
 std::string resolve_data_file(const ParamSet& p, const std::string& entry,

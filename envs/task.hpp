@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -51,6 +52,11 @@ class Task {
   // is reported (AutoNav: "mean_safe_flight", metres), and p_sa computed from it instead of the
   // win ratio; empty: the task has none.
   virtual std::string progress_metric() const { return ""; }
+  // The worst return an episode can have (CartPole: 0; Acrobot, MountainCar: -steps; Pendulum:
+  // -16.2736044 per step), for a task whose result is its return rather than a win ratio: then
+  // p_sa = 1 - (R_adv - worst) / (R_no-adv - worst), R the honest agents' mean evaluation return.
+  // nullopt: p_sa from the win ratio (or the progress metric).
+  virtual std::optional<double> worst_return() const { return std::nullopt; }
   // A new sketch of the evaluation episodes; null: the task draws nothing.
   virtual std::unique_ptr<EvaluationSketch> sketch() const { return nullptr; }
 };

@@ -55,7 +55,9 @@ std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult&
           {"baseline_win_ratio", opt(r.baseline_win_ratio)},
           {"p_sa", opt(r.p_sa)},
           {"eval_return", csv_number(r.eval_return)},
+          {"baseline_eval_return", opt(r.baseline_eval_return)},
           {"trajectories_to_target", opt(r.trajectories_to_target)},
+          {"curve_trajectories_to_target", opt(r.curve_trajectories_to_target)},
           {"consensus_std", csv_number(r.consensus_std)},
           {"consensus_norm", csv_number(r.consensus_norm)},
           {"policy_disagreement", opt(r.policy_disagreement)},
@@ -94,9 +96,11 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
   j["baseline_win_ratio"] = optional_json(r.baseline_win_ratio);
   j["p_sa"] = optional_json(r.p_sa);
   j["eval_return"] = r.eval_return;
+  j["baseline_eval_return"] = optional_json(r.baseline_eval_return);
   j["target_return"] = s.target_return;
   j["trajectories_to_target"] = optional_json(r.trajectories_to_target);
   j["seconds_to_target_return"] = optional_json(r.seconds_to_target_return);
+  j["curve_trajectories_to_target"] = optional_json(r.curve_trajectories_to_target);
   if (!r.progress_metric.empty()) {
     j[r.progress_metric] = optional_json(r.mean_safe_flight);
     j["baseline_" + r.progress_metric] = optional_json(r.baseline_mean_safe_flight);

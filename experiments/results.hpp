@@ -66,12 +66,17 @@ struct CurvePoint {
 struct RunResult {
   double win_ratio = 0;    // mean over honest agents
   double eval_return = 0;  // mean over honest agents of their evaluation episodes' return
+  std::optional<double> baseline_eval_return;  // the honest twin's
+  std::optional<double> worst_return;          // the task's (p_sa from returns: Task)
   // The trajectories per agent (mean over honest agents) until the honest agents' mean training
   // return of one round first reaches run.target_return, and that round's simulated time.
   std::optional<double> trajectories_to_target;
   std::optional<double> seconds_to_target_return;
   std::vector<CurvePoint> curve;  // run.curve_every
-  double train_win_ratio = 0;     // mean over honest agents
+  // The same from the learning curve: the first of its rounds at which the honest agents' mean
+  // greedy return reaches run.target_return (FedPG-BR's measure).
+  std::optional<double> curve_trajectories_to_target;
+  double train_win_ratio = 0;  // mean over honest agents
   std::optional<double> baseline_win_ratio;
   // From the task's progress metric where it has one (AutoNav: MSF), else from the win ratio.
   std::optional<double> p_sa;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <iterator>
+#include <map>
 #include <set>
 
 namespace fedrl {
@@ -187,6 +188,23 @@ void compute_returns(const Scenario& s, const Federation& fed, RunResult& r) {
   }
   for (CurvePoint& c : r.curve)
     c.trajectories = cum[static_cast<std::size_t>(c.agent)][static_cast<std::size_t>(c.round)];
+  // Per curve round, the honest agents' mean greedy return and trajectories.
+  std::map<int, std::pair<double, double>> sums;  // round -> (return, trajectories) sums
+  std::map<int, int> counts;
+  for (const CurvePoint& c : r.curve) {
+    if (fed.is_adversary(c.agent)) continue;
+    auto& [ret_sum, traj_sum] = sums[c.round];
+    ret_sum += c.eval_return;
+    traj_sum += static_cast<double>(c.trajectories);
+    ++counts[c.round];
+  }
+  for (const auto& [round, sum] : sums) {
+    const double m = static_cast<double>(counts[round]);
+    if (sum.first / m >= s.target_return) {
+      r.curve_trajectories_to_target = sum.second / m;
+      break;
+    }
+  }
 }
 
 }  // namespace fedrl

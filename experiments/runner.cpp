@@ -208,6 +208,7 @@ void evaluate(const Scenario& s, PreparedRun& run, RunResult& r) {
     t.last = rec.sim_time;
   }
   r.progress_metric = s.task->progress_metric();
+  r.worst_return = s.task->worst_return();
   const bool has_progress = !r.progress_metric.empty();
   const std::unique_ptr<EvaluationSketch> sketch = s.task->sketch();
   const Strategy& strategy = fed.strategy();
@@ -320,7 +321,11 @@ RunResult run_once(const Scenario& s, const ProgressFn& progress, const ObserveF
 
 void apply_baseline(RunResult& r, const RunResult& twin) {
   r.baseline_win_ratio = twin.win_ratio;
+  r.baseline_eval_return = twin.eval_return;
   r.p_sa = probability_successful_attack(r.win_ratio, twin.win_ratio);
+  if (r.worst_return)
+    r.p_sa = probability_successful_attack(r.eval_return - *r.worst_return,
+                                           twin.eval_return - *r.worst_return);
   if (r.mean_safe_flight && twin.mean_safe_flight) {
     r.baseline_mean_safe_flight = twin.mean_safe_flight;
     r.p_sa = probability_successful_attack(*r.mean_safe_flight, *twin.mean_safe_flight);

@@ -50,6 +50,7 @@ class TwinCache {
         RunResult full = run_once(twin);
         RunResult slim;
         slim.win_ratio = full.win_ratio;
+        slim.eval_return = full.eval_return;
         slim.mean_safe_flight = full.mean_safe_flight;
         slim.wall_seconds = full.wall_seconds;
         mine.set_value(std::move(slim));

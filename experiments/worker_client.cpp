@@ -53,13 +53,14 @@ RunResult run_twin_in_worker(const Scenario& s) {
   while (in >> key >> value) {
     const double v = std::strtod(value.c_str(), nullptr);
     if (key == "win_ratio") r.win_ratio = v, ++fields;
+    if (key == "eval_return") r.eval_return = v, ++fields;
     if (key == "wall_seconds") r.wall_seconds = v, ++fields;
     if (key == "mean_safe_flight") {
       if (value != "none") r.mean_safe_flight = v;
       ++fields;
     }
   }
-  if (fields != 3) throw std::runtime_error("unexpected answer from a worker process: " + out);
+  if (fields != 4) throw std::runtime_error("unexpected answer from a worker process: " + out);
   return r;
 }
 

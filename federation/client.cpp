@@ -32,6 +32,7 @@ void Federation::begin_episode(int i) {
   // threads; the episode's record and end are then carried in, in the order the agents began.
   const bool trains = !atk || atk_trains || (a.estimate_own && !a.exchanged);
   a.outcome = EpisodeOutcome{};
+  a.outcome.trajectories = trains ? 1 : 0;  // the work sets a batch's count
   a.has_update = false;
   // An honest agent that will (by the interval it knows now) send its parameters at the end of
   // the episode has them copied for the update message by the deferred work too: they do not

@@ -3,6 +3,7 @@ grid's own, or the figures its swept keys call for), and report.md from the pape
 figures and those sections."""
 import os
 
+from .curves import CONTROL_TASKS, curves_section, has_curves
 from .detection import detection_curves, rth_plot
 from .document import Report, config_table
 from .figures import (bars_by_attack, consensus_bars, consensus_curves, interval_plot,
@@ -33,6 +34,10 @@ def section(rep, inp):
            f"{len(inp.configs)} config(s). ± is the half-width of the 95% confidence interval of "
            "the mean (Student t) over the seeds; \"(n = k)\": only k of the seeds gave a value "
            "(p_sa is undefined where the honest twin scores 0).", "")
+    if inp.configs and inp.configs[0].info["env"] in CONTROL_TASKS:
+        if has_curves(inp):
+            curves_section(rep, inp, inp.configs[0].summary.get("target_return", 475.0))
+        return
     config_table(rep, inp)
     if kind == "detect":
         detection_curves(rep, inp)

@@ -158,7 +158,7 @@ def run_metrics(summary):
     det = summary.get("detection") or {}
     m = {}
     for k in ("win_ratio", "baseline_win_ratio", "p_sa", "consensus_std", "consensus_norm",
-              "policy_disagreement"):
+              "policy_disagreement", "eval_return", "baseline_eval_return"):
         v = summary.get(k)
         m[k + "_mean"] = float(v) if v is not None else None
         m[k + "_n"] = 0 if v is None else 1

@@ -27,8 +27,10 @@ struct Constant {
 template <class Config, class Env>
 class ControlTask final : public Task {
  public:
+  // worst_step: the lowest reward of one step (the worst return is max_steps times it).
   ControlTask(const TaskConfig& cfg, const std::vector<Constant<Config>>& constants,
-              int default_steps) {
+              int default_steps, double worst_step)
+      : worst_step_(worst_step) {
     const ParamSet& p = cfg.params;
     const int steps = static_cast<int>(p.get_int("env.max_steps"));
     max_steps_ = steps > 0 ? steps : default_steps;
@@ -41,6 +43,7 @@ class ControlTask final : public Task {
     }
   }
   int max_steps() const override { return max_steps_; }
+  std::optional<double> worst_return() const override { return worst_step_ * max_steps_; }
   std::unique_ptr<Environment> make(int agent) const override {
     return std::make_unique<Env>(configs_.at(static_cast<std::size_t>(agent)));
   }
@@ -48,6 +51,7 @@ class ControlTask final : public Task {
  private:
   std::vector<Config> configs_;  // per agent
   int max_steps_ = 0;
+  double worst_step_;
 };
 
 const std::vector<Constant<CartPoleConfig>> kCartPole = {
@@ -108,16 +112,17 @@ ParamSpecs pendulum_params() {
 }
 
 std::unique_ptr<Task> make_cartpole_task(const TaskConfig& cfg) {
-  return std::make_unique<ControlTask<CartPoleConfig, CartPole>>(cfg, kCartPole, 500);
+  return std::make_unique<ControlTask<CartPoleConfig, CartPole>>(cfg, kCartPole, 500, 0.0);
 }
 std::unique_ptr<Task> make_acrobot_task(const TaskConfig& cfg) {
-  return std::make_unique<ControlTask<AcrobotConfig, Acrobot>>(cfg, kAcrobot, 500);
+  return std::make_unique<ControlTask<AcrobotConfig, Acrobot>>(cfg, kAcrobot, 500, -1.0);
 }
 std::unique_ptr<Task> make_mountain_car_task(const TaskConfig& cfg) {
-  return std::make_unique<ControlTask<MountainCarConfig, MountainCar>>(cfg, kMountainCar, 200);
+  return std::make_unique<ControlTask<MountainCarConfig, MountainCar>>(cfg, kMountainCar, 200,
+                                                                       -1.0);
 }
 std::unique_ptr<Task> make_pendulum_task(const TaskConfig& cfg) {
-  return std::make_unique<ControlTask<PendulumConfig, Pendulum>>(cfg, kPendulum, 200);
+  return std::make_unique<ControlTask<PendulumConfig, Pendulum>>(cfg, kPendulum, 200, -16.2736044);
 }
 
 }  // namespace fedrl
