@@ -23,6 +23,7 @@ Federation::Federation(Simulation& sim, NetworkModel& net, FederationConfig cfg,
   const int n = static_cast<int>(setups.size());
   if (cfg_.detector.name != "none") {
     cfg_.detector.n_agents = n;
+    cfg_.detector.seed = cfg_.seed;
     detector_ = make_detector(cfg_.detector);
     FEDRL_CHECK(detector_ != nullptr);
   }

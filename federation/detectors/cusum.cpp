@@ -9,10 +9,6 @@
 // distances 1.5, 0.5, 0.5, 8.5, median 1, scores 1.5, 0.5, 0.5, 8.5, S = 0, 0, 0, 7: agent 3 is
 // flagged. Round 2 updates 0, 1, 2, 1: M = 1, distances 1, 0, 1, 0, median 0.5, scores 2, 0, 2, 0,
 // S = 0.5, 0, 0.5, 5.5: agent 3 is still flagged, agents 0 and 2 are not.
-#include <algorithm>
-#include <cmath>
-#include <limits>
-
 #include "federation/detectors/detector.hpp"
 
 namespace fedrl {
@@ -24,22 +20,7 @@ class UpdateCusum final : public CusumDetector {
                       cfg.params.get_double("defense.cusum_h")) {}
   bool uses_updates() const override { return true; }
   std::vector<int> see_updates(const AggInputs& updates, const std::vector<int>& fresh) override {
-    if (updates.empty() || fresh.empty()) return {};
-    const Params m = coordinate_median(updates);
-    std::vector<double> dist;
-    for (const AggInput& x : updates) dist.push_back((*x.theta - m).norm());
-    std::vector<double> sorted = dist;
-    const double scale = median_in_place(sorted);
-    if (!(scale > 0.0) || !std::isfinite(scale)) return {};
-    std::vector<std::pair<int, double>> scores;
-    for (std::size_t t = 0; t < updates.size(); ++t) {
-      const int j = updates[t].agent;
-      if (std::find(fresh.begin(), fresh.end(), j) == fresh.end()) continue;
-      // An update with non-finite parameters (an overflowed attack) is as far as can be.
-      scores.emplace_back(
-          j, std::isnan(dist[t]) ? std::numeric_limits<double>::infinity() : dist[t] / scale);
-    }
-    return add_scores(scores);
+    return add_scores(median_distance_scores(updates, fresh));
   }
 };
 }  // namespace

@@ -9,10 +9,14 @@
 // enters no aggregate; it still receives replies) or `interval` (ComA-like: its communication
 // interval grows while it is flagged).
 //
-// Both shipped detectors are one-sided CUSUMs (Page 1954): S_j = max(0, S_j + x_j - kappa),
-// flagged while S_j > h, with S_j = 0 at the start. The score x_j is what differs:
-//  - cusum (detector_cusum.cpp): the update geometry of SPEC 11;
-//  - reward_cusum (detector_reward_cusum.cpp): the shortfall of an agent's cross-evaluated reward.
+// Most detectors are one-sided CUSUMs (Page 1954): S_j = max(0, S_j + x_j - kappa), flagged
+// while S_j > h, with S_j = 0 at the start. The score x_j is what differs:
+//  - cusum (cusum.cpp): the update geometry of SPEC 11;
+//  - history_cusum (history_cusum.cpp): the same score over the agent's own past (SPEC 13);
+//  - dnc (dnc.cpp): DnC's spectral score of the updates it removes (SPEC 13);
+//  - reward_cusum (reward_cusum.cpp): the shortfall of an agent's cross-evaluated reward.
+// foolsgold (foolsgold.cpp) and fldetector (fldetector.cpp) decide as their papers do (SPEC 13):
+// a FoolsGold weight of 0, the high cluster of FLDetector's suspicions.
 // A CUSUM is reset-free: it forgets good behaviour at the rate kappa (S_j cannot go below 0), so
 // an agent that behaves well for a long time and then attacks is caught as fast as one that
 // attacks from the start (Alg. 3's mean of every evaluation ever recorded is not: SPEC 4).
@@ -20,6 +24,8 @@
 // S = 0, 7, 6.5: flagged after the second score, still flagged after the third.
 #pragma once
 
+#include <cstdint>
+#include <deque>
 #include <memory>
 #include <string>
 #include <utility>
@@ -37,6 +43,7 @@ const ParamSet& detector_defaults();
 struct DetectorConfig {
   std::string name = "none";
   int n_agents = 0;
+  std::uint64_t seed = 0;  // the run's root seed, for a detector that draws (its own stream)
   // The scenario's values, where a detector reads the keys it declares (its registry entry's
   // `params`: e.g. cusum's defense.cusum_kappa and defense.cusum_h).
   ParamSet params = detector_defaults();
@@ -100,6 +107,19 @@ class CusumDetector : public Detector {
  private:
   Cusum s_;
 };
+
+// The cross-sectional score of SPEC 11 (cusum.cpp): for each fresh update j in the view,
+// s_j = ||theta_j - M|| / median_k ||theta_k - M||, M the coordinate-wise median of the view, in
+// view order; +infinity for a non-finite distance; none if the median distance is 0 or not finite.
+std::vector<std::pair<int, double>> median_distance_scores(const AggInputs& updates,
+                                                           const std::vector<int>& fresh);
+
+// FLDetector's parts (fldetector.cpp), for its tests: the L-BFGS Hessian-vector product B v from
+// the pairs (s_i, y_i), oldest first (0 if it cannot be formed), and the split index of exact 1-D
+// 2-means over sorted values (the least within-cluster sum of squares; ties: the smallest index).
+Params lbfgs_hessian_product(const std::deque<Params>& s, const std::deque<Params>& y,
+                             const Params& v);
+std::size_t two_means_split(const std::vector<double>& sorted);
 
 // The registry (the table is in detector.cpp; each detector_<name>.cpp defines its factory). The
 // key's value `none` (no detector) is not a component.

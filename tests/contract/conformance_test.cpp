@@ -273,10 +273,14 @@ TEST_CASE("conformance: every detector x response x round mode") {
   // An AdAMInG adversary (agent 0) among 7; thresholds so low that agents (honest ones too) get
   // flagged and cleared, so that what a flag does is exercised. Deadline rounds with jitter have
   // late updates.
-  const std::vector<std::string> common = {"run.episodes=80",        "adversary.agents=[0]",
-                                           "defense.cusum_kappa=1",  "defense.cusum_h=0.5",
-                                           "defense.reward_kappa=0", "defense.reward_h=0.1",
-                                           "network.jitter=0.015",   "coma.wait_train=24"};
+  const std::vector<std::string> common = {
+      "run.episodes=80",       "adversary.agents=[0]",      "defense.cusum_kappa=1",
+      "defense.cusum_h=0.5",   "defense.reward_kappa=0",    "defense.reward_h=0.1",
+      "network.jitter=0.015",  "coma.wait_train=24",        "defense.history_kappa=1",
+      "defense.history_h=0.5", "defense.history_window=3",  "defense.dnc_kappa=0.5",
+      "defense.dnc_h=0.1",     "defense.foolsgold_kappa=0", "defense.foolsgold_h=0.01",
+      "defense.fld_window=3",  "defense.fld_ratio=1.2",     "defense.fld_kappa=0",
+      "defense.fld_h=0.5"};
   for (const std::string& detector : detector_names()) {
     if (detector == "none") continue;
     for (const std::string& strategy : strategy_names()) {

@@ -118,7 +118,9 @@ TEST_CASE("reward_cusum: the header's worked example (detector_reward_cusum.cpp)
 }
 
 TEST_CASE("detector registry: none is no component; the names are the key's values") {
-  CHECK(detector_names() == std::vector<std::string>{"none", "cusum", "reward_cusum"});
+  CHECK(detector_names() == std::vector<std::string>{"none", "cusum", "reward_cusum",
+                                                     "history_cusum", "foolsgold", "dnc",
+                                                     "fldetector"});
   CHECK(make_detector(config("none", 3, 1, 1)) == nullptr);
   CHECK(make_detector(config("nope", 3, 1, 1)) == nullptr);
 }

@@ -236,7 +236,8 @@ TEST_CASE("a detector without what it looks at, or a response that fights ComA, 
   CHECK(load_error("", {"defense.detector=cusum", "defense.response=interval"}) == "");
   CHECK(load_error("", {"defense.detector=nope"})
             .find("defense.detector: expected a string (one of "
-                  "\"none\", \"cusum\", \"reward_cusum\")") != std::string::npos);
+                  "\"none\", \"cusum\", \"reward_cusum\", \"history_cusum\", \"foolsgold\", "
+                  "\"dnc\", \"fldetector\")") != std::string::npos);
   // The barrier timeout: as set, else the reply timeout under a lossy transport, else none.
   CHECK(scenario_from("").federation.barrier_timeout == 0);
   CHECK(scenario_from("", {"federation.barrier_timeout=0.7"}).federation.barrier_timeout ==
