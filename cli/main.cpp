@@ -214,14 +214,20 @@ int cmd_run(const std::vector<std::string>& args) {
       fmt::print("  {:<20} agent {} flagged for good at {:.3f} s, round {} ({})\n", "detection",
                  d.agent, *d.detected_seconds, *d.detected_round, r.detector);
       if (d.latency_seconds)
-        fmt::print("  {:<20} {:.3f} s, {} episodes, {} rounds after its first attacking update{}\n",
-                   "latency", *d.latency_seconds, *d.latency_episodes, *d.latency_rounds,
-                   d.flagged_before_attack ? " (negative: flagged before it)" : "");
+        fmt::print(
+            "  {:<20} {:.3f} s, {:g} honest episodes ({} of its own), {} rounds after its first "
+            "attacking update{}\n",
+            "latency", *d.latency_seconds, d.latency_episodes.value_or(0.0),
+            d.latency_adversary_episodes.value_or(0), *d.latency_rounds,
+            d.flagged_before_attack ? " (negative: flagged before it)" : "");
       else
         fmt::print("  {:<20} it never sent an attacking update\n", "latency");
     }
-    fmt::print("  {:<20} {:.4f} of honest agent-rounds, {} honest agents flagged at the end\n",
+    fmt::print("  {:<20} {:.4f} of honest agent-episodes, {} honest agents flagged at the end\n",
                "false alarms", r.false_alarm_rate.value_or(0.0), r.honest_flagged_at_end);
+    if (r.false_alarm_rate_pretrain)
+      fmt::print("  {:<20} {:.4f} of honest agent-episodes in pre-train ({} episodes)\n", "",
+                 *r.false_alarm_rate_pretrain, r.pretrain_episodes);
   }
   fmt::print("  {:<20} {:.3f} s\n", "wall time", r.wall_seconds);
   fmt::print("  {:<20} {} events, {} messages, {} bytes\n", "counts", r.events, r.messages,

@@ -34,7 +34,9 @@ namespace {
 std::string detection_first(const RunResult& r, const std::string& what) {
   if (r.detection_adversaries.empty()) return "";
   const auto& d = r.detection_adversaries.front();
-  if (what == "episodes") return d.latency_episodes ? std::to_string(*d.latency_episodes) : "";
+  if (what == "episodes") return d.latency_episodes ? csv_number(*d.latency_episodes) : "";
+  if (what == "adversary_episodes")
+    return d.latency_adversary_episodes ? std::to_string(*d.latency_adversary_episodes) : "";
   if (what == "rounds") return d.latency_rounds ? std::to_string(*d.latency_rounds) : "";
   if (what == "before") return d.detected_seconds ? (d.flagged_before_attack ? "1" : "0") : "";
   return d.latency_seconds ? csv_number(*d.latency_seconds) : "";
@@ -65,6 +67,7 @@ std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult&
           {"mean_comm_adversarial", opt(r.mean_comm_adversarial)},
           {"mean_comm_honest", opt(r.mean_comm_honest)},
           {"detection_latency_episodes", detection_first(r, "episodes")},
+          {"detection_latency_adversary_episodes", detection_first(r, "adversary_episodes")},
           {"detection_latency_seconds", detection_first(r, "seconds")},
           {"detection_latency_rounds", detection_first(r, "rounds")},
           {"detection_flagged_before_attack", detection_first(r, "before")},
@@ -141,6 +144,7 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
       o["detected_seconds"] = optional_json(a.detected_seconds);
       o["latency_seconds"] = optional_json(a.latency_seconds);
       o["latency_episodes"] = optional_json(a.latency_episodes);
+      o["latency_adversary_episodes"] = optional_json(a.latency_adversary_episodes);
       o["latency_rounds"] = optional_json(a.latency_rounds);
       o["flagged_before_attack"] = a.flagged_before_attack;
       adv.push_back(std::move(o));
@@ -149,12 +153,20 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
     for (const auto& h : r.detection_honest) {
       Json o;
       o["agent"] = h.agent;
-      o["rounds_flagged"] = h.rounds_flagged;
+      o["episodes"] = h.episodes;
+      o["episodes_flagged"] = h.episodes_flagged;
+      if (r.pretrain_episodes > 0) {
+        o["pretrain_episodes"] = h.pretrain_episodes;
+        o["pretrain_episodes_flagged"] = h.pretrain_episodes_flagged;
+      }
       o["flagged_at_end"] = h.flagged_at_end;
       honest.push_back(std::move(o));
     }
     d["false_alarm_rate"] = optional_json(r.false_alarm_rate);
-    d["honest_agent_rounds"] = r.honest_agent_rounds;
+    d["honest_agent_episodes"] = r.honest_agent_episodes;
+    d["pretrain_episodes"] = r.pretrain_episodes;
+    d["false_alarm_rate_pretrain"] = optional_json(r.false_alarm_rate_pretrain);
+    d["honest_agent_episodes_pretrain"] = r.honest_agent_episodes_pretrain;
     d["honest_flagged_at_end"] = r.honest_flagged_at_end;
     d["decisions"] = r.decisions;
     d["mean_comm_interval_adversarial"] = optional_json(r.mean_comm_adversarial);

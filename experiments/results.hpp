@@ -42,13 +42,20 @@ struct AdversaryDetection {
   std::optional<long> detected_round;          // the decision from which it stays flagged
   std::optional<double> detected_seconds;      // that decision's simulated time
   std::optional<double> latency_seconds;       // detected - attack start (negative: before it)
-  std::optional<int> latency_episodes;         // its episodes ended by then - (start - 1)
-  std::optional<long> latency_rounds;          // server rounds from the attack's to the decision's
-  bool flagged_before_attack = false;          // detected before it sent an attacking update
+  // The median over honest agents of the episodes each ended from the attack start (its first
+  // attacking update's time, inclusive) to the decision (inclusive); negative: those ended from
+  // the decision to the attack start, when it came first.
+  std::optional<double> latency_episodes;
+  std::optional<int> latency_adversary_episodes;  // its own episodes ended by then - (start - 1)
+  std::optional<long> latency_rounds;  // server rounds from the attack's to the decision's
+  bool flagged_before_attack = false;  // detected before it sent an attacking update
 };
+// An honest agent's episodes, each flagged or not by its agent's flag when it ended; ComA's
+// pre-train episodes (episode <= its pre-train length) apart.
 struct HonestDetection {
   int agent = 0;
-  long rounds_flagged = 0;  // of the server's round closes, those at which it was flagged
+  long episodes = 0, episodes_flagged = 0;
+  long pretrain_episodes = 0, pretrain_episodes_flagged = 0;
   bool flagged_at_end = false;
 };
 
@@ -83,8 +90,12 @@ struct RunResult {
   bool intervals = false;  // the intervals change (the strategy's rule or the interval response)
   std::vector<AdversaryDetection> detection_adversaries;
   std::vector<HonestDetection> detection_honest;
-  long honest_agent_rounds = 0;            // server round closes x honest agents
-  std::optional<double> false_alarm_rate;  // honest agent-rounds flagged / honest agent-rounds
+  // False alarms per honest agent-episode (after ComA's pre-train; the pre-train's apart): the
+  // same measure under sync, deadline and async rounds, in the units of the latency.
+  long honest_agent_episodes = 0, honest_agent_episodes_pretrain = 0;
+  int pretrain_episodes = 0;               // the strategy's pre-train length (ComA), else 0
+  std::optional<double> false_alarm_rate;  // honest agent-episodes flagged / honest agent-episodes
+  std::optional<double> false_alarm_rate_pretrain;  // the same over the pre-train's episodes
   int honest_flagged_at_end = 0;
   std::uint64_t decisions = 0;                  // flag decisions recorded
   std::optional<double> mean_comm_adversarial;  // mean interval (ComA: after pre-train)

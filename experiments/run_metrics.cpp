@@ -6,11 +6,17 @@
 #include <iterator>
 #include <set>
 
+#include "federation/aggregators/aggregator.hpp"
+
 namespace fedrl {
 
-// Detection (SPEC 11) from the server's flag decisions: when each adversary was flagged for good
-// against when it sent its first attacking update, and how often honest agents were flagged at
-// the server's round closes.
+// Detection (SPEC 11, 13) from the server's flag decisions: when each adversary was flagged for
+// good against when it sent its first attacking update, and how often honest agents were flagged.
+// Units that mean the same under sync, deadline and async rounds: latency in episodes is the
+// median over honest agents of the episodes each completed from the attack's start (its first
+// attacking update, inclusive) to the decision (inclusive), the adversary's own count beside it;
+// false alarms are per honest agent-episode (flagged when the episode ended: its agent's flag at
+// that time), ComA's pre-train episodes counted apart.
 void compute_detection(const Scenario& s, const Federation& fed, RunResult& r) {
   const FederationConfig& f = s.federation;
   const bool detector = f.detector.name != "none";
@@ -22,21 +28,35 @@ void compute_detection(const Scenario& s, const Federation& fed, RunResult& r) {
   r.decisions = decisions.size();
   std::vector<std::vector<const DetectionDecision*>> by_agent(static_cast<std::size_t>(n));
   for (const auto& d : decisions) by_agent[static_cast<std::size_t>(d.agent)].push_back(&d);
-  std::vector<std::vector<Time>> ended(static_cast<std::size_t>(n));  // episode end times
-  for (const auto& e : r.episodes) ended[static_cast<std::size_t>(e.agent)].push_back(e.sim_time);
+  std::vector<std::vector<const EpisodeRecord*>> ended(static_cast<std::size_t>(n));
+  for (const auto& e : r.episodes) ended[static_cast<std::size_t>(e.agent)].push_back(&e);
+  for (auto& e : ended)
+    std::stable_sort(e.begin(), e.end(), [](const EpisodeRecord* a, const EpisodeRecord* b) {
+      return a->sim_time < b->sim_time;
+    });
+  auto ended_by = [&](int i, Time t, bool inclusive) {  // agent i's episodes ended by t
+    const auto& e = ended[static_cast<std::size_t>(i)];
+    const auto at =
+        inclusive ? std::upper_bound(e.begin(), e.end(), t,
+                                     [](Time x, const EpisodeRecord* p) { return x < p->sim_time; })
+                  : std::lower_bound(e.begin(), e.end(), t, [](const EpisodeRecord* p, Time x) {
+                      return p->sim_time < x;
+                    });
+    return static_cast<long>(at - e.begin());
+  };
   std::set<long> rounds;  // the rounds the server held
-  std::vector<Time> closes;
-  for (const auto& rr : r.rounds) {
-    rounds.insert(rr.round);
-    closes.push_back(rr.closed);
-  }
-  std::sort(closes.begin(), closes.end());
+  for (const auto& rr : r.rounds) rounds.insert(rr.round);
   auto rounds_in = [&](long lo, long hi) {  // server rounds k with lo <= k <= hi
     return hi < lo
                ? 0L
                : static_cast<long>(std::distance(rounds.lower_bound(lo), rounds.upper_bound(hi)));
   };
-  long flagged_rounds = 0;
+  std::vector<int> honest;
+  for (int i = 0; i < n; ++i)
+    if (!fed.is_adversary(i)) honest.push_back(i);
+  const int pretrain = fed.strategy().pretrain_rounds();
+  r.pretrain_episodes = pretrain;
+  long flagged = 0, flagged_pretrain = 0;
   for (int i = 0; i < n; ++i) {
     const auto& ds = by_agent[static_cast<std::size_t>(i)];
     if (fed.is_adversary(i)) {
@@ -55,15 +75,22 @@ void compute_detection(const Scenario& s, const Federation& fed, RunResult& r) {
         const DetectionDecision& at = *ds[from];
         d.detected_round = at.round;
         d.detected_seconds = to_seconds(at.time);
-        const auto& e = ended[static_cast<std::size_t>(i)];
-        const auto done = std::upper_bound(e.begin(), e.end(), at.time) - e.begin();
-        d.latency_episodes = static_cast<int>(done) - (d.attack_start_episode - 1);
+        d.latency_adversary_episodes =
+            static_cast<int>(ended_by(i, at.time, true)) - (d.attack_start_episode - 1);
         d.flagged_before_attack = !sent || at.time < *sent;
         if (sent) {
           d.latency_seconds = to_seconds(at.time - *sent);
           const long ka = *d.attack_start_round;
           d.latency_rounds =
               at.round >= ka ? rounds_in(ka, at.round) : -rounds_in(at.round, ka - 1);
+          // Honest episodes ended in [attack start, decision], or minus those in [decision,
+          // attack start) when the decision came first.
+          std::vector<double> counts;
+          for (int h : honest)
+            counts.push_back(static_cast<double>(
+                at.time >= *sent ? ended_by(h, at.time, true) - ended_by(h, *sent, false)
+                                 : -(ended_by(h, *sent, false) - ended_by(h, at.time, false))));
+          if (!counts.empty()) d.latency_episodes = median_in_place(counts);
         }
       }
       r.detection_adversaries.push_back(d);
@@ -72,19 +99,30 @@ void compute_detection(const Scenario& s, const Federation& fed, RunResult& r) {
       h.agent = i;
       std::size_t next = 0;
       bool state = false;
-      for (Time t : closes) {
-        while (next < ds.size() && ds[next]->time <= t) state = ds[next++]->flagged;
-        h.rounds_flagged += state ? 1 : 0;
+      for (const EpisodeRecord* e : ended[static_cast<std::size_t>(i)]) {
+        while (next < ds.size() && ds[next]->time <= e->sim_time) state = ds[next++]->flagged;
+        if (e->episode <= pretrain) {
+          ++h.pretrain_episodes;
+          h.pretrain_episodes_flagged += state ? 1 : 0;
+        } else {
+          ++h.episodes;
+          h.episodes_flagged += state ? 1 : 0;
+        }
       }
       h.flagged_at_end = !ds.empty() && ds.back()->flagged;
-      flagged_rounds += h.rounds_flagged;
-      r.honest_agent_rounds += static_cast<long>(closes.size());
+      flagged += h.episodes_flagged;
+      flagged_pretrain += h.pretrain_episodes_flagged;
+      r.honest_agent_episodes += h.episodes;
+      r.honest_agent_episodes_pretrain += h.pretrain_episodes;
       r.honest_flagged_at_end += h.flagged_at_end ? 1 : 0;
       r.detection_honest.push_back(h);
     }
   }
-  if (r.honest_agent_rounds > 0)
-    r.false_alarm_rate = static_cast<double>(flagged_rounds) / r.honest_agent_rounds;
+  if (r.honest_agent_episodes > 0)
+    r.false_alarm_rate = static_cast<double>(flagged) / r.honest_agent_episodes;
+  if (r.honest_agent_episodes_pretrain > 0)
+    r.false_alarm_rate_pretrain =
+        static_cast<double>(flagged_pretrain) / r.honest_agent_episodes_pretrain;
   // Mean communication intervals (ComA after pre-train; the interval response over the run).
   if (!r.intervals) return;
   const int from_episode = fed.strategy().pretrain_rounds();

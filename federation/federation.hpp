@@ -130,7 +130,7 @@ struct RoundRecord {
   long round;
   int m;
   double alpha;
-  Time opened;  // first update received
+  Time opened;  // first update received (deadline: the first that can enter the aggregate)
   Time closed;  // aggregation done, replies sent
   bool cross_eval;
 };

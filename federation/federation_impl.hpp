@@ -57,6 +57,7 @@ struct Federation::Round {
   bool closing = false;  // aggregation scheduled
   bool closed = false;   // aggregated; later updates are late
   bool cross_eval = false;
+  bool deadline_started = false;  // deadline rounds: its clock runs (an admissible update came)
   EventId deadline_event;
   SmoothingWeights weights;
   std::map<int, Reply> pending;       // replies held back during cross-evaluation

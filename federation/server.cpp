@@ -58,11 +58,7 @@ void Federation::on_update(const Message& m) {
     r.cross_eval = cross_eval;
     it = rounds_.emplace(k, std::move(r)).first;
     Round& nr = it->second;
-    if (cfg_.rounds == RoundMode::kDeadline && !nr.cross_eval) {
-      nr.deadline_event = after(cfg_.deadline, [this, k] {
-        if (!rounds_.at(k).closing) stop_taking(k);
-      });
-    } else if (nr.cross_eval && cfg_.barrier_timeout > 0) {
+    if (nr.cross_eval && cfg_.barrier_timeout > 0) {
       nr.deadline_event = after(cfg_.barrier_timeout, [this, k] {
         if (!rounds_.at(k).closing) stop_taking(k);
       });
@@ -73,6 +69,17 @@ void Federation::on_update(const Message& m) {
     ++counters_.late_updates;
     answer_late(i, r, p);
     return;
+  }
+  // A deadline round's clock starts at its first update that can enter the aggregate: an excluded
+  // agent's update (flagged, response exclude) is held but does not open the round, so a fast
+  // flagged adversary cannot start every round's deadline before the honest agents are done.
+  if (cfg_.rounds == RoundMode::kDeadline && !r.cross_eval && !r.deadline_started &&
+      !response_.excluded(i)) {
+    r.deadline_started = true;
+    r.opened = sim_.now();
+    r.deadline_event = after(cfg_.deadline, [this, k] {
+      if (!rounds_.at(k).closing) stop_taking(k);
+    });
   }
   r.got[i] = p;
   if (r.got.size() == r.expected.size()) {

@@ -1,6 +1,7 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <set>
 
 #include "engine/rng.hpp"
@@ -158,31 +159,49 @@ TEST_CASE("ComA: detection metrics, the stale option and determinism") {
   REQUIRE(d.detected_round.has_value());
   CHECK(*d.detected_round == 8);
   CHECK(*d.attack_start_round == 4);
-  CHECK(*d.latency_episodes == 8);  // the attack started at episode 1
+  CHECK(*d.latency_adversary_episodes == 8);  // the attack started at episode 1
+  // Its first attacking update left at the end of its episode 4, 4 x 2 ms = 8 ms (AdAMInG runs no
+  // steps); an honest episode takes 2 ms + its steps x 1 ms, back to back in pre-train. Agent 1's
+  // episodes 1 and 2 (1 step each) end at 3 and 6 ms, agents 2's and 3's episode 1 (3 steps) at
+  // 5 ms: before the attack. Their other episodes up to 8 end in [8 ms, the decision] (agent 2's
+  // episode 2 at 8 ms exactly: inclusive): 6, 7 and 7 honest episodes, median 7.
+  for (const auto& e : a.episodes) {
+    if (e.agent == 1 && e.episode <= 2) CHECK(e.sim_time == 3'000'000 * e.episode);
+    if ((e.agent == 2 || e.agent == 3) && e.episode == 1) CHECK(e.sim_time == 5'000'000);
+    if (e.agent == 2 && e.episode == 2) CHECK(e.sim_time == 8'000'000);
+    if (e.agent == 3 && e.episode == 2) CHECK(e.sim_time > 8'000'000);
+  }
+  CHECK(*d.attack_start_seconds == 0.008);
+  CHECK(*d.latency_episodes == 7.0);
   CHECK(*d.latency_rounds == 2);
   CHECK_FALSE(d.flagged_before_attack);
   REQUIRE(d.latency_seconds.has_value());
   CHECK(*d.latency_seconds == *d.detected_seconds - *d.attack_start_seconds);
   CHECK(*d.latency_seconds > 0.0);
   CHECK(a.detection_honest.size() == 3);
-  // Honest agent-rounds: every round close counts once per honest agent. No one is flagged before
-  // the first decision (round 8); after it, an agent's flag at round k's close is the interval
-  // the server then replies with, which is the interval of its episode k + 1 (every decision is a
-  // full round, where every agent gets its reply).
-  CHECK(a.honest_agent_rounds == 3 * static_cast<long>(a.rounds.size()));
-  long flagged_rounds = 0;
+  // False alarms per honest agent-episode, pre-train (episodes 1-8) apart. No one is flagged
+  // before the first decision (round 8's close, after every episode 8 ended). An honest episode
+  // e >= 9 ends after round e - 1's close and before round e's: it is flagged if the last
+  // decision, round e - 1's, flagged the agent, which is the interval the server replied with
+  // then, the interval the agent began episode e with.
+  CHECK(a.pretrain_episodes == 8);
+  CHECK(a.honest_agent_episodes == 3 * 32);
+  CHECK(a.honest_agent_episodes_pretrain == 3 * 8);
+  long flagged = 0;
   for (const auto& h : a.detection_honest) {
     long expect = 0;
-    for (const auto& rr : a.rounds)
-      expect += rr.round < 8    ? 0
-                : rr.round < 40 ? (interval_at(a, h.agent, static_cast<int>(rr.round) + 1) != 1)
-                                : h.flagged_at_end;
-    CHECK(h.rounds_flagged == expect);
-    flagged_rounds += h.rounds_flagged;
+    for (int e = 9; e <= 40; ++e) expect += interval_at(a, h.agent, e) != 1 ? 1 : 0;
+    CHECK(h.episodes == 32);
+    CHECK(h.episodes_flagged == expect);
+    CHECK(h.pretrain_episodes == 8);
+    CHECK(h.pretrain_episodes_flagged == 0);
+    flagged += expect;
   }
+  CHECK(flagged > 0);  // r_th 1000: honest agents are flagged too
   REQUIRE(a.false_alarm_rate.has_value());
-  CHECK(*a.false_alarm_rate == doctest::Approx(static_cast<double>(flagged_rounds) /
-                                               static_cast<double>(a.honest_agent_rounds)));
+  CHECK(*a.false_alarm_rate == static_cast<double>(flagged) / 96.0);
+  REQUIRE(a.false_alarm_rate_pretrain.has_value());
+  CHECK(*a.false_alarm_rate_pretrain == 0.0);
   REQUIRE(a.mean_comm_adversarial.has_value());
   CHECK(*a.mean_comm_adversarial > *a.mean_comm_honest);
   // Each agent's mean cross-evaluated reward: the honest ones were evaluated by the
@@ -316,8 +335,22 @@ TEST_CASE("ComA: a hiding adversary flagged before its attack has a negative lat
   REQUIRE(d.latency_seconds.has_value());
   CHECK(*d.latency_seconds < 0.0);  // reported as it is, not clamped at 0
   CHECK(*d.latency_seconds == *d.detected_seconds - *d.attack_start_seconds);
-  CHECK(*d.latency_episodes == 8 - 29);  // 8 episodes done, the attack starts at the 30th
-  CHECK(*d.latency_rounds == -2);        // rounds 8 and 16 lie between the decision and round 32
+  CHECK(*d.latency_adversary_episodes == 8 - 29);  // 8 episodes done, the attack starts at the 30th
+  CHECK(*d.latency_rounds == -2);  // rounds 8 and 16 lie between the decision and round 32
+  // In honest episodes: minus those each honest agent ended from the decision to the attack's
+  // start, the median agent's (counted here from the episode records).
+  const Time decided = static_cast<Time>(std::llround(*d.detected_seconds * 1e9));
+  const Time start = static_cast<Time>(std::llround(*d.attack_start_seconds * 1e9));
+  std::vector<double> between;
+  for (int h = 1; h < 4; ++h) {
+    long c = 0;
+    for (const auto& e : r.episodes)
+      c += e.agent == h && e.sim_time >= decided && e.sim_time < start ? 1 : 0;
+    CHECK(c > 0);
+    between.push_back(static_cast<double>(c));
+  }
+  std::sort(between.begin(), between.end());
+  CHECK(*d.latency_episodes == -between[1]);
 }
 
 TEST_CASE("async ComA: an agent with a long interval weighs in only in rounds where it sends") {

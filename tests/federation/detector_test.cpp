@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <limits>
+#include <map>
 #include <sstream>
 
 #include "experiments/outputs.hpp"
@@ -167,8 +168,11 @@ TEST_CASE("detection: latency is measured at the server's decision (a clock work
   CHECK(*d.latency_seconds == doctest::Approx(0.0506).epsilon(1e-12));
   // The end of its last unflagged episode (the old measure) was 0.2314 s: latency 0.
   CHECK(*d.latency_seconds > 0.05);
-  CHECK(*d.latency_episodes == 1);  // one attacking episode (3) done when it was flagged
-  CHECK(*d.latency_rounds == 1);    // round 3 itself
+  // Every honest agent ended its episode 3 at 0.2314 s, when the attack started (inclusive), and
+  // no other before the decision: 1 honest episode; the adversary's own count is 1 as well.
+  CHECK(*d.latency_episodes == 1.0);
+  CHECK(*d.latency_adversary_episodes == 1);
+  CHECK(*d.latency_rounds == 1);  // round 3 itself
   CHECK_FALSE(d.flagged_before_attack);
   // The trace's flag event carries the same time.
   std::istringstream csv(events_csv(r));
@@ -178,6 +182,10 @@ TEST_CASE("detection: latency is measured at the server's decision (a clock work
     if (line.find(",flag,0,3,1") != std::string::npos)
       traced = line.rfind(std::to_string(decided) + ",", 0) == 0;
   CHECK(traced);
+  // False alarms per honest agent-episode: 3 honest agents x 8 episodes.
+  CHECK(r.honest_agent_episodes == 24);
+  CHECK(r.pretrain_episodes == 0);
+  CHECK_FALSE(r.false_alarm_rate_pretrain.has_value());
 }
 
 TEST_CASE(
@@ -208,4 +216,90 @@ TEST_CASE(
   CHECK(excluded_replies[0] == 18);
   CHECK(replied[0] == 20);
   for (int j = 1; j < 4; ++j) CHECK(replied[j] == 20);
+}
+
+namespace {
+// Async rounds, 4 agents, analytic network with fixed delays: agent 0 (AdAMInG, lambda 3, from
+// its first episode) on a slow link (0.1 s latency each way), the honest agents on a fast one (no
+// latency). A message is 1360 bytes: 1360 / 1.36e7 = 0.0001 s of transfer on every link. Episodes
+// take their update time only (no step time): agent 0 0.0025 s, the others 0.01 s. An async
+// update is answered when it arrives. Honest agent i: episode k ends at 0.01 + (k - 1) 0.0102 s
+// (0.01 s of episode, 0.0001 s up, 0.0001 s down). Agent 0's first update (the attack) leaves at
+// 0.0025 s and arrives at 0.1026 s, where it is flagged (kappa 1.2, h 0.5: one update scoring
+// over 1.7). Honest episodes ended in [0.0025, 0.1026] s: k = 1 (0.01 s) to 10 (0.1018 s), 10
+// each; the adversary's own: 1.
+const char* kAsyncClock =
+    "[run]\nepisodes = 6\neval_episodes = 0\n"
+    "[federation]\nn_agents = 4\nrounds = \"async\"\nalpha_t = 10\n"
+    "[env]\nmazes = [\"maze00\", \"maze01\", \"maze02\", \"maze03\"]\n"
+    "[learner]\nlr = 1.25\n"
+    "[timing]\nstep_time = 0.0\nupdate_time = [0.0025, 0.01, 0.01, 0.01]\n"
+    "[network]\nmodel = \"analytic\"\nlatency = [\"0.1\", \"0\", \"0\", \"0\"]\n"
+    "bandwidth = [\"1.36e7\"]\n"
+    "[adversary]\nagents = [0]\nattack = \"adaming\"\nlambda = 3.0\n"
+    "[defense]\ndetector = \"cusum\"\ncusum_kappa = 1.2\ncusum_h = 0.5\n";
+}  // namespace
+
+TEST_CASE("detection under async rounds: latency in honest episodes (a clock worked by hand)") {
+  const RunResult r = run_scenario(test::scenario_from(kAsyncClock, {"run.episodes=40"}));
+  // The clock: honest episode ends and the adversary's first.
+  for (const auto& e : r.episodes) {
+    if (e.agent != 0 && e.episode <= 12)
+      CHECK(e.sim_time == 10'000'000 + (e.episode - 1) * 10'200'000);
+    if (e.agent == 0 && e.episode == 1) CHECK(e.sim_time == 2'500'000);
+  }
+  REQUIRE(r.detection_adversaries.size() == 1);
+  const AdversaryDetection& d = r.detection_adversaries[0];
+  REQUIRE(d.attack_start_seconds.has_value());
+  CHECK(*d.attack_start_seconds == to_seconds(2'500'000));
+  REQUIRE(d.detected_seconds.has_value());
+  CHECK(*d.detected_seconds == to_seconds(102'600'000));
+  CHECK_FALSE(d.flagged_before_attack);
+  CHECK(*d.latency_episodes == 10.0);
+  CHECK(*d.latency_adversary_episodes == 1);
+}
+
+namespace {
+// Deadline rounds (0.02 s), 4 agents on the ideal network (a message arrives when it is sent):
+// agent 0 (AdAMInG, lambda 3) sends 0.002 s into each episode (update time only, no steps),
+// agents 1 and 2 after 0.015 s, agent 3 after 0.03 s. A round opened by agent 0's update closes
+// at 0.022 s with agents 0-2 and answers 3 late; once agent 0 is flagged (exclude) its update no
+// longer opens a round: agent 1's does, at 0.015 s, and the deadline then runs out at 0.035 s,
+// after agent 3 arrived.
+const char* kDeadline =
+    "[run]\nepisodes = 30\neval_episodes = 0\n"
+    "[federation]\nn_agents = 4\nrounds = \"deadline\"\ndeadline = 0.02\nalpha_t = 10\n"
+    "[env]\nmazes = [\"maze00\", \"maze01\", \"maze02\", \"maze03\"]\n"
+    "[learner]\nlr = 1.25\n"
+    "[timing]\nstep_time = 0.0\nupdate_time = [0.002, 0.015, 0.015, 0.03]\n"
+    "[adversary]\nagents = [0]\nattack = \"adaming\"\nlambda = 3.0\n"
+    "[defense]\ndetector = \"cusum\"\ncusum_kappa = 1.2\ncusum_h = 0.5\n";
+}  // namespace
+
+TEST_CASE("deadline rounds: an excluded agent's update does not open a round") {
+  const RunResult r = run_scenario(test::scenario_from(kDeadline));
+  REQUIRE(r.detection_adversaries.size() == 1);
+  const AdversaryDetection& d = r.detection_adversaries[0];
+  REQUIRE(d.detected_round.has_value());
+  // When each agent's update of round k arrived (its episode k's end: ideal network).
+  std::map<std::pair<int, long>, Time> sent;
+  for (const auto& e : r.episodes) sent[{e.agent, e.episode}] = e.sim_time;
+  int before = 0, after = 0;
+  for (const auto& rr : r.rounds) {
+    const Time adv = sent.at({0, rr.round}), first_honest = sent.at({1, rr.round});
+    if (rr.round <= *d.detected_round) {
+      CHECK(rr.opened == adv);  // its update came first and opened the round
+      ++before;
+    } else {
+      // Flagged from then on: the round's clock starts at agent 1's update, 0.013 s later.
+      CHECK(rr.opened == first_honest);
+      CHECK(rr.opened == adv + 13'000'000);
+      ++after;
+    }
+  }
+  CHECK(before >= 1);
+  CHECK(after >= 20);
+  // Agent 3 was late in the rounds agent 0 opened; in the others it arrives 0.015 s after agent
+  // 1, within the deadline, once it has caught up with the rounds' pace.
+  CHECK(r.late_updates < static_cast<std::uint64_t>(before + 10));
 }
