@@ -26,7 +26,7 @@ class UpdateCusum final : public CusumDetector {
 }  // namespace
 
 ParamSpecs cusum_params() {
-  return {make_spec("defense.cusum_kappa", ParamType::kDouble, 3.0, "",
+  return {make_spec("defense.cusum_kappa", ParamType::kDouble, 5.0, "",
                     "cusum: drift subtracted from each update's score (a typical update scores 1)",
                     0.0),
           make_spec("defense.cusum_h", ParamType::kDouble, 10.0, "",

@@ -114,7 +114,7 @@ ParamSpecs dnc_params() {
       make_spec("defense.dnc_dims", ParamType::kInt, std::int64_t{10000}, "coordinates",
                 "dnc: coordinates drawn per iteration (all of them when the policy has fewer)",
                 1.0),
-      make_spec("defense.dnc_f", ParamType::kInt, std::int64_t{0}, "agents",
+      make_spec("defense.dnc_f", ParamType::kInt, std::int64_t{1}, "agents",
                 "dnc: adversaries assumed per view (0: the largest minority, floor((c - 1) / "
                 "2) of c updates)",
                 0.0),

@@ -106,7 +106,7 @@ class FoolsGold final : public CusumDetector {
 ParamSpecs foolsgold_params() {
   return {make_spec("defense.foolsgold_kappa", ParamType::kDouble, 0.5, "",
                     "foolsgold: drift subtracted from each round's 1 - weight (weight 0: 1)", 0.0),
-          make_spec("defense.foolsgold_h", ParamType::kDouble, 2.0, "",
+          make_spec("defense.foolsgold_h", ParamType::kDouble, 5.0, "",
                     "foolsgold: an agent is flagged while its sum S exceeds h", 0.0, std::nullopt,
                     {}, true)};
 }

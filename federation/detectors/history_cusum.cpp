@@ -67,7 +67,7 @@ class HistoryCusum final : public CusumDetector {
 }  // namespace
 
 ParamSpecs history_cusum_params() {
-  return {make_spec("defense.history_kappa", ParamType::kDouble, 3.0, "",
+  return {make_spec("defense.history_kappa", ParamType::kDouble, 5.0, "",
                     "history_cusum: drift subtracted from each score over the agent's own "
                     "baseline (a score like its past is 1)",
                     0.0),

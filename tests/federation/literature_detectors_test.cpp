@@ -74,6 +74,30 @@ TEST_CASE("foolsgold: the header's worked example (colluders, history, pardoning
   CHECK_FALSE(det->flagged(4));  // cleared
 }
 
+TEST_CASE("foolsgold: pardoning spares an agent only partly like a pair of sybils") {
+  // Seven agents, three parameters, median (0, 0, 0): agents 0 and 1 send (1, 0, 0), agent 2
+  // (0.6, 0.8, 0), agent 3 (0, 0, 1), agents 4-6 nothing. cs_01 = 1, cs_02 = cs_12 = 0.6, the rest
+  // 0; v = 1, 1, 0.6, 0, 0, 0, 0. Pardoning: cs_20 = cs_21 = 0.6 x 0.6 / 1 = 0.36, so w_2 = 0.64
+  // (without it 0.4); w = 0, 0, 0.64, 1, 1, 1, 1 -> 0.64 keeps its logit ln(0.64 / 0.36) + 0.5 =
+  // 1.08 -> 1 (without pardoning ln(0.4 / 0.6) + 0.5 = 0.09): 1 - w = 1, 1, 0, 0, 0, 0, 0.
+  DetectorConfig c = config("foolsgold", 7);
+  c.params.set("defense.foolsgold_kappa", 0.0);
+  c.params.set("defense.foolsgold_h", 100.0);
+  const auto det = make_detector(c);
+  std::vector<Params> x(7, Params::Zero(3));
+  x[0] << 1, 0, 0;
+  x[1] << 1, 0, 0;
+  x[2] << 0.6, 0.8, 0;
+  x[3] << 0, 0, 1;
+  AggInputs in;
+  for (int i = 0; i < 7; ++i) in.push_back(AggInput{i, &x[static_cast<std::size_t>(i)]});
+  det->see_updates(in, all(7));
+  CHECK(det->statistic(0) == 1.0);
+  CHECK(det->statistic(1) == 1.0);
+  CHECK(det->statistic(2) == 0.0);
+  for (int j = 3; j < 7; ++j) CHECK(det->statistic(j) == 0.0);
+}
+
 TEST_CASE("foolsgold: a lone outlier is not a sybil; only fresh agents add to their history") {
   DetectorConfig c = config("foolsgold", 4);
   c.params.set("defense.foolsgold_kappa", 0.0);
