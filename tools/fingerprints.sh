@@ -14,6 +14,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 for f in scenarios/paper/*.toml scenarios/examples/*.toml scenarios/defenses/*.toml scenarios/detection/*.toml tests/data/golden/*.toml; do
   case $(basename "$f") in sweep-*) continue ;; esac
+  grep -q '^scenario *=' "$f" && continue  # a sweep file by another name (detection/benchmark.toml)
   extra=()
   if [[ $full -eq 0 && $(basename "$f") == autonav-* ]]; then extra=(--set run.episodes=100 --set run.eval_episodes=5); fi
   if [[ $full -eq 0 && $(basename "$f") == bench-100000.toml ]]; then extra=(--set run.episodes=2); fi

@@ -3,6 +3,7 @@ grid's own, or the figures its swept keys call for), and report.md from the pape
 figures and those sections."""
 import os
 
+from .benchmark import benchmark_section, is_benchmark
 from .detection import detection_curves, rth_plot
 from .document import Report, config_table
 from .figures import (bars_by_attack, consensus_bars, consensus_curves, interval_plot,
@@ -86,5 +87,8 @@ def build(paths, out):
     paper_table(rep, inputs)
     g_section(rep)
     for inp in inputs:
+        if is_benchmark(inp):
+            benchmark_section(rep, inp)
+            continue
         (grid_section if is_grid(inp) else section)(rep, inp)
     return rep.write(), rep.figs

@@ -127,6 +127,49 @@ for want in '| cusum | cusum_h = 5.0 | 1 | 2/3 | 15 | 0.20 | 2.00% |' \
     { bad "hand-made detection sweep: report.md lacks '$want'"; grep -F '| cusum' "$work/report-det/report.md"; }
 done
 
+# The detection benchmark: a hand-made sweep of one cell (ComA's learner, n = 8, one AdAMInG from
+# episode 1, sync) and two detectors, 5 seeds. cusum: detected on seeds 1-4 with latencies 10, 20,
+# 30, 60 honest episodes (median 25; the mean would be 30), false alarms 0, 0, 1, 1, 2% (mean 0.80%), p_sa 5% each: it
+# meets the bar (4 of 5, <= 50, <= 1%, <= 10%). foolsgold: detected on all 5 at 60 episodes: it
+# misses the bar on latency. Ranks: cusum 1, foolsgold 2.
+bench=$work/bench
+"$py" - "$bench" <<'PY' || bad "could not write the hand-made benchmark sweep"
+import json, os, sys
+out = sys.argv[1]
+cells = [("cusum", [10, 20, 30, 60, None], [0.0, 0.0, 0.01, 0.01, 0.02]),
+         ("foolsgold", [60] * 5, [0.0] * 5)]
+keys = "defense.detector,federation.n_agents,adversary.attack,federation.rounds"
+agg, res = [f"config,label,{keys},seeds"], [f"run,config,label,{keys},seed"]
+for i, (det, lat, fa) in enumerate(cells):
+    agg.append(f"{i},{det},{det},8,adaming,sync,5")
+    for s in range(1, 6):
+        res.append(f"{len(res) - 1},{i},{det},{det},8,adaming,sync,{s}")
+        run = os.path.join(out, "runs", "c%03d" % i, "seed-%d" % s)
+        os.makedirs(run)
+        cfg = {"federation": {"strategy": "fedrl", "n_agents": 8, "rounds": "sync"},
+               "env": {"kind": "gridworld"}, "learner": {"lr": 0.2, "normalize_returns": True},
+               "defense": {"detector": det}, "network": {"model": "ideal"},
+               "adversary": {"agents": [0], "attack": ["adaming"], "lambda": [1.0],
+                             "start_episode": [1]}}
+        le = lat[s - 1]
+        adv = {"agent": 0, "latency_episodes": le, "latency_rounds": le,
+               "latency_seconds": None if le is None else le / 100,
+               "detected_seconds": None if le is None else 1.0}
+        d = {"adversaries": [adv], "false_alarm_rate": fa[s - 1]}
+        json.dump({"config": cfg, "strategy": "fedrl", "p_sa": 0.05, "detection": d},
+                  open(os.path.join(run, "summary.json"), "w"))
+open(os.path.join(out, "aggregate.csv"), "w").write("\n".join(agg) + "\n")
+open(os.path.join(out, "results.csv"), "w").write("\n".join(res) + "\n")
+PY
+"$fedrl" report "$bench" --out "$work/report-bench" >/dev/null 2>"$work/stderr" ||
+  { bad "fedrl report on the hand-made benchmark sweep"; cat "$work/stderr"; }
+for want in '| cusum | 1/1 | 80% | 25 | 0.80% (0.80%) |' '| foolsgold | 0/1 | 100% | 60 | 0.00% (0.00%) |' \
+            'cusum,coma-learner,n=8 adv=1,adaming,1,sync,5,4,25.0,25.0,0.25,0.008,0.02,0.05,True' \
+            '(fig-benchmark-latency-false-alarms.png)'; do
+  grep -qF -- "$want" "$work/report-bench/report.md" "$work/report-bench/benchmark-cells.csv" ||
+    { bad "hand-made benchmark: the report lacks '$want'"; grep -F '| cusum' "$work/report-bench/report.md"; }
+done
+
 # The attack x defense grid. (1) Hand-made sweep outputs whose answers are worked out by hand
 # (p_sa; win ratio under attack; the honest twin's win ratio):
 #   mean (FedRL): AdAMInG 0.90, 0.08; alie* 0.10, 0.72; twin 0.80
