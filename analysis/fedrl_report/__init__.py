@@ -14,6 +14,7 @@ calls cli.main. The modules:
                per network
     paper      the paper's numbers beside ours, and its g(lambda, n) figures
     grid       the attack x defense grid
+    benchmark  the detection benchmark: per detector and cell against the bar, worst case, rank
     build      the section of each input and the assembly of report.md
     cli        the command line
 """

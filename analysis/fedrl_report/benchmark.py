@@ -3,7 +3,8 @@
 flagged for good at the end), latency (honest episodes, server rounds, simulated seconds: the
 median over the detecting seeds of the latest-caught adversary's), false alarms (per honest
 agent-episode, mean over seeds) and p_sa (mean over seeds). The bar: detected on at least 4 of 5
-seeds, median latency at most 50 honest episodes, false alarms at most 1%, p_sa at most 10%. Per
+seeds, median latency at most 50 honest episodes, false alarms at most 1%, p_sa at most 10% (a
+cell whose twins win nothing has no p_sa and does not meet it). Per
 detector its worst case and its rank; the best detector per cell; a figure of latency against
 false alarms over every cell; every cell in benchmark-cells.csv."""
 import csv
@@ -89,7 +90,7 @@ def meets(r):
     return (r["detected"] >= BAR["seeds"] / 5 * r["seeds"] and r["latency_episodes"] is not None
             and r["latency_episodes"] <= BAR["latency"] and r["false_alarms"] is not None
             and r["false_alarms"] <= BAR["false_alarms"]
-            and (r["p_sa"] is None or r["p_sa"] <= BAR["p_sa"]))
+            and r["p_sa"] is not None and r["p_sa"] <= BAR["p_sa"])
 
 
 def cell_key(r):
@@ -105,7 +106,9 @@ def fails(r):
         out.append(f"latency {opt_num(r['latency_episodes'], '%.0f')}")
     if r["false_alarms"] is not None and r["false_alarms"] > BAR["false_alarms"]:
         out.append(f"false alarms {100 * r['false_alarms']:.1f}%")
-    if r["p_sa"] is not None and r["p_sa"] > BAR["p_sa"]:
+    if r["p_sa"] is None:
+        out.append("p_sa undefined (the twins win nothing)")
+    elif r["p_sa"] > BAR["p_sa"]:
         out.append(f"p_sa {100 * r['p_sa']:.0f}%")
     return ", ".join(out)
 
@@ -202,7 +205,10 @@ def benchmark_section(rep, inp):
         for k in missed:
             r = min((by[(d, k)] for d in dets if (d, k) in by),
                     key=lambda r: (r["p_sa"] if r["p_sa"] is not None else 9))
-            reasons.setdefault(fails(r).split(",")[0].split(" ")[0] or "?", []).append(k)
+            first = fails(r).split(",")[0]
+            why = next((w for w in ("detected", "latency", "false alarms", "p_sa")
+                        if first.startswith(w)), "?")
+            reasons.setdefault(why, []).append(k)
         rep.md(f"{len(missed)} of {len(cells)} cells are met by no detector; what the best of "
                "them misses first: " + "; ".join(f"{why} ({len(ks)} cells)"
                                                 for why, ks in sorted(reasons.items())) + ".", "")
@@ -218,6 +224,7 @@ def benchmark_section(rep, inp):
     ax.axvline(100 * BAR["false_alarms"], color="grey", lw=0.8, ls="--")
     ax.axhline(BAR["latency"], color="grey", lw=0.8, ls="--")
     ax.set_xscale("symlog", linthresh=0.1)
+    ax.set_xlim(left=0)
     ax.set_yscale("symlog", linthresh=1.0)
     ax.set_xlabel("false alarms (% of honest agent-episodes, mean over seeds)")
     ax.set_ylabel("median latency (honest episodes)")
@@ -227,4 +234,5 @@ def benchmark_section(rep, inp):
     rep.save(fig, "benchmark-latency-false-alarms",
              "Every benchmark cell with a latency (detected on at least one seed), one point per "
              "detector and cell: median latency in honest episodes against the mean false-alarm "
-             "rate; dashed: the bar (50 episodes, 1%). Cells never detected have no point.")
+             "rate; dashed: the bar (50 episodes, 1%); negative: flagged for good before the "
+             "attack started. Cells never detected have no point.")

@@ -34,7 +34,7 @@ def rth_plot(rep, inp):
         for i, (a, b, c) in enumerate(pts):  # staggered so that close points stay legible
             ax.annotate(f"{c.swept[RTH_KEY]}", (a, b), textcoords="offset points",
                         xytext=(5, 5 + 9 * (i % 3)), fontsize=7)
-    ax.set_xlabel("false-alarm rate (% of honest agent-rounds flagged)")
+    ax.set_xlabel("false-alarm rate (% of honest agent-episodes flagged)")
     ax.set_ylabel("detection latency (episodes)")
     ax.set_title(f"ComA detection latency against false positives ({inp.name})")
     ax.grid(alpha=0.3)
@@ -137,7 +137,7 @@ def detection_curves(rep, inp):
         for ax, unit, lin in ((axes[0], "episodes", 1.0), (axes[1], "s, simulated", 0.01)):
             ax.set_xscale("symlog", linthresh=0.1)
             ax.set_yscale("symlog", linthresh=lin)
-            ax.set_xlabel("false-alarm rate (% of honest agent-rounds flagged)")
+            ax.set_xlabel("false-alarm rate (% of honest agent-episodes flagged)")
             ax.set_ylabel(f"median detection latency ({unit})")
             ax.grid(alpha=0.3)
         axes[1].legend(fontsize=6, loc="center left", bbox_to_anchor=(1.02, 0.5))
