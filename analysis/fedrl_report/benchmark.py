@@ -6,14 +6,14 @@ agent-episode, mean over seeds) and p_sa (mean over seeds). The bar: detected on
 seeds, median latency at most 50 honest episodes, false alarms at most 1%, p_sa at most 10% (a
 cell whose twins win nothing has no p_sa and does not meet it). Per
 detector its worst case and its rank; the best detector per cell; a figure of latency against
-false alarms over every cell; every cell in benchmark-cells.csv."""
+false alarms over every cell; every cell in benchmark-cells-<input>.csv."""
 import csv
 import os
 
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .formats import opt_num
+from .formats import opt_num, slug
 from .inputs import read_summary
 
 BAR = {"seeds": 4, "latency": 50.0, "false_alarms": 0.01, "p_sa": 0.10}
@@ -117,12 +117,12 @@ def pct(x, fmt="%.2f"):
     return "n/a" if x is None else (fmt % (100 * x)) + "%"
 
 
-def write_cells(rep, rows):
-    path = os.path.join(rep.out, "benchmark-cells.csv")
+def write_cells(rep, rows, name):
+    path = os.path.join(rep.out, f"benchmark-cells-{slug(name)}.csv")
     cols = ["detector", *AXES, "seeds", "detected", "latency_episodes", "latency_rounds",
             "latency_seconds", "false_alarms", "false_alarms_max", "p_sa", "meets"]
     with open(path, "w", newline="") as f:
-        w = csv.writer(f)
+        w = csv.writer(f, lineterminator="\n")
         w.writerow(cols)
         for r in sorted(rows, key=lambda r: (r["detector"], cell_key(r))):
             w.writerow(["" if r[c] is None else r[c] for c in cols])
@@ -145,7 +145,7 @@ def benchmark_section(rep, inp):
            "simulated seconds; false alarms: honest agent-episodes flagged, mean over seeds; "
            "p_sa: mean over seeds. The bar: detected on >= 4 of 5 seeds, latency <= 50 honest "
            "episodes, false alarms <= 1%, p_sa <= 10%. Every cell: "
-           f"`{write_cells(rep, rows)}`.", "")
+           f"`{write_cells(rep, rows, inp.name)}`.", "")
     # Per detector: cells met, worst case, rank.
     summary = []
     for d in dets:
@@ -231,7 +231,7 @@ def benchmark_section(rep, inp):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     ax.set_title(f"Detection benchmark: latency against false alarms ({inp.name})")
-    rep.save(fig, "benchmark-latency-false-alarms",
+    rep.save(fig, f"benchmark-latency-false-alarms-{slug(inp.name)}",
              "Every benchmark cell with a latency (detected on at least one seed), one point per "
              "detector and cell: median latency in honest episodes against the mean false-alarm "
              "rate; dashed: the bar (50 episodes, 1%); negative: flagged for good before the "

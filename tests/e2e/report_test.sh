@@ -165,8 +165,8 @@ PY
   { bad "fedrl report on the hand-made benchmark sweep"; cat "$work/stderr"; }
 for want in '| cusum | 1/1 | 80% | 25 | 0.80% (0.80%) |' '| foolsgold | 0/1 | 100% | 60 | 0.00% (0.00%) |' \
             'cusum,coma-learner,n=8 adv=1,adaming,1,sync,5,4,25.0,25.0,0.25,0.008,0.02,0.05,True' \
-            '(fig-benchmark-latency-false-alarms.png)'; do
-  grep -qF -- "$want" "$work/report-bench/report.md" "$work/report-bench/benchmark-cells.csv" ||
+            '(fig-benchmark-latency-false-alarms-bench.png)'; do
+  grep -qF -- "$want" "$work/report-bench/report.md" "$work/report-bench/benchmark-cells-bench.csv" ||
     { bad "hand-made benchmark: the report lacks '$want'"; grep -F '| cusum' "$work/report-bench/report.md"; }
 done
 
