@@ -25,10 +25,23 @@ void Learner::gradient(const Policy& policy, const Trajectory& traj, Params& gra
 
 void Learner::batch_gradient(const Policy& policy, const std::vector<Trajectory>& batch,
                              Params& grad) const {
+  weighted_batch_gradient(policy, batch, nullptr, grad);
+}
+
+void Learner::weighted_batch_gradient(const Policy& policy, const std::vector<Trajectory>& batch,
+                                      const std::vector<double>* weights, Params& grad) const {
+  FEDRL_CHECK(weights == nullptr || weights->size() == batch.size());
   grad = Params::Zero(policy.num_params());
-  // 1/B scales every weight: for B = 1 nothing is scaled, which changes no bit.
-  const double scale = 1.0 / static_cast<double>(std::max<std::size_t>(batch.size(), 1));
-  for (const Trajectory& traj : batch) add_gradient(policy, traj, scale, nullptr, grad);
+  // 1/B (or 1 / steps) scales every weight: for B = 1 over episodes nothing is scaled, which
+  // changes no bit.
+  std::size_t count = batch.size();
+  if (cfg_.mean_over_steps) {
+    count = 0;
+    for (const Trajectory& traj : batch) count += traj.size();
+  }
+  const double scale = 1.0 / static_cast<double>(std::max<std::size_t>(count, 1));
+  for (std::size_t j = 0; j < batch.size(); ++j)
+    add_gradient(policy, batch[j], weights ? scale * (*weights)[j] : scale, nullptr, grad);
 }
 
 void Learner::update_batch(Policy& policy, const std::vector<Trajectory>& batch) {

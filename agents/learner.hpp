@@ -2,7 +2,8 @@
 // entropy regularizer, return normalisation and gradient clipping by global norm. Over a batch of
 // B episodes it is GPOMDP (SPEC 12): g = (1/B) sum_episodes sum_t grad log pi(a_t|s_t) w_t,
 // w_t = sum_{u>=t} gamma^(u-t) r_u (standardised within each episode if normalize_returns), and
-// one optimizer step per batch; B = 1 is REINFORCE with the return-to-go, step by episode.
+// one optimizer step per batch; B = 1 is REINFORCE with the return-to-go, step by episode. With
+// mean_over_steps, 1/B becomes 1 / (the batch's steps), as FedPG-BR's code computes it.
 #pragma once
 
 #include <string>
@@ -26,6 +27,9 @@ struct LearnerConfig {
   double adam_beta2 = 0.999;
   double adam_epsilon = 1e-8;
   int batch = 1;  // episodes per update (GPOMDP over a batch; 1: an update per episode)
+  // What a batch's gradient is the mean over: its episodes (SPEC 12's (1/B) sum_episodes sum_t),
+  // or all its steps (FedPG-BR's code: -(logp * weights).mean() over the batch's steps).
+  bool mean_over_steps = false;
 };
 
 // Discounted returns G_t = sum_{u>=t} gamma^{u-t} r_u.
@@ -47,6 +51,10 @@ class Learner {
   // for one episode the same bits as gradient().
   void batch_gradient(const Policy& policy, const std::vector<Trajectory>& batch,
                       Params& grad) const;
+  // The same mean with episode j's gradient times weights[j] (FedPG-BR's importance weights);
+  // null weights: all 1, batch_gradient.
+  void weighted_batch_gradient(const Policy& policy, const std::vector<Trajectory>& batch,
+                               const std::vector<double>* weights, Params& grad) const;
   // Computes the batch gradient and applies one optimizer step to policy.params().
   void update_batch(Policy& policy, const std::vector<Trajectory>& batch);
   // Applies one optimizer step for a given ascent direction (clipping included).

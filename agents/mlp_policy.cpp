@@ -458,4 +458,14 @@ void MlpPolicy::accumulate_trajectory_gradient(const Trajectory& traj, const dou
   accumulate_batch_gradient(obs.data(), actions.data(), weights, n, entropy_weight, grad);
 }
 
+std::vector<Eigen::Index> MlpPolicy::tensor_starts() const {
+  std::vector<Eigen::Index> out;
+  for (const Layer& l : layers_) {
+    out.push_back(l.w_off);
+    out.push_back(l.b_off);
+  }
+  if (continuous()) out.push_back(log_std_off_);
+  return out;
+}
+
 }  // namespace fedrl

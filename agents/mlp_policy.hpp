@@ -163,6 +163,9 @@ class MlpPolicy final : public Policy {
                                       double entropy_weight, const std::vector<double>* probs,
                                       Params& grad) const override;
 
+  // Each layer's weights and biases, then the log-stds (Gaussian head).
+  std::vector<Eigen::Index> tensor_starts() const override;
+
   std::unique_ptr<Policy> clone() const override;
 
  private:

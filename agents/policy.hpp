@@ -86,6 +86,10 @@ class Policy {
                                               double entropy_weight,
                                               const std::vector<double>* probs, Params& grad) const;
 
+  // Where each parameter tensor starts in the flat vector (a layer's weights, its biases, ...),
+  // in order; the default: one tensor.
+  virtual std::vector<Eigen::Index> tensor_starts() const { return {0}; }
+
   virtual std::unique_ptr<Policy> clone() const = 0;
 
  protected:

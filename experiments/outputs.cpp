@@ -264,8 +264,9 @@ std::string intervals_csv(const Scenario& s, const RunResult& r) {
 std::string curve_csv(const RunResult& r) {
   std::string out = "agent,round,trajectories,sim_time,eval_return\n";
   for (const CurvePoint& c : r.curve)
-    fmt::format_to(std::back_inserter(out), "{},{},{},{},{}\n", c.agent, c.round, c.trajectories,
-                   csv_number(to_seconds(c.time)), csv_number(c.eval_return));
+    fmt::format_to(std::back_inserter(out), "{},{},{},{},{}\n", c.agent, c.round,
+                   csv_number(c.trajectories), csv_number(to_seconds(c.time)),
+                   csv_number(c.eval_return));
   return out;
 }
 

@@ -59,14 +59,15 @@ struct HonestDetection {
   bool flagged_at_end = false;
 };
 
-// A point of the learning curve (run.curve_every): agent i's policy after `round` rounds,
-// evaluated greedily (run.curve_episodes episodes in its own environment), at simulated time
-// `time`; `trajectories`: the episodes it had trained on by then.
+// A point of the learning curve (run.curve_every): agent i's policy (-1: the server's, under a
+// gradient strategy) after `round` rounds, evaluated greedily (run.curve_episodes episodes in its
+// own environment, the server's in agent 0's), at simulated time `time`; `trajectories`: the
+// episodes per agent by then (run_metrics.hpp's accounting).
 struct CurvePoint {
   int agent = 0;
   int round = 0;
   Time time = 0;
-  long trajectories = 0;
+  double trajectories = 0;
   double eval_return = 0;
 };
 

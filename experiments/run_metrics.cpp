@@ -195,54 +195,57 @@ void compute_timing(const Scenario& s, const Federation& fed, RunResult& r) {
 }
 
 void compute_returns(const Scenario& s, const Federation& fed, RunResult& r) {
-  const auto n = static_cast<std::size_t>(s.n_agents);
-  // Per round k (from 1), the honest agents' training returns and cumulative trajectories.
-  std::vector<double> ret(static_cast<std::size_t>(s.episodes) + 1, 0.0);
-  std::vector<double> traj(ret.size(), 0.0);
-  std::vector<int> count(ret.size(), 0);
-  std::vector<Time> at(ret.size(), 0);
-  std::vector<std::vector<long>> cum(n, std::vector<long>(ret.size(), 0));
+  const auto rounds = static_cast<std::size_t>(s.episodes) + 1;
+  // Per round k (from 1): the honest agents' training returns; the trajectories that count per
+  // agent: the honest agents' own (MT-FedRL), or, under a gradient strategy, every agent's and
+  // the server's over the agents and the server (FedPG-BR's accounting: (B_t K + b N_t) / (K + 1);
+  // fedpg: B).
+  const bool gradients = fed.server_policy() != nullptr;
+  std::vector<double> ret(rounds, 0.0), sampled(rounds, 0.0), server(rounds, 0.0);
+  std::vector<int> count(rounds, 0), counted(rounds, 0);
+  std::vector<Time> at(rounds, 0);
   for (const EpisodeRecord& e : r.episodes) {
-    const auto k = static_cast<std::size_t>(e.episode), i = static_cast<std::size_t>(e.agent);
-    cum[i][k] = e.trajectories;
-    if (fed.is_adversary(e.agent)) continue;
+    const auto k = static_cast<std::size_t>(e.episode);
+    const bool honest = !fed.is_adversary(e.agent);
+    if (honest || gradients) {
+      sampled[k] += e.trajectories;
+      ++counted[k];
+    }
+    if (!honest) continue;
     ret[k] += e.total_reward;
     ++count[k];
     at[k] = std::max(at[k], e.sim_time);
   }
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t k = 1; k < ret.size(); ++k) cum[i][k] += cum[i][k - 1];
-  for (std::size_t i = 0; i < n; ++i) {
-    if (fed.is_adversary(static_cast<int>(i))) continue;
-    for (std::size_t k = 1; k < ret.size(); ++k) traj[k] += static_cast<double>(cum[i][k]);
+  for (const RoundRecord& rr : r.rounds)
+    if (rr.round >= 1 && static_cast<std::size_t>(rr.round) < rounds)
+      server[static_cast<std::size_t>(rr.round)] += static_cast<double>(rr.server_trajectories);
+  std::vector<double> per(rounds, 0.0);  // cumulative trajectories per agent after round k
+  for (std::size_t k = 1; k < rounds; ++k) {
+    const int m = counted[k] + (server[k] > 0 ? 1 : 0);
+    per[k] = per[k - 1] + (m > 0 ? (sampled[k] + server[k]) / m : 0.0);
   }
-  for (std::size_t k = 1; k < ret.size(); ++k) {
+  for (std::size_t k = 1; k < rounds; ++k) {
     if (count[k] == 0) continue;
     if (ret[k] / count[k] >= s.target_return) {
-      r.trajectories_to_target = traj[k] / count[k];
+      r.trajectories_to_target = per[k];
       r.seconds_to_target_return = to_seconds(at[k]);
       break;
     }
   }
-  for (CurvePoint& c : r.curve)
-    c.trajectories = cum[static_cast<std::size_t>(c.agent)][static_cast<std::size_t>(c.round)];
-  // Per curve round, the honest agents' mean greedy return and trajectories.
-  std::map<int, std::pair<double, double>> sums;  // round -> (return, trajectories) sums
-  std::map<int, int> counts;
+  for (CurvePoint& c : r.curve) c.trajectories = per[static_cast<std::size_t>(c.round)];
+  // Per curve round, the mean greedy return of the honest agents' policies (or the server's).
+  std::map<int, std::pair<double, int>> sums;  // round -> (return sum, points)
   for (const CurvePoint& c : r.curve) {
-    if (fed.is_adversary(c.agent)) continue;
-    auto& [ret_sum, traj_sum] = sums[c.round];
-    ret_sum += c.eval_return;
-    traj_sum += static_cast<double>(c.trajectories);
-    ++counts[c.round];
+    if (c.agent >= 0 && fed.is_adversary(c.agent)) continue;
+    auto& [sum, points] = sums[c.round];
+    sum += c.eval_return;
+    ++points;
   }
-  for (const auto& [round, sum] : sums) {
-    const double m = static_cast<double>(counts[round]);
-    if (sum.first / m >= s.target_return) {
-      r.curve_trajectories_to_target = sum.second / m;
+  for (const auto& [round, sum] : sums)
+    if (sum.first / sum.second >= s.target_return) {
+      r.curve_trajectories_to_target = per[static_cast<std::size_t>(round)];
       break;
     }
-  }
 }
 
 }  // namespace fedrl

@@ -98,16 +98,18 @@ namespace {
 class CurveObserver {
  public:
   CurveObserver(const Scenario& s, Federation& fed) : s_(s), fed_(fed) {
+    rng_.push_back(Rng::stream(s.seed, 0, "curve.server"));
     for (int i = 0; i < s.n_agents; ++i) rng_.push_back(Rng::stream(s.seed, i, "curve"));
   }
+  // Agent i's policy (i = -1: the server's, evaluated in agent 0's environment).
   void point(int i, int done, const Policy& policy, Time now) {
     if (done == 0 || done % s_.curve_every != 0) return;
-    auto env = fed_.environment(i).clone();
+    auto env = fed_.environment(std::max(i, 0)).clone();
     env->set_objective(Objective::kNormal);
     double total = 0.0;
     for (int e = 0; e < s_.curve_episodes; ++e)
-      total += run_episode(*env, policy, rng_[static_cast<std::size_t>(i)], true, s_.max_steps(),
-                           nullptr)
+      total += run_episode(*env, policy, rng_[static_cast<std::size_t>(i + 1)], true,
+                           s_.max_steps(), nullptr)
                    .total_reward;
     points.push_back(CurvePoint{i, done, now, 0, total / s_.curve_episodes});
   }
@@ -128,9 +130,14 @@ void simulate(const Scenario& s, PreparedRun& run, const ProgressFn& progress,
   std::optional<CurveObserver> observer;
   if (s.curve_every > 0) {
     observer.emplace(s, fed);
-    fed.set_begin_hook([&](int i, int done, const Policy& policy) {
-      observer->point(i, done, policy, sim.now());
-    });
+    if (fed.server_policy() != nullptr)  // a gradient strategy: the server's policy
+      fed.set_server_hook([&](long rounds, const Policy& policy) {
+        observer->point(-1, static_cast<int>(rounds), policy, sim.now());
+      });
+    else
+      fed.set_begin_hook([&](int i, int done, const Policy& policy) {
+        observer->point(i, done, policy, sim.now());
+      });
   }
   // Progress is reported per episode (the callback looks at the wall clock), so it costs nothing
   // per simulated second: a long idle stretch is one jump of the clock.
@@ -144,13 +151,15 @@ void simulate(const Scenario& s, PreparedRun& run, const ProgressFn& progress,
   }
   fed.set_episode_hook({});
   fed.set_begin_hook({});
+  fed.set_server_hook({});
   if (!fed.finished()) {
     throw std::runtime_error(
         "the run stopped before every agent finished its episodes (an agent waits for a "
         "message that was lost: set federation.reply_timeout, or use a reliable transport)");
   }
-  if (observer) {  // the final policies
-    for (int i = 0; i < s.n_agents; ++i) observer->point(i, s.episodes, fed.policy(i), sim.now());
+  if (observer) {  // the final policies (the server's steps its hook saw)
+    if (fed.server_policy() == nullptr)
+      for (int i = 0; i < s.n_agents; ++i) observer->point(i, s.episodes, fed.policy(i), sim.now());
     curve = std::move(observer->points);
   }
 }
@@ -175,8 +184,8 @@ RunResult gather(const Scenario& s, PreparedRun& run, std::vector<CurvePoint> cu
   r.reply_timeouts = fed.counters().reply_timeouts;
   r.aggregated_replies = fed.counters().replies;
   r.fallback_replies = fed.counters().fallback_replies;
-  r.intervals = s.strategy_flags_agents() || (s.federation.detector.name != "none" &&
-                                              s.federation.response == ResponseKind::kInterval);
+  r.intervals = s.strategy_sets_intervals() || (s.federation.detector.name != "none" &&
+                                                s.federation.response == ResponseKind::kInterval);
   if (s.detects()) compute_detection(s, fed, r);
   compute_timing(s, fed, r);
   compute_returns(s, fed, r);
@@ -239,7 +248,7 @@ void evaluate(const Scenario& s, PreparedRun& run, RunResult& r) {
     // The strategy's cross-evaluated rewards of this agent's policy: over its pre-train phase
     // (every base_comm episodes up to wait_train) and over the whole run.
     const std::vector<double>& rj = fed.eval_rewards()[static_cast<std::size_t>(i)];
-    if (strategy.flags_agents()) {
+    if (strategy.sets_intervals()) {
       const std::size_t pre = std::min<std::size_t>(
           rj.size(), static_cast<std::size_t>(strategy.pretrain_evaluations()));
       auto mean_of = [&](std::size_t n) {
@@ -270,6 +279,15 @@ void evaluate(const Scenario& s, PreparedRun& run, RunResult& r) {
   }
   r.win_ratio = mean(wr);
   r.eval_return = mean(returns);
+  if (const Policy* server = fed.server_policy()) {  // a gradient strategy: the server's policy
+    auto env = fed.environment(0).clone();
+    env->set_objective(Objective::kNormal);
+    Rng rng = Rng::stream(s.seed, 0, "eval.server");
+    double total = 0.0;
+    for (int e = 0; e < s.eval_episodes; ++e)
+      total += run_episode(*env, *server, rng, s.eval_greedy, s.max_steps(), nullptr).total_reward;
+    r.eval_return = s.eval_episodes > 0 ? total / s.eval_episodes : 0.0;
+  }
   r.train_win_ratio = mean(twr);
   if (has_progress) r.mean_safe_flight = mean(msf);
   if (sketch) r.files.emplace_back(sketch->file_name(), sketch->render());

@@ -7,6 +7,15 @@
 
 namespace fedrl {
 
+AttackInput Federation::attack_input(Agent& a, const HonestView* honest) {
+  if (server_)  // gradient space: what the adversary knows is its own estimate
+    return AttackInput{zeros_,       a.gradient, false, zeros_,    zeros_, SmoothingWeights{},
+                       a.rng_attack, honest,     true,  &a.tensors};
+  return AttackInput{initial_,        a.policy->params(), a.exchanged,  a.last_sent,
+                     a.last_received, a.last_weights,     a.rng_attack, honest,
+                     a.estimate_own,  &a.tensors};
+}
+
 bool Federation::attacking(const Agent& a) const {
   return a.attack != nullptr && a.episode >= a.attack_start;
 }
@@ -30,7 +39,9 @@ void Federation::begin_episode(int i) {
   // rewrites it). The episode and its update touch only this agent: they are deferred work
   // (Simulation::defer), run with the other agents' that begin at this time, maybe on several
   // threads; the episode's record and end are then carried in, in the order the agents began.
-  const bool trains = !atk || atk_trains || (a.estimate_own && !a.exchanged);
+  // Under a gradient strategy every agent samples its batch with the server's theta (an attack
+  // then reads its own gradient estimate as what it knows).
+  const bool trains = server_ != nullptr || !atk || atk_trains || (a.estimate_own && !a.exchanged);
   a.outcome = EpisodeOutcome{};
   a.outcome.trajectories = trains ? 1 : 0;  // the work sets a batch's count
   a.has_update = false;
@@ -48,8 +59,8 @@ void Federation::begin_episode(int i) {
         // own policy acted on experience no attack rewrites.
         const Policy* actor = atk_trains ? ag.attack->actor(*ag.env) : nullptr;
         const Policy& acting = actor != nullptr ? *actor : *ag.policy;
-        const int batch = ag.learner.config().batch;
-        if (batch > 1) {  // GPOMDP over a batch of episodes, one update
+        const int batch = server_ ? ag.batch : ag.learner.config().batch;
+        if (server_) {  // a gradient strategy: the GPOMDP estimate, no local step
           thread_local std::vector<Trajectory> trajs;
           thread_local std::vector<EpisodeOutcome> outs;
           trajs.resize(static_cast<std::size_t>(batch));
@@ -58,7 +69,20 @@ void Federation::begin_episode(int i) {
             traj.clear();
             outs.push_back(
                 run_episode(*ag.env, acting, ag.rng_train, false, cfg_.max_steps, &traj));
-            if (atk_trains) ag.attack->rewrite(traj);
+            if (atk_trains) ag.attack->rewrite(traj, ag.rng_attack);
+          }
+          ag.outcome = batch_outcome(outs);
+          ag.learner.batch_gradient(*ag.policy, trajs, ag.gradient);
+        } else if (batch > 1) {  // GPOMDP over a batch of episodes, one update
+          thread_local std::vector<Trajectory> trajs;
+          thread_local std::vector<EpisodeOutcome> outs;
+          trajs.resize(static_cast<std::size_t>(batch));
+          outs.clear();
+          for (Trajectory& traj : trajs) {
+            traj.clear();
+            outs.push_back(
+                run_episode(*ag.env, acting, ag.rng_train, false, cfg_.max_steps, &traj));
+            if (atk_trains) ag.attack->rewrite(traj, ag.rng_attack);
           }
           ag.outcome = batch_outcome(outs);
           ag.learner.update_batch(*ag.policy, trajs);
@@ -70,12 +94,12 @@ void Federation::begin_episode(int i) {
           std::vector<double>* acted = atk_trains ? nullptr : &probs;
           ag.outcome =
               run_episode(*ag.env, acting, ag.rng_train, false, cfg_.max_steps, &traj, acted);
-          if (atk_trains) ag.attack->rewrite(traj);
+          if (atk_trains) ag.attack->rewrite(traj, ag.rng_attack);
           ag.learner.update(*ag.policy, traj, acted);
         }
       }
       if (prepare) {
-        ag.update = ag.policy->params();
+        ag.update = server_ ? ag.gradient : ag.policy->params();
         ag.has_update = true;
       }
     };
@@ -127,9 +151,7 @@ void Federation::end_episode(int i) {
   if (attacking(a) && a.attack->omniscient()) {
     body->deferred = true;  // filled when the server uses it (fill)
   } else if (attacking(a)) {
-    AttackInput in{initial_,       a.policy->params(), a.exchanged, a.last_sent,   a.last_received,
-                   a.last_weights, a.rng_attack,       nullptr,     a.estimate_own};
-    body->theta = a.attack->share(in);
+    body->theta = a.attack->share(attack_input(a, nullptr));
     a.last_sent = body->theta;
   } else if (a.has_update) {  // copied by the episode's deferred work (begin_episode)
     body->theta.swap(a.update);
@@ -209,7 +231,7 @@ void Federation::on_reply(int i, const Message& m) {
     // to be) attacking: it keeps training its own parameters.
     const bool keeps_own =
         a.attack != nullptr && a.attack->keeps_own() && a.episode + 1 >= a.attack_start;
-    if (!keeps_own) {
+    if (!keeps_own || server_ != nullptr) {  // a gradient strategy's agents hold the server's
       // A reply is read once, by its agent: when the message is its payload's only holder, the
       // agent takes theta^+ and leaves its old parameters to be freed with the payload (the same
       // values as a copy, without writing 8 bytes per parameter again).
@@ -220,6 +242,10 @@ void Federation::on_reply(int i, const Message& m) {
     }
   }
   a.comm = p.comm;
+  if (server_) {
+    a.batch = p.batch;
+    a.version = p.version;
+  }
   next_or_finish(i);
 }
 

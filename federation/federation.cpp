@@ -45,6 +45,7 @@ Federation::Federation(Simulation& sim, NetworkModel& net, FederationConfig cfg,
     a->rng_attack = Rng::stream(cfg_.seed, i, "attack");
     a->rng_eval = Rng::stream(cfg_.seed, i, "crosseval");
     a->comm = initial_comm;
+    a->tensors = a->policy->tensor_starts();
     agents_.push_back(std::move(a));
   }
   latest_.resize(n);
@@ -65,6 +66,24 @@ Federation::Federation(Simulation& sim, NetworkModel& net, FederationConfig cfg,
   k_timeout_ = t.kind("reply_timeout");
   response_ =
       Response(cfg_.response, detector_.get(), strategy_.get(), cfg_.coma(), n, &t, t.kind("flag"));
+  if (strategy_->gradients()) {
+    // The server's policy starts from the agents' initial parameters; its optimizer is Adam at
+    // the strategy's rate; its own environment is agent 0's task (fedpg_br samples there).
+    LearnerConfig step = cfg_.learner;
+    step.optimizer = Optimizer::kAdam;
+    step.learning_rate = strategy_->server_lr();
+    server_ = std::make_unique<ServerPolicy>(step, cfg_.learner);
+    server_->policy = agents_.front()->policy->clone();
+    server_->anchor = server_->policy->clone();
+    server_->env = agents_.front()->env->clone();
+    server_->rng = Rng::stream(cfg_.seed, 0, "server.policy");
+    server_->aggregator = aggregator_.get();
+    server_->max_steps = cfg_.max_steps;
+    server_->step_time = cfg_.server_step_time;
+    server_->batch = strategy_->next_batch(*server_, cfg_.learner.batch);
+    for (auto& a : agents_) a->batch = server_->batch;
+    zeros_ = Params::Zero(initial_.size());
+  }
 }
 
 Federation::~Federation() = default;

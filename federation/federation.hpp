@@ -61,6 +61,7 @@
 #include "federation/attacks/attack.hpp"
 #include "federation/detectors/detector.hpp"
 #include "federation/response.hpp"
+#include "federation/server_policy.hpp"
 #include "federation/strategies/coma_rules.hpp"
 #include "federation/strategies/strategy.hpp"
 #include "network/availability.hpp"
@@ -87,7 +88,8 @@ struct FederationConfig {
   Time deadline = 0;         // deadline rounds: time from a round's first update to its close
   Time reply_timeout = 0;    // an agent waiting longer for a reply goes on alone (0: forever)
   Time barrier_timeout = 0;  // cross-evaluation barriers close this long after they open (0: never)
-  int eval_every = 0;        // also cross-evaluate every eval_every-th full round (0: strategy's)
+  Time server_step_time = 0;  // gradient strategies: the server's time per environment step
+  int eval_every = 0;         // also cross-evaluate every eval_every-th full round (0: strategy's)
   std::uint64_t header_bytes = 64;
   std::uint64_t bytes_per_value = 4;
   LearnerConfig learner;
@@ -135,6 +137,7 @@ struct RoundRecord {
   Time opened;  // first update received (deadline: the first that can enter the aggregate)
   Time closed;  // aggregation done, replies sent
   bool cross_eval;
+  long server_trajectories = 0;  // gradient strategies: episodes the server sampled in the round
 };
 
 // The honest agents' mean parameters (the consensus) when a round closes.
@@ -151,6 +154,10 @@ struct FederationCounters {
   std::uint64_t cross_evals = 0;       // cross-evaluation rounds
   std::uint64_t replies = 0;           // theta^+ computed by the aggregator
   std::uint64_t fallback_replies = 0;  // of them: too few inputs for the rule (own parameters)
+  // Gradient strategies: the server's optimizer steps, and each gradient's staleness when it was
+  // used (the server's steps since the theta it was computed at was sent): sum, count, largest.
+  std::uint64_t server_steps = 0;
+  std::uint64_t staleness_sum = 0, staleness_count = 0, staleness_max = 0;
 };
 
 // One aggregation as the server carries it out, for observers (tests). kExcluded: the reply to
@@ -191,6 +198,8 @@ class Federation {
   const std::vector<ConsensusSample>& consensus() const { return consensus_; }
   // The parameters every agent started from.
   const Params& initial_params() const { return initial_; }
+  // Gradient strategies (Strategy::gradients): the server's policy; null otherwise.
+  const Policy* server_policy() const { return server_ ? server_->policy.get() : nullptr; }
   // Parameters agent i holds now (honest: its last theta^+, or its own after local episodes).
   const Params& params(int i) const { return policy(i).params(); }
   // The server's current communication intervals and cross-evaluated rewards.
@@ -212,6 +221,10 @@ class Federation {
   // the simulation.
   using BeginHook = std::function<void(int agent, int done, const Policy& policy)>;
   void set_begin_hook(BeginHook f) { begin_hook_ = std::move(f); }
+  // Gradient strategies: called after each round's server step with the rounds done and the
+  // server's policy; may be empty. It must not change the simulation.
+  using ServerHook = std::function<void(long rounds, const Policy& policy)>;
+  void set_server_hook(ServerHook f) { server_hook_ = std::move(f); }
   // Called at every aggregation; may be empty.
   void set_aggregation_hook(std::function<void(const AggregationView&)> f) {
     aggregation_hook_ = std::move(f);
@@ -230,6 +243,8 @@ class Federation {
 
   // The client (client.cpp).
   void begin_episode(int i);
+  // What agent a's attack knows (under a gradient strategy: its gradient estimate, SPEC 12).
+  AttackInput attack_input(Agent& a, const HonestView* honest);
   void end_episode(int i);
   void next_or_finish(int i);
   bool attacking(const Agent& a) const;
@@ -258,6 +273,13 @@ class Federation {
   void answer_async(int i, long k, Body p);
   void answer_late(int i, Round& r, Body p);
   void reply(int i, long k, std::optional<Params> theta, const SmoothingWeights& w);
+  // Gradient strategies (gradient_rounds.cpp): a closed round's server step (its replies pending,
+  // the round finished when the server's own work is done); an async or late answer.
+  void gradient_round(long k, Round& r, const AggInputs& inputs);
+  void gradient_answer(int i, long k, const Body& p, bool step);
+  // Records a gradient's staleness: the server's steps since agent i received the theta it was
+  // computed at.
+  void note_staleness(int i);
   // An omniscient adversary's update with its content computed from the honest updates `honest`
   // (agent order); any other update unchanged.
   Body fill(int i, Body p, const std::vector<const Params*>& honest);
@@ -289,6 +311,9 @@ class Federation {
   Rng rng_server_;
   std::function<void(std::size_t)> episode_hook_;
   BeginHook begin_hook_;
+  ServerHook server_hook_;
+  std::unique_ptr<ServerPolicy> server_;  // gradient strategies
+  Params zeros_;                          // gradient strategies: what an attack takes as initial
   std::function<void(const AggregationView&)> aggregation_hook_;
   std::uint32_t k_begin_, k_end_, k_send_, k_recv_, k_round_, k_eval_, k_lost_, k_timeout_;
 };

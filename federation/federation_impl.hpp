@@ -45,6 +45,12 @@ struct Federation::Agent {
   Ticket end_ticket;       // the place of its end event
   int begin_comm = 1;      // the interval it knew when it began
   std::size_t record = 0;  // its EpisodeRecord
+  // Gradient strategies: the batch size of its next round, its gradient estimate of the round, and
+  // the server's steps behind the theta it holds.
+  int batch = 1;
+  Params gradient;
+  long version = 0;
+  std::vector<Eigen::Index> tensors;  // its policy's tensor_starts()
   explicit Agent(LearnerConfig lc) : learner(std::move(lc)) {}
 };
 
@@ -67,6 +73,7 @@ struct Federation::Round {
   EventId eval_timer;
   int answered = 0;  // participants and late agents answered
   std::size_t log_index = 0;
+  long server_trajectories = 0;  // gradient strategies
 };
 
 }  // namespace fedrl

@@ -24,6 +24,8 @@ struct MessageBody {
   Params theta;
   SmoothingWeights weights;  // replies: the weights that produced theta
   int comm = 1;              // replies: the agent's communication interval from now on
+  int batch = 0;             // replies (gradient strategies): the agent's next batch size
+  long version = 0;          // replies (gradient strategies): the server's steps behind theta
   int target = -1;           // evaluation: whose policy theta is
   double reward = 0.0;       // evaluation result
 };

@@ -17,6 +17,13 @@ Response::Response(ResponseKind kind, const Detector* detector, const Strategy* 
       flag_kind_(flag_kind),
       state_(static_cast<std::size_t>(n), 0) {}
 
+void Response::record(Time t, long k, int j, bool f) {
+  decisions_.push_back(DetectionDecision{t, k, j, f});
+  char& state = state_[static_cast<std::size_t>(j)];
+  if (f != (state != 0)) trace_->record(t, flag_kind_, j, k, f ? 1 : 0);
+  state = f ? 1 : 0;
+}
+
 bool Response::decide(Time t, long k, const std::vector<int>& agents, std::vector<int>& comm) {
   bool changed = false;
   for (int j : agents) {

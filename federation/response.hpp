@@ -43,6 +43,9 @@ class Response {
   // `interval` changes their entries of `comm` (the server's intervals). Returns whether some
   // interval changed.
   bool decide(Time t, long k, const std::vector<int>& agents, std::vector<int>& comm);
+  // Records a decision the strategy made itself at time t in round k (fedpg_br's filter: agent j
+  // excluded from the round's mean or not); traced like a detector's flag changes.
+  void record(Time t, long k, int j, bool flagged);
   bool flagged(int j) const { return state_[static_cast<std::size_t>(j)] != 0; }
   // Whether agent j's update is kept out of every aggregate (flagged, response exclude).
   bool excluded(int j) const { return excludes_ && flagged(j); }

@@ -40,6 +40,10 @@ void Federation::on_update(const Message& m) {
     std::vector<const Params*> held;  // what an omniscient adversary sees
     for (int j = 0; j < num_agents() && p->deferred; ++j)
       if (j != i && !is_adversary(j) && latest_[j]) held.push_back(&latest_[j]->theta);
+    if (server_) {
+      gradient_answer(i, k, p, false);
+      return;
+    }
     reply(i, k, fill(i, p, held)->theta, SmoothingWeights{1.0, 0.0, 1});
     return;
   }
@@ -100,11 +104,9 @@ Federation::Body Federation::fill(int i, Body p, const std::vector<const Params*
   Agent& a = *agents_[i];
   std::optional<HonestView> view;
   if (!honest.empty()) view = honest_view(honest);
-  const AttackInput in{initial_,        a.policy->params(), a.exchanged,  a.last_sent,
-                       a.last_received, a.last_weights,     a.rng_attack, view ? &*view : nullptr};
   auto q = std::make_shared<MessageBody>(*p);
   q->deferred = false;
-  q->theta = a.attack->share(in);
+  q->theta = a.attack->share(attack_input(a, view ? &*view : nullptr));
   a.last_sent = q->theta;
   latest_[i] = q;
   return q;
@@ -155,6 +157,10 @@ void Federation::close_round(long k) {
         inputs.push_back(AggInput{j, &latest_[j]->theta});
   }
   r.log_index = round_log_.size();
+  if (server_) {
+    gradient_round(k, r, inputs);
+    return;
+  }
   if (!strategy_->aggregates(k)) {
     // No aggregation (ComA's pre-train): only cross-evaluation of the shared policies.
     r.weights = SmoothingWeights{1.0, 0.0, 1};
@@ -288,13 +294,17 @@ void Federation::answer_late(int i, Round& r, Body p) {
   for (const auto& [id, q] : r.got) seen.push_back(AggInput{id, &q->theta});
   seen.push_back(AggInput{i, &p->theta});
   detect_updates(r.k, seen, {i});
-  AggInputs inputs;
-  for (const AggInput& x : seen)
-    if (x.agent == i || !response_.excluded(x.agent)) inputs.push_back(x);
-  const SmoothingWeights w = weights(r.k, inputs.size());
-  std::vector<Reply> out = aggregator_->replies(inputs, w, {i});
-  note(AggregationKind::kLate, r.k, inputs, out);
-  reply(i, r.k, std::move(out.front().theta), out.front().weights);
+  if (server_) {  // a late gradient is not used: the agent gets the current theta
+    gradient_answer(i, r.k, p, false);
+  } else {
+    AggInputs inputs;
+    for (const AggInput& x : seen)
+      if (x.agent == i || !response_.excluded(x.agent)) inputs.push_back(x);
+    const SmoothingWeights w = weights(r.k, inputs.size());
+    std::vector<Reply> out = aggregator_->replies(inputs, w, {i});
+    note(AggregationKind::kLate, r.k, inputs, out);
+    reply(i, r.k, std::move(out.front().theta), out.front().weights);
+  }
   const long k = r.k;
   if (++r.answered >= static_cast<int>(r.expected.size()) && r.closed && r.pending.empty())
     rounds_.erase(k);
@@ -315,6 +325,10 @@ void Federation::answer_async(int i, long k, Body p) {
     }
   }
   detect_updates(k, seen, {i});
+  if (server_) {  // a gradient strategy: the arriving gradient alone moves theta
+    gradient_answer(i, k, p, true);
+    return;
+  }
   // The others weigh in if they communicate in round k (as under sync rounds: a long interval
   // cuts an agent's weight), or all of them under the strategy's stale option; flagged agents
   // not at all under `exclude`.
@@ -343,6 +357,10 @@ void Federation::reply(int i, long k, std::optional<Params> theta, const Smoothi
   if (theta) p->theta = std::move(*theta);
   p->weights = w;
   p->comm = comm_[i];
+  if (server_) {
+    p->batch = server_->batch;
+    p->version = server_->version;
+  }
   send(kServerNode, i, kReply, k, std::move(p));
 }
 

@@ -141,6 +141,11 @@ ParamSpecs own_specs() {
                    "episodes per update: GPOMDP over a batch (the mean of their gradients); 1: "
                    "REINFORCE, an update per episode. One round of the federation is one batch",
                    1.0));
+  v.push_back(spec("learner.average", T::kString, std::string("episodes"), "",
+                   "what a batch's gradient is the mean over: episodes ((1/B) sum over episodes "
+                   "and steps, SPEC 12) or steps (the mean over all the batch's steps, as "
+                   "FedPG-BR's code computes it)",
+                   std::nullopt, std::nullopt, {"episodes", "steps"}));
   v.push_back(spec("learner.normalize_returns", T::kBool, false, "",
                    "normalise the returns of an episode to zero mean and unit variance"));
   // timing
@@ -148,6 +153,10 @@ ParamSpecs own_specs() {
                    "time of one environment step, per agent (a single value: every agent)", 0.0));
   v.push_back(spec("timing.update_time", T::kDoubleList, DL{0.002}, "s",
                    "time of one local training update, per agent", 0.0));
+  v.push_back(spec("timing.server_step_time", T::kDouble, 0.001, "s",
+                   "gradient strategies (fedpg_br): the server's time of one environment step of "
+                   "its own episodes",
+                   0.0));
   v.push_back(spec("timing.device_trace", T::kString, std::string(""), "",
                    "device capacity trace (CSV, relative to the scenario): per client step and "
                    "update time, upload and download bandwidth, latency; overrides "

@@ -27,6 +27,11 @@ bool Scenario::strategy_flags_agents() const {
   return s != nullptr && s->flags_agents();
 }
 
+bool Scenario::strategy_sets_intervals() const {
+  const auto s = make_strategy(federation.strategy);
+  return s != nullptr && s->sets_intervals();
+}
+
 Scenario Scenario::honest_twin() const {
   Scenario s = *this;
   s.adversaries.clear();
@@ -78,7 +83,7 @@ void check_detector(const ParamSet& p, const Scenario& s) {
   const bool reports = det != nullptr && det->uses_reports();
   const std::string name = "defense.detector = \"" + f.detector.name + "\"";
   const std::string strategy = f.strategy.name;
-  if (reports && !s.strategy_flags_agents() && f.eval_every == 0)
+  if (reports && !s.strategy_sets_intervals() && f.eval_every == 0)
     p.fail(p.is_set("defense.eval_every") ? "defense.eval_every" : "defense.detector",
            "defense.eval_every >= 1 (or federation.strategy = \"coma\") with " + name +
                " (it needs cross-evaluations)",
@@ -87,7 +92,7 @@ void check_detector(const ParamSet& p, const Scenario& s) {
     p.fail("defense.eval_every",
            "0 with " + name + " (cross-evaluations only serve a detector on rewards: reward_cusum)",
            std::to_string(f.eval_every));
-  if (det != nullptr && f.response == ResponseKind::kInterval && s.strategy_flags_agents())
+  if (det != nullptr && f.response == ResponseKind::kInterval && s.strategy_sets_intervals())
     p.fail("defense.response",
            "\"exclude\" with " + name + " and federation.strategy = \"" + strategy +
                "\" (ComA's Alg. 3 sets the intervals itself)",
@@ -137,7 +142,7 @@ void check_episode_times(const ParamSet& p, const Scenario& s) {
              fmt::format("{} x {} s + {} s for agent {}", s.max_steps(), s.step_time[i],
                          s.update_time[i], i));
     }
-    if (!s.strategy_flags_agents()) continue;
+    if (!s.strategy_sets_intervals()) continue;
     try {
       mul_time(mul_time(step, s.max_steps()), s.federation.coma().eval_episodes);
     } catch (const ClockOverflow&) {
@@ -159,6 +164,7 @@ FederationConfig federation_config(const ParamSet& p, const Task& task, std::uin
   const int steps = static_cast<int>(p.get_int("env.max_steps"));
   f.max_steps = steps > 0 ? steps : task.max_steps();
   f.strategy.name = p.get_string("federation.strategy");
+  f.strategy.params = p;
   ComaConfig& c = f.strategy.coma;
   c.base_comm = static_cast<int>(p.get_int("coma.base_comm"));
   c.wait_train = static_cast<int>(p.get_int("coma.wait_train"));
@@ -184,6 +190,7 @@ FederationConfig federation_config(const ParamSet& p, const Task& task, std::uin
   // transport (a barrier that lost a message would wait forever), else none.
   const double barrier = p.get_double("federation.barrier_timeout");
   f.barrier_timeout = from_seconds(barrier > 0.0 ? barrier : lossy ? reply_timeout : 0.0);
+  f.server_step_time = from_seconds(p.get_double("timing.server_step_time"));
   f.eval_every = static_cast<int>(p.get_int("defense.eval_every"));
   f.header_bytes = static_cast<std::uint64_t>(p.get_int("network.header_bytes"));
   f.bytes_per_value = static_cast<std::uint64_t>(p.get_int("network.bytes_per_value"));
@@ -195,6 +202,7 @@ FederationConfig federation_config(const ParamSet& p, const Task& task, std::uin
   l.clip_norm = p.get_double("learner.clip_norm");
   l.normalize_returns = p.get_bool("learner.normalize_returns");
   l.batch = static_cast<int>(p.get_int("learner.batch"));
+  l.mean_over_steps = p.get_string("learner.average") == "steps";
   f.aggregator.name = p.get_string("defense.aggregator");
   f.aggregator.scope = p.get_string("defense.scope");
   f.aggregator.f = static_cast<int>(p.get_int("defense.f"));
@@ -252,6 +260,7 @@ Scenario build_scenario(const ParamSet& p) {
   if (traces.availability) s.network.availability = *traces.availability;
   s.federation = federation_config(p, *s.task, s.seed, s.episodes, !s.network.reliable);
   s.federation.availability = s.network.availability;
+  make_strategy(s.federation.strategy);  // its own keys' checks (e.g. fedpg_br's batch range)
   check_episode_times(p, s);
   const auto& advs = p.get_int_list("adversary.agents");
   const std::size_t na = advs.size();

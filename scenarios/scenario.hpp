@@ -56,6 +56,8 @@ struct Scenario {
   int max_steps() const { return federation.max_steps; }
   // Whether the strategy itself flags agents from cross-evaluations (ComA's Alg. 3).
   bool strategy_flags_agents() const;
+  // Whether it sets the intervals itself from cross-evaluations it runs (ComA).
+  bool strategy_sets_intervals() const;
   // Whether the run flags agents: a detector, or the strategy's own rule.
   bool detects() const { return federation.detector.name != "none" || strategy_flags_agents(); }
   // The same scenario with every agent honest (the p_sa twin): no adversary, and every

@@ -21,6 +21,10 @@ std::unique_ptr<Attack> make_sign_flip_attack(const AttackConfig& cfg);
 std::unique_ptr<Attack> make_noise_attack(const AttackConfig& cfg);
 std::unique_ptr<Attack> make_random_action_attack(const AttackConfig& cfg);
 std::unique_ptr<Attack> make_reward_flip_attack(const AttackConfig& cfg);
+std::unique_ptr<Attack> make_range_noise_attack(const AttackConfig& cfg);
+std::unique_ptr<Attack> make_fixed_action_attack(const AttackConfig& cfg);
+std::unique_ptr<Attack> make_zero_gradient_attack(const AttackConfig& cfg);
+std::unique_ptr<Attack> make_random_reward_attack(const AttackConfig& cfg);
 ParamSpecs random_params();
 ParamSpecs alie_params();
 
@@ -132,6 +136,15 @@ const std::vector<AttackEntry>& attack_registry() {
       {"random_action", make_random_action_attack,
        "acts uniformly at random, trains on that experience, shares it as if honest"},
       {"reward_flip", make_reward_flip_attack, "trains on -r and shares the result"},
+      {"range_noise", make_range_noise_attack,
+       "trains honestly, sends its update + U(-1, 1) * 3 * (max - min) per parameter tensor "
+       "(FedPG-BR's random noise)"},
+      {"fixed_action", make_fixed_action_attack,
+       "always takes action 0 (continuous: zero), trains on that experience, shares it as if "
+       "honest (FedPG-BR's random action)"},
+      {"zero_gradient", make_zero_gradient_attack, "sends the zero vector"},
+      {"random_reward", make_random_reward_attack,
+       "trains with each episode's rewards shuffled among its steps and shares the result"},
   };
   return table;
 }

@@ -6,7 +6,12 @@
 // (Under a robust aggregator this recovers the aggregate R_l the server mixed into its reply.)
 // "Omniscient" knowledge (SPEC 10): the adversary sees the honest updates of the current round
 // (HonestView); the federation computes its share when the round closes (federation.hpp).
-// Attacks are registered by the name a scenario uses (one file each: attack_*.cpp).
+// Attacks are registered by the name a scenario uses (one file each: attacks/<name>.cpp).
+// Under a gradient strategy (fedpg, fedpg_br; SPEC 12) agents send gradient estimates, and the
+// federation gives an attack `own` = the adversary's own honest gradient estimate of the round,
+// `initial` = 0, no exchange yet and estimate_own: each formula then reads in gradient space
+// (sign_flip sends -lambda g, adaming and ipm -lambda g, noise g + N(0, sigma^2), random a draw
+// scaled to lambda ||g||; alie, min_max, min_sum act on the round's honest gradients).
 #pragma once
 
 #include <memory>
@@ -59,6 +64,9 @@ struct AttackInput {
   // Before its first exchange, estimate the others' mean by `own` (adversary.before_exchange =
   // "own"; the adversary then trains honestly until it has one).
   bool estimate_own = false;
+  // Where each of the policy's parameter tensors starts in the flat vector (a layer's weights,
+  // its biases, ...; Policy::tensor_starts), for attacks that act per tensor.
+  const std::vector<Eigen::Index>* tensors = nullptr;
 };
 
 // The others' mean recovered from the last exchange; false if there is nothing to recover
@@ -85,7 +93,7 @@ class Attack {
   // The policy it acts with while training (null: its own).
   virtual const Policy* actor(const Environment&) { return nullptr; }
   // Rewrites the experience it trains on (e.g. the rewards).
-  virtual void rewrite(Trajectory&) const {}
+  virtual void rewrite(Trajectory&, Rng&) const {}
   // theta_l^- for this round.
   virtual Params share(const AttackInput& in) = 0;
 

@@ -11,7 +11,7 @@ class RewardFlipAttack final : public Attack {
  public:
   using Attack::Attack;
   bool trains() const override { return true; }
-  void rewrite(Trajectory& traj) const override {
+  void rewrite(Trajectory& traj, Rng&) const override {
     for (Transition& t : traj) t.reward = -t.reward;
   }
   Params share(const AttackInput& in) override { return in.own; }

@@ -47,6 +47,7 @@ class ComaStrategy final : public Strategy {
   }
   bool flags(int interval) const override { return interval != cfg_.coma.low_comm; }
   bool flags_agents() const override { return true; }
+  bool sets_intervals() const override { return true; }
   int pretrain_rounds() const override { return cfg_.coma.wait_train; }
   long pretrain_evaluations() const override { return cfg_.coma.wait_train / cfg_.coma.base_comm; }
 

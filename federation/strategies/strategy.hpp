@@ -11,13 +11,21 @@
 #include <vector>
 
 #include "engine/registry.hpp"
+#include "federation/aggregators/aggregator.hpp"
+#include "federation/server_policy.hpp"
 #include "federation/strategies/coma_rules.hpp"
 
 namespace fedrl {
 
+// Every strategy's own keys at their defaults (a strategy reads its keys from
+// StrategyConfig::params).
+const ParamSet& strategy_defaults();
+
 struct StrategyConfig {
   std::string name = "fedrl";
   ComaConfig coma;  // coma: its keys
+  // The scenario's values, where a strategy reads the keys it declares (fedpg's fedpg.lr).
+  ParamSet params = strategy_defaults();
 };
 
 class Strategy {
@@ -44,9 +52,24 @@ class Strategy {
                                           std::vector<int>& intervals) const = 0;
   // Whether an agent with communication interval `interval` is flagged (after a decision).
   virtual bool flags(int /*interval*/) const { return false; }
-  // Whether the strategy cross-evaluates on its own and flags agents from the reports (ComA's
-  // Alg. 3): it is a detector, and it sets the intervals itself.
+  // Whether the strategy flags agents itself: it is a detector (ComA's Alg. 3 from its
+  // cross-evaluations; fedpg_br's filter from the gradients).
   virtual bool flags_agents() const { return false; }
+  // Whether it sets the communication intervals itself from cross-evaluations it runs (ComA).
+  virtual bool sets_intervals() const { return false; }
+
+  // Gradient strategies (fedpg, fedpg_br): agents sample episodes with the server's policy and
+  // send their gradient estimate; the server moves its one policy and replies it to every agent.
+  virtual bool gradients() const { return false; }
+  // Their server's optimizer's learning rate.
+  virtual double server_lr() const { return 0.0; }
+  // The episodes each agent samples in the next round (the server's draw; `batch`:
+  // learner.batch).
+  virtual int next_batch(ServerPolicy& /*server*/, int batch) const { return batch; }
+  // A round's server step from its gradients (agent order; the excluded ones left out). The
+  // default: R = the aggregator over all of them (scope all; none if fewer than it needs), one
+  // optimizer step theta += Adam(R).
+  virtual ServerStep step(ServerPolicy& server, const AggInputs& gradients, long k) const;
   // The pre-train phase: its last round (0: none), and the cross-evaluations in it.
   virtual int pretrain_rounds() const { return 0; }
   virtual long pretrain_evaluations() const { return 0; }

@@ -26,6 +26,18 @@
 using namespace fedrl;
 
 namespace {
+// The strategies whose agents share parameters (MT-FedRL's contract: the aggregator's replies);
+// the gradient strategies (fedpg, fedpg_br) have their own (control_conformance_test.cpp).
+std::vector<std::string> parameter_strategies() {
+  std::vector<std::string> out;
+  for (const std::string& name : strategy_names()) {
+    StrategyConfig cfg;
+    cfg.name = name;
+    if (!make_strategy(cfg)->gradients()) out.push_back(name);
+  }
+  return out;
+}
+
 // 7 honest GridWorld agents, normalised returns at lr 0.5 (every rule learns here in 200
 // episodes); ComA with a short pre-train and r_th -0.9 (some honest agents get flagged, so
 // rounds without every agent occur).
@@ -137,7 +149,7 @@ TEST_CASE("conformance: every strategy x aggregator") {
   // A uniform policy's win ratio in these mazes (no learning at all).
   const double uniform = run_once(test::scenario_from(kBase, {"learner.lr=0"})).win_ratio;
   CHECK(uniform < 0.01);
-  for (const std::string& strategy : strategy_names()) {
+  for (const std::string& strategy : parameter_strategies()) {
     for (const std::string& aggregator : aggregator_names()) {
       const std::vector<std::string> rule = {"federation.strategy=" + strategy,
                                              "defense.aggregator=" + aggregator};
@@ -283,7 +295,7 @@ TEST_CASE("conformance: every detector x response x round mode") {
       "defense.fld_h=0.5"};
   for (const std::string& detector : detector_names()) {
     if (detector == "none") continue;
-    for (const std::string& strategy : strategy_names()) {
+    for (const std::string& strategy : parameter_strategies()) {
       for (const std::string response : {"exclude", "interval"}) {
         if (strategy == "coma" && response == "interval") continue;  // refused
         for (const std::string rounds : {"sync", "deadline", "async"}) {

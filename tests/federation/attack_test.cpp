@@ -362,7 +362,7 @@ TEST_CASE("random_action acts uniformly at random; reward_flip trains on -r") {
     run_episode(*env, *fresh, rng, false, 100, &t);
   }
   Trajectory flipped = t;
-  rf->rewrite(flipped);
+  rf->rewrite(flipped, rng);
   for (std::size_t i = 0; i < t.size(); ++i) CHECK(flipped[i].reward == -t[i].reward);
   Learner learner(s.federation.learner);
   Params g, gf;
