@@ -197,6 +197,13 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
   agg["replies"] = r.aggregated_replies;
   agg["fallback_replies"] = r.fallback_replies;
   j["aggregation"] = std::move(agg);
+  if (r.gradients) {
+    Json g;
+    g["server_steps"] = r.server_steps;
+    g["staleness_mean"] = r.staleness_mean;
+    g["staleness_max"] = r.staleness_max;
+    j["gradients"] = std::move(g);
+  }
   j["late_updates"] = r.late_updates;
   j["reply_timeouts"] = r.reply_timeouts;
   j["sim_time_seconds"] = r.sim_time_seconds;

@@ -127,6 +127,11 @@ struct RunResult {
   // Replies the aggregator computed, and those of them that fell back to the agent's own
   // parameters (too few inputs for the rule; agents/aggregator.hpp).
   std::uint64_t aggregated_replies = 0, fallback_replies = 0;
+  // Gradient strategies (fedpg, fedpg_br): the server's optimizer steps and the staleness of the
+  // gradients it used (its steps since the theta a gradient was computed at was sent).
+  bool gradients = false;
+  std::uint64_t server_steps = 0, staleness_max = 0;
+  double staleness_mean = 0;
   std::optional<double> mean_round_duration_seconds;  // first update -> replies, per round
   std::optional<double> mean_round_period_seconds;    // between consecutive round closes
   std::optional<double> time_to_target_seconds;       // training win ratio first >= run.target

@@ -184,6 +184,15 @@ RunResult gather(const Scenario& s, PreparedRun& run, std::vector<CurvePoint> cu
   r.reply_timeouts = fed.counters().reply_timeouts;
   r.aggregated_replies = fed.counters().replies;
   r.fallback_replies = fed.counters().fallback_replies;
+  if (fed.server_policy() != nullptr) {
+    const FederationCounters& c = fed.counters();
+    r.gradients = true;
+    r.server_steps = c.server_steps;
+    r.staleness_max = c.staleness_max;
+    r.staleness_mean = c.staleness_count > 0 ? static_cast<double>(c.staleness_sum) /
+                                                   static_cast<double>(c.staleness_count)
+                                             : 0.0;
+  }
   r.intervals = s.strategy_sets_intervals() || (s.federation.detector.name != "none" &&
                                                 s.federation.response == ResponseKind::kInterval);
   if (s.detects()) compute_detection(s, fed, r);

@@ -260,7 +260,16 @@ Scenario build_scenario(const ParamSet& p) {
   if (traces.availability) s.network.availability = *traces.availability;
   s.federation = federation_config(p, *s.task, s.seed, s.episodes, !s.network.reliable);
   s.federation.availability = s.network.availability;
-  make_strategy(s.federation.strategy);  // its own keys' checks (e.g. fedpg_br's batch range)
+  // The strategy's own keys' checks (e.g. fedpg_br's batch range). A gradient strategy's server
+  // aggregates the round's gradients, every agent's: scope all (SPEC 12).
+  if (make_strategy(s.federation.strategy)->gradients()) {
+    if (p.is_set("defense.scope") && s.federation.aggregator.scope != "all")
+      p.fail("defense.scope",
+             "\"all\" under federation.strategy = \"" + s.federation.strategy.name +
+                 "\" (the server aggregates every agent's gradient)",
+             "\"" + s.federation.aggregator.scope + "\"");
+    s.federation.aggregator.scope = "all";
+  }
   check_episode_times(p, s);
   const auto& advs = p.get_int_list("adversary.agents");
   const std::size_t na = advs.size();

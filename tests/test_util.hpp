@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "agents/policy.hpp"
 #include "engine/input_error.hpp"
 #include "engine/params.hpp"
 #include "scenarios/params.hpp"
@@ -54,6 +55,20 @@ std::string input_error_of(F&& f) {
 // The InputError message of loading `toml` with `sets`, or "" if it loads.
 inline std::string load_error(const std::string& toml, const std::vector<std::string>& sets = {}) {
   return input_error_of([&] { scenario_from(toml, sets); });
+}
+
+// The vector (a, b).
+inline Params v2(double a, double b) {
+  Params p(2);
+  p << a, b;
+  return p;
+}
+
+// A step of a tabular episode: in `state`, took `action`, got `reward`.
+inline Transition step(int state, int action, double reward) {
+  Transition t{Observation{}, action, reward};
+  t.obs.index = state;
+  return t;
 }
 
 }  // namespace fedrl::test

@@ -8,15 +8,12 @@
 #include "agents/learner.hpp"
 #include "agents/mlp_policy.hpp"
 #include "agents/policy.hpp"
+#include "test_util.hpp"
 
 using namespace fedrl;
 
 namespace {
-Transition step(int state, int action, double reward) {
-  Transition t{Observation{}, action, reward};
-  t.obs.index = state;
-  return t;
-}
+using test::step;
 }  // namespace
 
 TEST_CASE("gpomdp: a batch's gradient is the mean of its episodes' gradients (tabular, by hand)") {

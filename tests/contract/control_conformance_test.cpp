@@ -59,3 +59,71 @@ TEST_CASE("control tasks: every attack runs on CartPole and Pendulum, determinis
                    std::string("adversary.knowledge=") + (omniscient ? "omniscient" : "own")});
     }
 }
+
+namespace {
+// The gradient strategies (fedpg, fedpg_br; SPEC 12) on CartPole: 7 agents, 4 rounds of batches of
+// 2 (fedpg_br: B_t in 2..3, b = 2, and a sigma wide enough for such small batches' gradients:
+// at its default 0.06 nobody passes the filter and theta never moves).
+const char* kGradient =
+    "[run]\nepisodes = 4\neval_episodes = 2\neval_greedy = true\n"
+    "[federation]\nn_agents = 7\ndeadline = 0.05\n"
+    "[env]\nkind = \"cartpole\"\n"
+    "[learner]\nbatch = 2\nnormalize_returns = true\ngamma = 0.99\n"
+    "[fedpg_br]\nbatch_min = 2\nbatch_max = 3\nb = 2\nsigma = 10.0\n"
+    "[network]\nmodel = \"analytic\"\nlatency = [\"0.002\"]\n";
+
+RunResult gradient_twice(const std::vector<std::string>& sets) {
+  const Scenario s = test::scenario_from(kGradient, sets);
+  const RunResult a = run_once(s), b = run_once(s);
+  CHECK(a.fingerprint == b.fingerprint);
+  CHECK(a.gradients);
+  REQUIRE(a.episodes.size() == 28);
+  for (const AgentSummary& ag : a.agents)
+    if (ag.role == "honest") CHECK(std::isfinite(ag.eval_return));
+  return a;
+}
+}  // namespace
+
+TEST_CASE("gradient strategies: every aggregator and round mode, deterministically") {
+  for (const char* rounds : {"sync", "deadline", "async"})
+    for (const char* strategy : {"fedpg", "fedpg_br"})
+      for (const std::string& agg : aggregator_names()) {
+        if (std::string(strategy) == "fedpg_br" && agg != "mean") continue;  // its own filter
+        INFO(std::string(strategy) << " " << std::string(rounds) << " " << agg);
+        const RunResult r = gradient_twice({std::string("federation.strategy=") + strategy,
+                                            std::string("federation.rounds=") + rounds,
+                                            "defense.aggregator=" + agg, "defense.f=1"});
+        // Every agent's batch: 2 episodes under fedpg, B_t in 2..3 under fedpg_br.
+        for (const EpisodeRecord& e : r.episodes)
+          CHECK((std::string(strategy) == "fedpg" ? e.trajectories == 2
+                                                  : (e.trajectories == 2 || e.trajectories == 3)));
+        CHECK(r.server_steps > 0);
+        // Sync rounds use every gradient at the theta it was computed at; async ones apply each
+        // on arrival, after others moved theta.
+        if (std::string(rounds) == "sync") {
+          CHECK(r.staleness_max == 0);
+          if (std::string(strategy) == "fedpg") CHECK(r.server_steps == 4);
+        }
+        if (std::string(rounds) == "async") CHECK(r.staleness_mean > 0.0);
+        // fedpg_br's filter judges every gradient it is given: a decision each.
+        if (std::string(strategy) == "fedpg_br") CHECK(r.decisions > 0);
+      }
+}
+
+TEST_CASE("gradient strategies: every attack, deterministically") {
+  for (const char* strategy : {"fedpg", "fedpg_br"})
+    for (const std::string& attack : attack_names()) {
+      AttackConfig c;
+      c.name = attack;
+      c.n_agents = 7;
+      const bool omniscient = make_attack(c)->knowledge_use() == KnowledgeUse::kOmniscient;
+      INFO(std::string(strategy) << " " << attack);
+      const RunResult r = gradient_twice(
+          {std::string("federation.strategy=") + strategy, "adversary.agents=[0, 3]",
+           "adversary.attack=" + attack,
+           std::string("adversary.knowledge=") + (omniscient ? "omniscient" : "own")});
+      // Under a gradient strategy every agent samples its batch with the server's theta, an
+      // adversary too (what it knows is its own estimate).
+      for (const EpisodeRecord& e : r.episodes) CHECK(e.trajectories >= 2);
+    }
+}

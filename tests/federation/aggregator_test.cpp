@@ -8,14 +8,12 @@
 #include <limits>
 #include <map>
 
+#include "test_util.hpp"
+
 using namespace fedrl;
 
 namespace {
-Params v2(double a, double b) {
-  Params p(2);
-  p << a, b;
-  return p;
-}
+using test::v2;
 
 // Inputs from (agent, vector) pairs; the vectors live in `store`.
 AggInputs inputs(std::vector<Params>& store, const std::vector<int>& agents) {
