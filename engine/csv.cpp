@@ -46,6 +46,20 @@ std::string csv_field(const std::string& s) {
   return o + "\"";
 }
 
+std::string shown(const std::string& text, std::size_t limit) {
+  std::string o = "\"";
+  for (std::size_t i = 0; i < text.size() && i < limit; ++i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c < 0x20 || c >= 0x7f)
+      o += fmt::format("\\x{:02x}", c);
+    else
+      o += static_cast<char>(c);
+  }
+  o += "\"";
+  if (text.size() > limit) o += fmt::format("... ({} bytes)", text.size());
+  return o;
+}
+
 std::string csv_number(double d) { return std::isfinite(d) ? fmt::format("{}", d) : "null"; }
 
 }  // namespace fedrl

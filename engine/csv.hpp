@@ -28,20 +28,24 @@ std::vector<CsvField> split_csv(const std::string& line);
 std::vector<std::string> split_csv_line(const std::string& line);  // their texts
 // A field as written: quoted if it holds a comma, a quote or a line break.
 std::string csv_field(const std::string& s);
+// Text from an input file as a message shows it: quoted, control bytes (CR, NUL, ...) and
+// non-ASCII bytes written as \xNN, cut after `limit` bytes ("..." and the length follow).
+std::string shown(const std::string& text, std::size_t limit = 40);
 // A number in a CSV cell: the shortest decimal that reads back to the same double, "null" if
 // not finite (as summary.json writes it).
 std::string csv_number(double d);
 
 // A CSV input file with a header: rows of fields, each with its line and column, checked against
-// the header's columns (in any order). Blank lines and lines beginning with '#' are skipped, and
-// the blanks around a field are not part of it.
-// A CSV file with a header: rows of fields, each with its line and column, checked against the
-// header's columns. Blank lines and lines beginning with '#' are skipped.
+// the header's columns (in any order). Blank lines and lines beginning with '#' are skipped, the
+// blanks around a field are not part of it, and a UTF-8 byte order mark before the header is
+// skipped. The file is read piece by piece (a line at most kMaxLine bytes): a file of any size
+// costs the memory of its longest line. Text from the file in messages goes through shown().
 class CsvTable {
  public:
-  // Reads `path` (read_input_file: `what` names it in messages).
+  static constexpr std::size_t kMaxLine = 1 << 20;
+  // Opens `path` (InputFile: `what` names it in messages).
   CsvTable(std::string path, const std::string& what, std::vector<std::string> columns)
-      : path_(std::move(path)), text_(read_input_file(path_, what)), columns_(std::move(columns)) {}
+      : path_(std::move(path)), file_(path_, what), columns_(std::move(columns)) {}
 
   // Reads the next row into `row`; false at the end. The first call reads the header too.
   bool next(std::vector<CsvField>& row) {
@@ -59,7 +63,10 @@ class CsvTable {
       for (std::size_t c = 0; c < columns_.size(); ++c) row[c] = f[order_[c]];
       return true;
     }
-    if (!header_done_) fail(1, "", "a header line naming the columns " + joined(), "an empty file");
+    if (!header_done_) {
+      line_ = std::max(line_, 1);  // an empty file has a line 1, with nothing on it
+      fail(1, "", "a header line naming the columns " + joined(), "an empty file");
+    }
     return false;
   }
 
@@ -77,27 +84,53 @@ class CsvTable {
     fail(row[c].column, columns_[c], expected, found);
   }
 
-  // Column c of the row as a number: a decimal floating-point literal, finite.
+  // Column c of the row as a number: a decimal floating-point literal, finite (one too small for
+  // a double, as 1e-310, reads as the nearest double, as in C++ and TOML).
   double number(const std::vector<CsvField>& row, std::size_t c) const {
     const std::string& t = row[c].text;
     const bool chars = !t.empty() && t.find_first_not_of("0123456789+-.eE") == std::string::npos;
     char* end = nullptr;
     errno = 0;
     const double v = chars ? std::strtod(t.c_str(), &end) : 0.0;
-    if (!chars || end != t.c_str() + t.size() || !std::isfinite(v) || errno == ERANGE)
-      fail(row, c, "a finite decimal number", "\"" + t + "\"");
+    const bool overflow = errno == ERANGE && std::fabs(v) > 1.0;
+    if (!chars || end != t.c_str() + t.size() || !std::isfinite(v) || overflow)
+      fail(row, c, "a finite decimal number", shown(t));
     return v;
   }
 
  private:
+  // The next line of the file (without its line break) into s; false at the end.
+  bool next_line(std::string& s) {
+    for (;;) {
+      const std::size_t nl = buf_.find('\n', pos_);
+      if (nl != std::string::npos || eof_) {
+        if (nl == std::string::npos && pos_ >= buf_.size()) return false;
+        const std::size_t end = nl == std::string::npos ? buf_.size() : nl;
+        ++line_;
+        if (end - pos_ > kMaxLine) fail(1, "", "lines of at most 1048576 bytes", "a longer one");
+        s.assign(buf_, pos_, end - pos_);
+        pos_ = end + 1;
+        return true;
+      }
+      if (buf_.size() - pos_ > kMaxLine) {
+        ++line_;
+        fail(1, "", "lines of at most 1048576 bytes", "a longer one");
+      }
+      buf_.erase(0, pos_);
+      pos_ = 0;
+      const std::size_t have = buf_.size();
+      buf_.resize(have + (1 << 16));
+      const std::size_t n = file_.read(buf_.data() + have, 1 << 16);
+      buf_.resize(have + n);
+      eof_ = n == 0;
+    }
+  }
+
   bool read_line(std::vector<CsvField>& f) {
-    while (pos_ < text_.size()) {
-      std::size_t end = text_.find('\n', pos_);
-      if (end == std::string::npos) end = text_.size();
-      std::string s = text_.substr(pos_, end - pos_);
-      pos_ = end + 1;
-      ++line_;
+    std::string s;
+    while (next_line(s)) {
       if (!s.empty() && s.back() == '\r') s.pop_back();
+      if (line_ == 1 && s.rfind("\xEF\xBB\xBF", 0) == 0) s.erase(0, 3);  // a byte order mark
       const std::size_t first = s.find_first_not_of(" \t");
       if (first == std::string::npos || s[first] == '#') continue;
       f = split_csv(s);
@@ -123,11 +156,11 @@ class CsvTable {
       const auto it = std::find(columns_.begin(), columns_.end(), f[j].text);
       if (it == columns_.end())
         fail(f[j].column, "", "a header of the columns " + joined(),
-             "the column \"" + f[j].text + "\"");
+             "the column " + shown(f[j].text));
       const auto c = static_cast<std::size_t>(it - columns_.begin());
       if (order_[c] != f.size())
         fail(f[j].column, "", "a header naming each column once",
-             "the column \"" + f[j].text + "\" twice");
+             "the column " + shown(f[j].text) + " twice");
       order_[c] = j;
     }
     for (std::size_t c = 0; c < columns_.size(); ++c)
@@ -144,10 +177,13 @@ class CsvTable {
     return s;
   }
 
-  std::string path_, text_;
+  std::string path_;
+  InputFile file_;
+  std::string buf_;  // what is read of the file and not yet taken, from pos_
+  std::size_t pos_ = 0;
+  bool eof_ = false;
   std::vector<std::string> columns_;
   std::vector<std::size_t> order_;  // column c is field order_[c] of a row
-  std::size_t pos_ = 0;
   int line_ = 0, line_end_ = 1;
   bool header_done_ = false;
 };

@@ -11,8 +11,13 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <mutex>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
+#include "engine/fingerprint.hpp"
 #include "engine/input_error.hpp"
 
 namespace fedrl {
@@ -32,36 +37,88 @@ std::string open_error(int err) {
   if (err == ENOENT) return "nothing (no such file or directory)";
   return fmt::format("a file it cannot open ({})", std::strerror(err));
 }
-
-// Closes a file descriptor at the end of a scope.
-struct Fd {
-  int fd;
-  ~Fd() {
-    if (fd >= 0) ::close(fd);
-  }
-};
 }  // namespace
 
-std::string read_input_file(const std::string& path, const std::string& what) {
+InputFile::InputFile(const std::string& path, const std::string& what) : path_(path), what_(what) {
   auto refuse = [&](const std::string& found) -> InputError {
     return InputError(input_message(path, 0, "", what + " (a readable regular file)", found));
   };
   // O_NONBLOCK: opening a FIFO for reading does not wait for a writer.
-  const Fd f{::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC)};
-  if (f.fd < 0) throw refuse(open_error(errno));
+  fd_ = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd_ < 0) throw refuse(open_error(errno));
   struct stat st {};
-  if (::fstat(f.fd, &st) != 0) throw refuse(open_error(errno));
-  if (!S_ISREG(st.st_mode)) throw refuse(file_kind(st.st_mode));
+  const int err = ::fstat(fd_, &st) != 0 ? errno : 0;
+  if (err != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd_);
+    fd_ = -1;
+    throw refuse(err != 0 ? open_error(err) : file_kind(st.st_mode));
+  }
+  size_ = static_cast<std::uint64_t>(st.st_size);
+}
+
+InputFile::~InputFile() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+std::size_t InputFile::read(char* buf, std::size_t n) {
+  for (;;) {
+    const ssize_t r = ::read(fd_, buf, n);
+    if (r >= 0) return static_cast<std::size_t>(r);
+    if (errno == EINTR) continue;
+    throw InputError(
+        input_message(path_, 0, "", what_ + " (a readable regular file)",
+                      fmt::format("a file it cannot read ({})", std::strerror(errno))));
+  }
+}
+
+std::string read_input_file(const std::string& path, const std::string& what) {
+  InputFile f(path, what);
   std::string text;
   char buf[1 << 16];
-  for (;;) {
-    const ssize_t n = ::read(f.fd, buf, sizeof buf);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) throw refuse(fmt::format("a file it cannot read ({})", std::strerror(errno)));
-    if (n == 0) break;
-    text.append(buf, static_cast<std::size_t>(n));
-  }
+  while (const std::size_t n = f.read(buf, sizeof buf)) text.append(buf, n);
   return text;
+}
+
+std::string file_digest(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return "";
+  // The version of the file: a rewrite changes its modification time (or size, or inode).
+  const std::string version = fmt::format("{}:{}:{}:{}.{}", st.st_dev, st.st_ino, st.st_size,
+                                          st.st_mtim.tv_sec, st.st_mtim.tv_nsec);
+  static std::mutex mu;
+  static std::map<std::string, std::pair<std::string, std::string>>
+      cache;  // path -> version, digest
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    const auto it = cache.find(path);
+    if (it != cache.end() && it->second.first == version) return it->second.second;
+  }
+  std::string digest;
+  try {
+    InputFile f(path, "an input file");
+    Fingerprint fp;
+    fp.add_u64(f.size());
+    std::vector<char> buf(1 << 16);
+    std::uint64_t word = 0;
+    std::size_t filled = 0;
+    while (const std::size_t n = f.read(buf.data(), buf.size()))
+      for (std::size_t i = 0; i < n; ++i) {  // eight bytes a word
+        word = (word << 8) | static_cast<unsigned char>(buf[i]);
+        if (++filled == 8) {
+          fp.add_u64(word);
+          word = 0;
+          filled = 0;
+        }
+      }
+    fp.add_u64(word);
+    fp.add_u64(filled);
+    digest = fp.hex();
+  } catch (const InputError&) {
+    return "";
+  }
+  std::lock_guard<std::mutex> lock(mu);
+  cache[path] = {version, digest};
+  return digest;
 }
 
 OutputDir::OutputDir(std::string path, const std::string& option) : path_(std::move(path)) {

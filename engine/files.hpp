@@ -2,6 +2,7 @@
 // directories it writes.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,28 @@ inline std::string file_stem(const std::string& path) {
 // such as /dev/null) throws InputError "PATH: expected WHAT (a readable regular file), found ...",
 // without blocking: a FIFO is opened non-blocking and refused.
 std::string read_input_file(const std::string& path, const std::string& what);
+
+// An input file opened with read_input_file's checks, read piece by piece (a file of any size
+// costs the memory of one buffer). Throws InputError as read_input_file does.
+class InputFile {
+ public:
+  InputFile(const std::string& path, const std::string& what);
+  ~InputFile();
+  InputFile(const InputFile&) = delete;
+  InputFile& operator=(const InputFile&) = delete;
+  // Up to n bytes into buf; 0 at the end of the file.
+  std::size_t read(char* buf, std::size_t n);
+  std::uint64_t size() const { return size_; }
+
+ private:
+  std::string path_, what_;
+  int fd_ = -1;
+  std::uint64_t size_ = 0;
+};
+
+// A digest of the file's contents (32 hex digits), "" if it cannot be read. Computed once per
+// version of the file in a process: cached by path, device, inode, size and modification time.
+std::string file_digest(const std::string& path);
 
 // An output directory, made ready before a run starts: created if missing (with its missing
 // parents) and probed by creating and removing a file in it, so that an unwritable place (a path
