@@ -178,6 +178,7 @@ void bench_scale(bool quick) {
 }  // namespace
 
 int run_bench_case(const std::vector<std::string>& args) {
+  tie_to_parent();
   // Started by fedrl bench with values it chose; still, anything else is refused, not guessed.
   const auto whole = [](const std::string& a, int lo, int hi, int& v) {
     const auto [end, ec] = std::from_chars(a.data(), a.data() + a.size(), v);

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/process.hpp"
 #include "experiments/runner.hpp"
 #include "experiments/sweep.hpp"
 #include "scenarios/scenario.hpp"
@@ -21,6 +22,7 @@ std::string exact(double v) { return fmt::format("{:a}", v); }
 }  // namespace
 
 int worker_main() {
+  tie_to_parent();  // a parent killed with kill -9 leaves no worker (and no twin of one) running
   const std::string in(std::istreambuf_iterator<char>(std::cin), {});
   std::vector<std::string> f;
   std::size_t at = 0;

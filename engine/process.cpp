@@ -5,11 +5,13 @@
 #include <pthread.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <climits>
+#include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 
@@ -101,8 +103,15 @@ ProcessResult run_process(const std::vector<std::string>& argv, const std::strin
   std::vector<char*> args;
   for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
+  // Its environment: ours, and our process id (tie_to_parent checks that it is still its parent).
+  const std::string parent = "FEDRL_PARENT_PID=" + std::to_string(::getpid());
+  std::vector<char*> env;
+  for (char** e = environ; *e != nullptr; ++e)
+    if (std::strncmp(*e, "FEDRL_PARENT_PID=", 17) != 0) env.push_back(*e);
+  env.push_back(const_cast<char*>(parent.c_str()));
+  env.push_back(nullptr);
   pid_t pid = 0;
-  const int rc = posix_spawn(&pid, argv[0].c_str(), &fa, nullptr, args.data(), environ);
+  const int rc = posix_spawn(&pid, argv[0].c_str(), &fa, nullptr, args.data(), env.data());
   posix_spawn_file_actions_destroy(&fa);
   close(in[0]);
   close(out[1]);
@@ -152,6 +161,14 @@ ProcessResult run_process(const std::vector<std::string>& argv, const std::strin
   r.exit_code =
       WIFEXITED(status) ? WEXITSTATUS(status) : (WIFSIGNALED(status) ? 128 + WTERMSIG(status) : -1);
   return r;
+}
+
+void tie_to_parent() {
+  const char* parent = std::getenv("FEDRL_PARENT_PID");
+  if (parent == nullptr || *parent == '\0') return;
+  ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+  // The parent may have died before the line above: then we have been re-parented already.
+  if (std::to_string(::getppid()) != parent) ::_exit(137);
 }
 
 }  // namespace fedrl

@@ -31,7 +31,14 @@ struct ProcessResult {
 
 // Starts argv[0] (a path) with arguments argv (posix_spawn: safe from a multi-threaded process),
 // writes `input` to its standard input, collects its standard output and waits for it. Its
-// standard error is ours. Throws std::runtime_error if it cannot be started.
+// standard error is ours. Throws std::runtime_error if it cannot be started. The child's
+// environment names this process (FEDRL_PARENT_PID), for tie_to_parent.
 ProcessResult run_process(const std::vector<std::string>& argv, const std::string& input);
+
+// In a process started by run_process: dies (SIGKILL) when the thread that started it ends, so
+// that a parent killed with kill -9 leaves no worker running (Linux's PR_SET_PDEATHSIG); if the
+// parent is already gone when this is called (it died between the spawn and now), exits at once.
+// Does nothing in a process not started by run_process.
+void tie_to_parent();
 
 }  // namespace fedrl

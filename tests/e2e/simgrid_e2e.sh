@@ -102,5 +102,35 @@ timeout 60 "$fedrl" run "$work/plat.toml" --set network.platform="$src/tests/dat
 "$fedrl" run "$work/plat.toml" --set network.platform="$src/tests/data/platforms/config.xml" --out "$work/plat-cfg" --quiet >/dev/null 2>"$work/stderr"
 [[ $? -eq 0 ]] && grep -qF "fedrl: warning: $src/tests/data/platforms/config.xml:6: <config> network/model = \"LV08\" is overridden by the simgrid model's CM02" "$work/stderr" && ok || { bad "platform config"; cat "$work/stderr"; }
 
+# Orphans: after kill -9 of a simgrid sweep's parent, its worker processes (one per run) and the
+# workers of their honest twins end too (each dies with the thread that started it).
+cat >"$work/orphan.toml" <<TOML
+scenario = "$src/$small"
+seeds = 8
+[set]
+"network.model" = "simgrid"
+"run.baseline" = true
+"run.episodes" = 400
+TOML
+"$fedrl" sweep "$work/orphan.toml" --jobs 2 --quiet --out "$work/orphan" >/dev/null 2>&1 &
+parent=$!
+kids="" twins=""
+for _ in $(seq 200); do  # until a worker has started its twin (or 20 s)
+  kids=$(pgrep -P "$parent" | tr '\n' ' ')
+  twins=""
+  for k in $kids; do twins="$twins $(pgrep -P "$k" | tr '\n' ' ')"; done
+  [[ -n ${twins// /} ]] && break
+  sleep 0.1
+done
+kill -9 "$parent"
+wait "$parent" 2>/dev/null
+sleep 1
+alive=""
+for p in $kids $twins; do kill -0 "$p" 2>/dev/null && alive="$alive $p"; done
+if [[ -n $kids && -n ${twins// /} && -z $alive ]]; then ok; else
+  bad "kill -9 of a sweep: workers ($kids), twins ($twins), still running: ($alive)"
+  for p in $alive; do kill -9 "$p" 2>/dev/null; done
+fi
+
 echo "simgrid e2e: $pass passed, $fail failed"
 [[ $fail -eq 0 ]]
