@@ -1,5 +1,5 @@
-// The simgrid model's platform (simgrid_network_impl.hpp): the generated star, or a platform file checked
-// before SimGrid parses it, for what SimGrid 3.32 would abort on later.
+// The simgrid model's platform (simgrid_network_impl.hpp): the generated star, or a platform file
+// checked before SimGrid parses it, for what SimGrid 3.32 would abort on later.
 #include "network/simgrid_network_impl.hpp"
 
 namespace fedrl {
@@ -22,8 +22,7 @@ void SimgridNetwork::Impl::build_star(const NetworkSpec& spec, int n, std::uint6
     auto* up = zone->create_link(name + "-up", u.bandwidth)->set_latency(u.latency);
     auto* down = zone->create_link(name + "-down", d.bandwidth)->set_latency(d.latency);
     zone->add_route(h->get_netpoint(), nullptr, nullptr, nullptr, {sg4::LinkInRoute(up)}, false);
-    zone->add_route(nullptr, h->get_netpoint(), nullptr, nullptr, {sg4::LinkInRoute(down)},
-                    false);
+    zone->add_route(nullptr, h->get_netpoint(), nullptr, nullptr, {sg4::LinkInRoute(down)}, false);
     agents.push_back(h);
     ups.push_back(up);
     downs.push_back(down);
@@ -123,16 +122,14 @@ void SimgridNetwork::Impl::load_file(const NetworkSpec& spec, int n) {
   for (sg4::NetZone* z : zones) {
     // routing="None": SimGrid's EmptyZone (its class is not exported), whose routes between two
     // of its hosts abort. (A lone host is its zone's gateway and needs none.)
-    if (std::string(typeid(*z->get_impl()).name()).find("EmptyZone") == std::string::npos)
-      continue;
+    if (std::string(typeid(*z->get_impl()).name()).find("EmptyZone") == std::string::npos) continue;
     const std::vector<sg4::Host*> in_zone = z->get_all_hosts();
     if (in_zone.size() < 2) continue;
     for (const sg4::Host* h : used)
       if (std::find(in_zone.begin(), in_zone.end(), h) != in_zone.end())
-        throw refuse(0,
-                     "expected routes between the server and the agents' hosts, found host \"" +
-                         h->get_name() + "\" in zone \"" + z->get_name() +
-                         "\" with routing=\"None\", which routes nothing");
+        throw refuse(0, "expected routes between the server and the agents' hosts, found host \"" +
+                            h->get_name() + "\" in zone \"" + z->get_name() +
+                            "\" with routing=\"None\", which routes nothing");
   }
   for (const sg4::Host* h : used) {
     auto it = host_state.find(h->get_name());
@@ -164,6 +161,10 @@ void SimgridNetwork::Impl::load_file(const NetworkSpec& spec, int n) {
         if (!(l->get_bandwidth() > 0))
           throw refuse(at, "expected links of bandwidth > 0, found link \"" + l->get_name() +
                                "\" of bandwidth 0 on " + between);
+        if (!(l->get_latency() >= 0))
+          throw refuse(at, fmt::format("expected links of latency >= 0, found link \"{}\" of "
+                                       "latency {:g} s on {}",
+                                       l->get_name(), l->get_latency(), between));
         if (l->get_sharing_policy() == sg4::Link::SharingPolicy::WIFI)
           throw refuse(at, "link \"" + l->get_name() + "\" on " + between +
                                " is a WIFI link, which the simgrid model does not support");
@@ -178,7 +179,8 @@ void SimgridNetwork::Impl::load_file(const NetworkSpec& spec, int n) {
   }
 }
 
-void SimgridNetwork::Impl::warn_config(const std::vector<PlatformTag>& tags, const std::string& file) {
+void SimgridNetwork::Impl::warn_config(const std::vector<PlatformTag>& tags,
+                                       const std::string& file) {
   bool in_config = false;
   for (const PlatformTag& t : tags) {
     if (t.name == "config") in_config = true;

@@ -95,6 +95,7 @@ plat_error zero-bandwidth.xml ':10: expected links of bandwidth > 0, found link 
 plat_error host-profile.xml ':18: host "h2" has a state profile: fedrl does not model host failures'
 plat_error link-profile.xml ':10: link "l2" on the route from "h2" to "server" (agent 1) has a state profile'
 plat_error link-trace.xml ':19: link "l2" has a state profile (trace_connect LINK_AVAIL)'
+plat_error negative-latency.xml ':10: expected links of latency >= 0, found link "l2" of latency -0.005 s on the route from "h2" to "server" (agent 1)'
 # An empty <zone> is not valid XML for SimGrid's parser: exit 2 with its file and line.
 timeout 60 "$fedrl" run "$work/plat.toml" --set network.platform="$src/tests/data/platforms/empty-subzone.xml" --out "$work/plat-out" >/dev/null 2>"$work/stderr"
 [[ $? -eq 2 ]] && grep -qF "network.platform: expected a SimGrid platform file, found $src/tests/data/platforms/empty-subzone.xml (Parse error at $src/tests/data/platforms/empty-subzone.xml:10" "$work/stderr" && [[ ! -e $work/plat-out ]] && ok || { bad "platform empty-subzone.xml"; cat "$work/stderr"; }
