@@ -53,6 +53,10 @@ ParamSpecs own_specs() {
                    "also write DIR/events.csv: every traced event (time, kind, entity, a, b)"));
   v.push_back(spec("run.baseline", T::kBool, false, "",
                    "also run the no-adversary twin (same seed, every agent honest) for p_sa"));
+  v.push_back(spec("run.memory_limit", T::kDouble, 0.0, "bytes",
+                   "refuse a run or sweep whose memory estimate exceeds this (before it starts); "
+                   "0: the machine's memory (MemTotal in /proc/meminfo)",
+                   0.0));
   // federation
   v.push_back(spec("federation.n_agents", T::kInt, std::int64_t{12}, "agents",
                    "number of agents, each in its own environment", 2.0, 100000.0));

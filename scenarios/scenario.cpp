@@ -7,10 +7,12 @@
 
 #include "agents/policies.hpp"
 #include "analysis/json.hpp"
+#include "engine/files.hpp"
 #include "engine/fingerprint.hpp"
 #include "engine/input_error.hpp"
 #include "engine/time.hpp"
 #include "network/network_params.hpp"
+#include "scenarios/memory.hpp"
 #include "scenarios/params.hpp"
 #include "scenarios/traces.hpp"
 
@@ -37,9 +39,30 @@ Scenario Scenario::honest_twin() const {
   return s;
 }
 
+std::vector<std::pair<std::string, std::string>> input_files(const ParamSet& p) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const char* key : {"timing.device_trace", "network.availability_trace", "network.platform"})
+    if (!p.get_string(key).empty()) out.emplace_back(key, p.resolve_path(p.get_string(key)));
+  // The task's data files, named as its keys name them (a shipped name or a path).
+  const std::string& kind = p.get_string("env.kind");
+  const auto data = [&](const std::string& key, const std::string& shipped_dir) {
+    for (const std::string& e : p.get_string_list(key))
+      out.emplace_back(key, resolve_data_file(p, e, shipped_dir));
+  };
+  if (kind == "gridworld") data("env.mazes", "envs/gridworld/mazes");
+  if (kind == "autonav") data("autonav.floorplans", "envs/autonav/floorplans");
+  return out;
+}
+
 std::string config_hash(const ParamSet& p) {
   Fingerprint f;
   f.add_string(config_json(p));
+  // What the files hold, not only their names: a trace edited between two runs is another
+  // configuration (an unreadable file gives "", and the run then names it).
+  for (const auto& [key, path] : input_files(p)) {
+    f.add_string(key);
+    f.add_string(file_digest(path));
+  }
   return f.hex();
 }
 
@@ -230,6 +253,8 @@ Scenario build_scenario(const ParamSet& p) {
       per_entity(p, "timing.update_time", p.get_double_list("timing.update_time"), n, "agent");
 
   s.network = build_network_spec(p, s.n_agents);
+  const std::uint64_t max_bytes = values * static_cast<std::uint64_t>(s.network.bytes_per_value) +
+                                  static_cast<std::uint64_t>(s.network.header_bytes);
   // timing.device_trace, network.availability_trace
   const AgentTraces traces = load_traces(p, s.n_agents, s.seed, s.network.model);
   if (!traces.device.empty()) {
@@ -244,6 +269,9 @@ Scenario build_scenario(const ParamSet& p) {
     }
   }
   if (traces.availability) s.network.availability = *traces.availability;
+  // What the traces give an agent is blamed on the trace's file, line and column, before the
+  // checks below would blame the keys they replace.
+  check_traces(p, traces, s.network, s.seed, max_bytes, s.max_steps(), s.episodes);
   s.federation = federation_config(p, s.seed, s.episodes, !s.network.reliable);
   s.federation.availability = s.network.availability;
   check_episode_times(p, s);
@@ -299,9 +327,9 @@ Scenario build_scenario(const ParamSet& p) {
            "would wait forever)",
            "\"lossy\" with federation.reply_timeout = 0");
   }
-  check_transfer_times(p, s.network,
-                       values * static_cast<std::uint64_t>(s.network.bytes_per_value) +
-                           static_cast<std::uint64_t>(s.network.header_bytes));
+  check_transfer_times(p, s.network, max_bytes);
+  // Last: the memory the run will take, against run.memory_limit or the machine's.
+  check_memory(p, run_memory(s), "a run");
   return s;
 }
 

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "engine/params.hpp"
@@ -66,9 +67,15 @@ struct Scenario {
 Scenario build_scenario(const ParamSet& params);
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides);
 
-// A digest of the resolved configuration (every key's value): equal for equal scenarios. A
-// finished sweep run's row.csv carries it, so a rerun reuses only runs whose configuration is
-// unchanged; a worker process checks with it that it rebuilt the scenario it was asked for.
+// The input files a configuration names (traces, platform, the task's mazes or floor plans), as
+// (key, resolved path), in key order.
+std::vector<std::pair<std::string, std::string>> input_files(const ParamSet& p);
+
+// A digest of the resolved configuration (every key's value) and of the contents of every input
+// file it names (input_files): equal for equal scenarios on equal files. A finished sweep run's
+// row.csv carries it, so a rerun reuses only runs whose configuration and files are unchanged,
+// and a merge refuses to mix runs made with two versions of a trace; a worker process checks
+// with it that it rebuilt the scenario it was asked for.
 std::string config_hash(const ParamSet& p);
 
 }  // namespace fedrl

@@ -6,6 +6,9 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <mutex>
 #include <numeric>
 
 #include "engine/csv.hpp"
@@ -13,6 +16,9 @@
 #include "engine/input_error.hpp"
 #include "engine/params.hpp"
 #include "engine/rng.hpp"
+#include "network/link_params.hpp"
+#include "network/network_spec.hpp"
+#include "scenarios/memory.hpp"
 
 namespace fedrl {
 
@@ -24,15 +30,22 @@ void check_client_id(const CsvTable& csv, const std::vector<CsvField>& row) {
     return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == '.' ||
            ch == ':';
   });
-  if (!ok) csv.fail(row, 0, "a client id of letters, digits and _ - . :", "\"" + t + "\"");
+  if (!ok) csv.fail(row, 0, "a client id of letters, digits and _ - . :", shown(t));
 }
+
+// A parsed trace takes about this many bytes of memory per byte of its file (a row of some 25
+// characters becomes a window, its sorting copy and each agent's copy).
+constexpr double kTraceBytesPerByte = 4;
+
+// A number's text as a message shows it: as written, unless it is long.
+std::string as_found(const std::string& t) { return t.size() <= 40 ? t : shown(t); }
 
 // A time of the trace: a number in [0, the clock's range].
 Time trace_time(const CsvTable& csv, const std::vector<CsvField>& row, std::size_t c) {
   const double v = csv.number(row, c);
   if (!(v >= 0 && v <= kClockMaxSeconds))
     csv.fail(row, c, fmt::format("a time in [0, {}] s (the clock's range)", kClockMaxSeconds),
-             row[c].text);
+             as_found(row[c].text));
   return from_seconds(v);
 }
 
@@ -65,14 +78,17 @@ DeviceTrace load_device_trace(const std::string& path) {
     for (std::size_t c : {1, 2, 5}) {
       const double v = csv.number(row, c);
       if (!(v >= 0 && v <= kClockMaxSeconds))
-        csv.fail(row, c, fmt::format("a duration in [0, {}] s", kClockMaxSeconds), row[c].text);
+        csv.fail(row, c, fmt::format("a duration in [0, {}] s", kClockMaxSeconds),
+                 as_found(row[c].text));
       (c == 1 ? d.step_time : c == 2 ? d.update_time : d.latency) = v;
     }
     for (std::size_t c : {3, 4}) {
       const double v = csv.number(row, c);
-      if (!(v > 0)) csv.fail(row, c, "a bandwidth > 0 (bytes/s)", row[c].text);
+      if (!(v > 0)) csv.fail(row, c, "a bandwidth > 0 (bytes/s)", as_found(row[c].text));
       (c == 3 ? d.upload : d.download) = v;
     }
+    d.line = csv.line();
+    for (std::size_t c = 0; c < d.column.size(); ++c) d.column[c] = row[c].column;
     const auto [it, fresh] = t.index.emplace(d.client, t.rows.size());
     if (!fresh)
       csv.fail(row, 0, "one row per client",
@@ -92,13 +108,21 @@ AvailabilityTrace load_availability_trace(const std::string& path, double period
   while (csv.next(row)) {
     check_client_id(csv, row);
     const Time from = trace_time(csv, row, 1), to = trace_time(csv, row, 2);
-    if (!(to > from))
-      csv.fail(row, 2, fmt::format("a time > offline_from_s ({})", row[1].text), row[2].text);
+    if (!(to > from)) {
+      // Times are whole nanoseconds: a window shorter than half of one is no window at all.
+      if (csv.number(row, 2) > csv.number(row, 1))
+        csv.fail(row, 2,
+                 fmt::format("a window of at least 1 ns (times are rounded to whole nanoseconds)"),
+                 fmt::format("[{}, {}) s, which rounds to [{}, {}) ns", as_found(row[1].text),
+                             as_found(row[2].text), from, to));
+      csv.fail(row, 2, fmt::format("a time > offline_from_s ({})", as_found(row[1].text)),
+               as_found(row[2].text));
+    }
     if (P > 0 && to > P)
       csv.fail(row, 2,
                fmt::format("a time <= network.availability_period ({} s: windows repeat with it)",
                            period),
-               row[2].text);
+               as_found(row[2].text));
     const auto [it, fresh] = t.index.emplace(row[0].text, t.clients.size());
     if (fresh) {
       t.clients.push_back(row[0].text);
@@ -134,6 +158,39 @@ AvailabilityTrace load_availability_trace(const std::string& path, double period
     for (const auto& x : w) t.windows.back().push_back(x.first);
   }
   return t;
+}
+
+namespace {
+// Parsed traces, per path and version of the file (and period): a sweep's runs share one parse.
+template <class T, class Load>
+std::shared_ptr<const T> cached(const std::string& path, double period, Load load) {
+  static std::mutex mu;
+  static std::map<std::pair<std::string, double>, std::pair<std::string, std::shared_ptr<const T>>>
+      cache;
+  const std::string version = file_digest(path);
+  const auto key = std::make_pair(path, period);
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    const auto it = cache.find(key);
+    if (!version.empty() && it != cache.end() && it->second.first == version)
+      return it->second.second;
+  }
+  auto t = std::make_shared<const T>(load());
+  if (version.empty()) return t;
+  std::lock_guard<std::mutex> lock(mu);
+  cache[key] = {version, t};
+  return t;
+}
+}  // namespace
+
+std::shared_ptr<const DeviceTrace> cached_device_trace(const std::string& path) {
+  return cached<DeviceTrace>(path, 0.0, [&] { return load_device_trace(path); });
+}
+
+std::shared_ptr<const AvailabilityTrace> cached_availability_trace(const std::string& path,
+                                                                   double period) {
+  return cached<AvailabilityTrace>(path, period,
+                                   [&] { return load_availability_trace(path, period); });
 }
 
 std::vector<std::size_t> map_agents_to_clients(const ParamSet& p,
@@ -179,14 +236,15 @@ AgentTraces load_traces(const ParamSet& p, int n_agents, std::uint64_t seed,
   const std::string& device = p.get_string("timing.device_trace");
   const std::string& avail = p.get_string("network.availability_trace");
   const double period = p.get_double("network.availability_period");
+  // A period repeats the availability trace's windows: without one it would be ignored.
+  if (avail.empty() && period > 0)
+    p.fail("network.availability_period", "0 without network.availability_trace",
+           fmt::format("{}", period));
   if (device.empty() && avail.empty()) {
     if (p.is_set("timing.trace_mapping"))
       p.fail("timing.trace_mapping",
              "no mapping without timing.device_trace or network.availability_trace",
              to_toml(p.value("timing.trace_mapping")));
-    if (period > 0)
-      p.fail("network.availability_period", "0 without network.availability_trace",
-             fmt::format("{}", period));
     return {};
   }
   const std::size_t n = static_cast<std::size_t>(n_agents);
@@ -205,14 +263,36 @@ AgentTraces load_traces(const ParamSet& p, int n_agents, std::uint64_t seed,
                "\" (availability traces need \"analytic\": ideal has no links, simgrid does not "
                "take them yet)",
            "\"" + avail + "\"");
-  DeviceTrace dt;
-  AvailabilityTrace at;
-  if (!device.empty())
-    dt = under_key(p, "timing.device_trace",
-                   [&] { return load_device_trace(p.resolve_path(device)); });
-  if (!avail.empty())
-    at = under_key(p, "network.availability_trace",
-                   [&] { return load_availability_trace(p.resolve_path(avail), period); });
+  // Each trace's memory is checked before it is read (a parsed row takes a few times its text).
+  AgentTraces out;
+  for (const auto& [key, path] :
+       {std::make_pair(std::string("timing.device_trace"), device),
+        std::make_pair(std::string("network.availability_trace"), avail)}) {
+    if (path.empty()) continue;
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(p.resolve_path(path), ec);
+    if (ec) continue;  // reading it names the problem
+    MemoryEstimate e;
+    e.parts.push_back({fmt::format("the trace {} ({} bytes x {} once parsed)", p.resolve_path(path),
+                                   size, kTraceBytesPerByte),
+                       kTraceBytesPerByte * static_cast<double>(size), key});
+    check_memory(p, e, "a trace");
+  }
+  static const DeviceTrace no_device;
+  static const AvailabilityTrace no_availability;
+  std::shared_ptr<const DeviceTrace> dp;
+  std::shared_ptr<const AvailabilityTrace> ap;
+  if (!device.empty()) {
+    out.device_path = p.resolve_path(device);
+    dp = under_key(p, "timing.device_trace", [&] { return cached_device_trace(out.device_path); });
+  }
+  if (!avail.empty()) {
+    out.availability_path = p.resolve_path(avail);
+    ap = under_key(p, "network.availability_trace",
+                   [&] { return cached_availability_trace(out.availability_path, period); });
+  }
+  const DeviceTrace& dt = dp ? *dp : no_device;
+  const AvailabilityTrace& at = ap ? *ap : no_availability;
   // The clients: the device trace's; without one, the availability trace's.
   std::vector<std::string> clients;
   if (!device.empty()) {
@@ -228,7 +308,6 @@ AgentTraces load_traces(const ParamSet& p, int n_agents, std::uint64_t seed,
     clients = at.clients;
   }
   const std::vector<std::size_t> map = map_agents_to_clients(p, clients, n_agents, seed);
-  AgentTraces out;
   if (!device.empty())
     for (std::size_t i = 0; i < n; ++i) out.device.push_back(dt.rows[map[i]]);
   if (!avail.empty()) {
@@ -236,15 +315,96 @@ AgentTraces load_traces(const ParamSet& p, int n_agents, std::uint64_t seed,
     Availability& a = *out.availability;
     a.period = from_seconds(period);
     a.offline.assign(n, {});
+    out.client.assign(n, "");
+    out.client_line.assign(n, 0);
     for (std::size_t i = 0; i < n; ++i) {
+      out.client[i] = clients[map[i]];
       const auto it = at.index.find(clients[map[i]]);
       if (it == at.index.end()) continue;  // always online
+      out.client_line[i] = at.first_line[it->second];
       for (const OfflineWindow& w : at.windows[it->second]) {
         a.offline[i].emplace_back(w.from, w.to);
       }
     }
   }
   return out;
+}
+
+void fail_device_field(const ParamSet& p, const AgentTraces& t, int agent, std::size_t f,
+                       const std::string& expected, const std::string& found) {
+  static const char* names[] = {"client_id",          "step_time_s",          "update_time_s",
+                                "upload_bytes_per_s", "download_bytes_per_s", "latency_s"};
+  const DeviceRow& r = t.device[static_cast<std::size_t>(agent)];
+  throw InputError(fmt::format("{}: timing.device_trace: {}:{}:{}: {}: expected {}, found {}",
+                               p.location("timing.device_trace"), t.device_path, r.line,
+                               r.column[f], names[f], expected, found));
+}
+
+void check_traces(const ParamSet& p, const AgentTraces& t, const NetworkSpec& net,
+                  std::uint64_t seed, std::uint64_t max_bytes, int max_steps, int episodes) {
+  const double bytes = static_cast<double>(max_bytes);
+  const std::string clock = fmt::format("the clock's range ({} s)", kClockMaxSeconds);
+  for (std::size_t i = 0; i < t.device.size(); ++i) {
+    const DeviceRow& r = t.device[i];
+    const int agent = static_cast<int>(i);
+    // The links: the largest message on the slower of them, at the row's values.
+    const bool up = r.upload <= r.download;
+    const double cross = r.latency + bytes / std::min(r.upload, r.download);
+    if (net.model != "ideal" && !(cross <= kClockMaxSeconds))
+      fail_device_field(
+          p, t, agent, up ? 3 : 4,
+          fmt::format("links on which the largest message ({} bytes) crosses within "
+                      "{} (latency_s + bytes / bandwidth)",
+                      max_bytes, clock),
+          fmt::format("{:g} ({:.3g} s on agent {}'s {}link, client \"{}\")",
+                      up ? r.upload : r.download, cross, i, up ? "up" : "down", r.client));
+    // An episode, and the agent's episodes one after another (its own time alone).
+    const double episode = max_steps * r.step_time + r.update_time;
+    if (!(episode <= kClockMaxSeconds))
+      fail_device_field(p, t, agent, 1,
+                        "an episode (env.max_steps x step_time_s + update_time_s) within " + clock,
+                        fmt::format("{} x {:g} s + {:g} s for agent {} (client \"{}\")", max_steps,
+                                    r.step_time, r.update_time, i, r.client));
+    if (!(episodes * episode <= kClockMaxSeconds))
+      fail_device_field(
+          p, t, agent, 1,
+          "episodes whose run fits " + clock +
+              " (run.episodes x (env.max_steps x step_time_s + "
+              "update_time_s))",
+          fmt::format("{} x ({} x {:g} s + {:g} s) = {:.3g} s for agent {} (client \"{}\")",
+                      episodes, max_steps, r.step_time, r.update_time, episodes * episode, i,
+                      r.client));
+  }
+  if (!t.availability || t.availability->period <= 0 || net.model != "analytic") return;
+  const Availability& a = *t.availability;
+  for (std::size_t i = 0; i < a.offline.size(); ++i) {
+    const auto& w = a.offline[i];
+    if (w.empty()) continue;  // always online
+    // Its longest online stretch in a period (the one across the period's end included).
+    Time online = w.front().first + (a.period - w.back().second), from = w.back().second;
+    for (std::size_t j = 1; j < w.size(); ++j)
+      if (w[j].first - w[j - 1].second > online) {
+        online = w[j].first - w[j - 1].second;
+        from = w[j - 1].second;
+      }
+    // A message crosses a link in one attempt of latency + bytes / bandwidth (plus a jitter that
+    // can be 0), as the link is drawn for the run; it must arrive before the agent goes offline.
+    for (bool up : {true, false}) {
+      const int agent = static_cast<int>(i);
+      const LinkDraw l = draw_link(net.latency[i], net.link_bandwidth(agent, up), seed, agent, up);
+      const Time need = from_seconds(l.latency + bytes / l.bandwidth);
+      if (need < online) continue;
+      throw InputError(fmt::format(
+          "{}: network.availability_trace: {}:{}:1: client_id: expected a client online long "
+          "enough for the largest message ({} bytes) to cross its links, found \"{}\" online "
+          "for at most {} s at a time (from {} s in each period of "
+          "network.availability_period = {} s), against {:.6g} s for agent {}'s {}link "
+          "(latency {:.6g} s + {} bytes / {:.6g} bytes/s): the message would be resent for ever",
+          p.location("network.availability_trace"), t.availability_path, t.client_line[i],
+          max_bytes, t.client[i], seconds(online), seconds(from % a.period), seconds(a.period),
+          to_seconds(need), i, up ? "up" : "down", l.latency, max_bytes, l.bandwidth));
+    }
+  }
 }
 
 }  // namespace fedrl

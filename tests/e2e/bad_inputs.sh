@@ -129,5 +129,26 @@ bad seed-option '--seed: expected an integer >= 0, found "-3"' run $S --seed=-3
 bad trace-overlap 'bad/trace-overlap.toml:4: network.availability_trace: bad/traces/overlapping-windows.csv:5:3: offline_from_s: expected windows of one client that do not overlap' run bad/trace-overlap.toml
 bad trace-negative 'timing.device_trace: golden/../bad/traces/negative-time.csv:4:3: step_time_s: expected a duration in [0, 9223372036] s, found -0.5' run $S --set timing.device_trace='"../bad/traces/negative-time.csv"' --set network.model=analytic
 
+# A trace's bad values are blamed on the trace's file, line and column, not on the keys it replaces.
+T=../../tests/data/bad/traces
+bad trace-slow-link "bad/traces/slow-link.csv:4:15: upload_bytes_per_s: expected links on which the largest message (1360 bytes) crosses within the clock's range" run $F --set federation.n_agents=2 --set network.model=analytic --set timing.device_trace="\"$T/slow-link.csv\""
+bad trace-slow-device "bad/traces/slow-device.csv:4:3: step_time_s: expected an episode (env.max_steps x step_time_s + update_time_s) within the clock's range" run $F --set federation.n_agents=2 --set timing.device_trace="\"$T/slow-device.csv\""
+bad trace-slow-run "bad/traces/slow-run.csv:4:3: step_time_s: expected episodes whose run fits the clock's range" run $F --set federation.n_agents=2 --set timing.device_trace="\"$T/slow-run.csv\""
+bad trace-period-alone "--set: network.availability_period: expected 0 without network.availability_trace, found 5" run $F --set federation.n_agents=2 --set timing.device_trace="\"$T/devices.csv\"" --set network.availability_period=5
+# No hang: a message that can never cross in any online stretch of a periodic trace is refused.
+bad trace-short-online 'bad/short-online.toml:8: network.availability_trace: bad/traces/short-online.csv:4:1: client_id: expected a client online long enough for the largest message (1360 bytes) to cross its links, found "a" online for at most 0.01 s at a time' run bad/short-online.toml
+# Messages: sub-nanosecond windows, control bytes shown escaped, an empty file's line 1.
+bad trace-subnanosecond "bad/traces/subnanosecond.csv:3:5: offline_to_s: expected a window of at least 1 ns (times are rounded to whole nanoseconds), found [0, 1e-310) s, which rounds to [0, 0) ns" run $F --set network.model=analytic --set network.availability_trace="\"$T/subnanosecond.csv\""
+bad trace-control-chars 'bad/traces/control-chars.csv:3:3: offline_from_s: expected a finite decimal number, found "1\x0d\x002"' run $F --set network.model=analytic --set network.availability_trace="\"$T/control-chars.csv\""
+bad trace-empty "bad/traces/empty.csv:1:1: expected a header line naming the columns client_id, offline_from_s, offline_to_s, found an empty file" run $F --set network.model=analytic --set network.availability_trace="\"$T/empty.csv\""
+head -c 60000000 /dev/zero | tr '\0' 7 | sed '1s/^/client_id,offline_from_s,offline_to_s\na,/' >"$work/long-field.csv"
+bad trace-long-field "long-field.csv:2:1: expected lines of at most 1048576 bytes, found a longer one" run $F --set network.model=analytic --set network.availability_trace="\"$work/long-field.csv\""
+
+# Memory: a run or sweep whose estimate exceeds the machine's memory or run.memory_limit is
+# refused before it starts, with the estimate.
+bad memory-machine "--set: run.episodes: expected a run whose memory estimate fits in the machine's memory" run $F --set federation.n_agents=100000 --set run.episodes=100000
+bad memory-limit "--set: run.memory_limit: expected a run whose memory estimate fits in run.memory_limit = 1e+06 bytes (976.6 kiB), found an estimate of" run $S --set run.memory_limit=1e6
+bad memory-events "--set: run.events: expected a run whose memory estimate fits in the machine's memory" run $F --set run.events=true --set run.episodes=100000000
+
 echo "bad inputs: $pass passed, $fail failed"
 [[ $fail -eq 0 ]]

@@ -6,6 +6,7 @@
 #include "engine/params.hpp"
 #include "experiments/outputs.hpp"
 #include "experiments/runner.hpp"
+#include "scenarios/memory.hpp"
 #include "test_util.hpp"
 
 using namespace fedrl;
@@ -244,4 +245,35 @@ TEST_CASE("a detector without what it looks at, or a response that fights ComA, 
   CHECK(scenario_from("", {"network.transport=lossy", "federation.reply_timeout=0.3",
                            "federation.rounds=deadline"})
             .federation.barrier_timeout == from_seconds(0.3));
+}
+
+TEST_CASE("memory estimate: the parts worked by hand, the limit checked before the run") {
+  // 4 agents x 150 episodes of GridWorld (81 states x 4 actions = 324 parameters): 64 MiB for
+  // fedrl, 600 records x 48 bytes = 28800, 600 lines x 56 bytes = 33600, 4 agents x (324 x 8
+  // copies x 8 bytes + 4096) = 99328: 67270592 bytes.
+  const std::string small =
+      "[run]\nepisodes = 150\n[federation]\nn_agents = 4\n[adversary]\nagents = [2]\n";
+  const Scenario s = scenario_from(small);
+  CHECK(run_memory(s).total() == 67108864.0 + 28800 + 33600 + 99328);
+  // The honest twin keeps its records beside the run's; run.events 8 events x 72 bytes an
+  // agent-episode; krum 4 tables of 4 x 4 doubles.
+  CHECK(run_memory(scenario_from(small, {"run.baseline=true"})).total() ==
+        67108864.0 + 2 * 28800 + 33600 + 99328);
+  CHECK(run_memory(scenario_from(small, {"run.events=true"})).total() ==
+        67108864.0 + 28800 + 33600 + 99328 + 600 * 8 * 72);
+  CHECK(run_memory(scenario_from(small, {"defense.aggregator=krum", "defense.f=0"})).total() ==
+        67108864.0 + 28800 + 33600 + 99328 + 4 * 4 * 4 * 8);
+  // The limit: a run at its estimate runs, one byte less is refused naming run.memory_limit.
+  CHECK(load_error(small, {"run.memory_limit=67270592"}) == "");
+  const std::string e = load_error(small, {"run.memory_limit=67270591"});
+  CHECK(e.rfind("--set: run.memory_limit: expected a run whose memory estimate fits in "
+                "run.memory_limit = 6.72706e+07 bytes (64.2 MiB), found an estimate of 64.2 MiB",
+                0) == 0);
+  // Without a limit set, the key that makes the largest part grow is blamed.
+  CHECK(load_error(small, {"run.memory_limit=1e8", "run.episodes=1000000"})
+            .rfind("--set: run.memory_limit:", 0) == 0);
+  CHECK(load_error("[federation]\nn_agents = 100000\n", {"run.episodes=100000000"})
+            .rfind("--set: run.episodes: expected a run whose memory estimate fits in the "
+                   "machine's memory",
+                   0) == 0);
 }

@@ -169,6 +169,30 @@ TEST_CASE("bad trace files: file, line, column, column name, expected and found"
             "file or directory)");
 }
 
+TEST_CASE("trace text: a byte order mark is skipped; control bytes and long fields shown short") {
+  test::TempDir d;
+  const AvailabilityTrace t =
+      load_availability_trace(d.file("bom.csv",
+                                     "\xEF\xBB\xBF"
+                                     "client_id,offline_from_s,offline_to_s\na,0,1\n"),
+                              0);
+  REQUIRE(t.clients.size() == 1);
+  CHECK(t.windows[0][0].to == s(1));
+  const std::string cr = d.file("cr.csv", "client_id,offline_from_s,offline_to_s\na\r\x01,0,1\n");
+  CHECK(test::input_error_of([&] { load_availability_trace(cr, 0); }) ==
+        cr + ":2:1: client_id: expected a client id of letters, digits and _ - . :, found "
+             "\"a\\x0d\\x01\"");
+  const std::string long_id = d.file(
+      "long.csv", "client_id,offline_from_s,offline_to_s\n" + std::string(5000, 'x') + "!,0,1\n");
+  CHECK(test::input_error_of([&] { load_availability_trace(long_id, 0); }) ==
+        long_id + ":2:1: client_id: expected a client id of letters, digits and _ - . :, found \"" +
+            std::string(40, 'x') + "\"... (5001 bytes)");
+  // 1e-310 is a number (the nearest double, a subnormal), not "not finite".
+  const std::string tiny =
+      d.file("tiny.csv", "client_id,offline_from_s,offline_to_s\na,1e-310,1\n");
+  CHECK(load_availability_trace(tiny, 0).windows[0][0].from == 0);
+}
+
 TEST_CASE("traces in a scenario: unknown clients, mixing with the keys they override, models") {
   const std::string dev = kBad + "devices.csv";
   const std::string base = "[federation]\nn_agents = 2\n[network]\nmodel = \"analytic\"\n";
@@ -271,4 +295,41 @@ TEST_CASE("trace timing: messages in flight to an offline agent wait for it; per
   CHECK(t.at({1, 1}) == doctest::Approx(6.0).epsilon(1e-8));
   CHECK(t.at({0, 2}) == doctest::Approx(13.0).epsilon(1e-8));
   CHECK(t.at({1, 2}) == doctest::Approx(16.0).epsilon(1e-8));
+}
+
+TEST_CASE("periodic availability: a client online too briefly for the largest message is refused") {
+  // A message of 1360 bytes over links of 0.01 s latency and 1.36e5 bytes/s takes
+  // 0.01 + 1360 / 1.36e5 = 0.02 s (20,000,000 ns). Client a is online [0, L) of every 1 s period:
+  // at L = 0.02 s a message sent at 0 arrives as a goes offline (the window holds the arrival),
+  // and every resend meets the next window: refused. 1 ns more and it crosses: it runs.
+  test::TempDir d;
+  auto scenario = [&](const std::string& online) {
+    const std::string trace =
+        d.file("a.csv", "client_id,offline_from_s,offline_to_s\nb,0.5,0.6\na," + online + ",1\n");
+    return "[run]\nepisodes = 2\neval_episodes = 0\n[federation]\nn_agents = 2\n[network]\n"
+           "model = \"analytic\"\nlatency = [\"0.01\"]\nbandwidth = [\"1.36e5\"]\n"
+           "availability_trace = \"" +
+           trace + "\"\navailability_period = 1.0\n";
+  };
+  const std::string e = test::load_error(scenario("0.02"));
+  CHECK(e.find("network.availability_trace: " + (d.path / "a.csv").string() +
+               ":3:1: client_id: expected a client online long enough for the largest message "
+               "(1360 bytes) to cross its links, found \"a\" online for at most 0.02 s at a time "
+               "(from 0 s in each period of network.availability_period = 1 s), against 0.02 s "
+               "for agent 1's uplink") != std::string::npos);
+  CHECK(test::load_error(scenario("0.020000001")) == "");
+  // The stretch across the period's end counts: offline [0.012, 0.99) leaves [0, 0.012) and
+  // [0.99, 1.012) online, only the second long enough (0.022 s).
+  const std::string wrap =
+      d.file("w.csv", "client_id,offline_from_s,offline_to_s\na,0.012,0.99\nb,0.1,0.2\n");
+  CHECK(test::load_error("[federation]\nn_agents = 2\n[network]\nmodel = \"analytic\"\nlatency = "
+                         "[\"0.01\"]\nbandwidth = [\"1.36e5\"]\navailability_trace = \"" +
+                         wrap + "\"\navailability_period = 1.0\n") == "");
+  // Windows that happen once always end: no period, no refusal.
+  CHECK(test::load_error("[federation]\nn_agents = 2\n[network]\nmodel = \"analytic\"\nlatency = "
+                         "[\"0.01\"]\nbandwidth = [\"1.36e5\"]\navailability_trace = \"" +
+                         d.file("once.csv",
+                                "client_id,offline_from_s,offline_to_s\nb,0.5,0.6\n"
+                                "a,0.001,1\n") +
+                         "\"\n") == "");
 }
