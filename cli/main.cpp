@@ -261,7 +261,7 @@ int cmd_sweep(const std::vector<std::string>& args) {
             "naming the runs not finished, if any is missing")
       .flag("list",
             "run nothing: print the runs (of --shard's, if given) as TSV: run, config, seed, state "
-            "(done, missing, stale), dir, label")
+            "(done, missing, stale, bad), dir, label")
       .value("out", "DIR", "a directory", "output directory (default: runs/<sweep name>)")
       .flag("quiet", "no progress on stderr and no table")
       .positional("sweep file", "a sweep file");

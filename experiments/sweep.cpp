@@ -81,6 +81,7 @@ void sweep_run_to_dir(const std::string& scenario, const std::vector<std::string
 
 int run_sweep(const SweepPlan& plan, const SweepOptions& opt) {
   using Clock = std::chrono::steady_clock;
+  check_sweep_memory(plan, opt.jobs);
   // Created (and found writable) only now that the whole sweep is valid; removed again if the
   // sweep fails before writing anything into it.
   const OutputDir out_dir(opt.out, opt.out_option);
@@ -98,9 +99,13 @@ int run_sweep(const SweepPlan& plan, const SweepOptions& opt) {
     const std::string row =
         run_dir(out, static_cast<int>(i / plan.seeds.size()), plan.seeds[i % plan.seeds.size()]) +
         "/row.csv";
-    if (!std::filesystem::exists(row) ||
-        !read_row(row, config_hash(plan.params(i)), headers, rows[i]))
-      todo.push_back(i);
+    std::string why;
+    const RunState st = std::filesystem::exists(row)
+                            ? read_row(row, config_hash(plan.params(i)), headers, rows[i], &why)
+                            : RunState::missing;
+    if (st == RunState::bad && !opt.quiet)
+      fmt::print(stderr, "fedrl sweep: {}; the run is run again\n", why);
+    if (st != RunState::done) todo.push_back(i);
   }
   if (!opt.quiet && sharded)
     fmt::print(stderr, "fedrl sweep: shard {}/{}: {} of {} runs, {} to run, {} reused, {} jobs\n",
@@ -137,8 +142,11 @@ int run_sweep(const SweepPlan& plan, const SweepOptions& opt) {
         if (needs_own_process(s)) {
           run_sweep_run_in_worker(plan.scenario, run.overrides, dir);
           std::lock_guard<std::mutex> lock(mu);  // headers is shared
-          if (!read_row(dir + "/row.csv", config_hash(s.params), headers, worker_row))
-            throw std::runtime_error(dir + "/row.csv: the worker process left no row for this run");
+          std::string why;
+          if (read_row(dir + "/row.csv", config_hash(s.params), headers, worker_row, &why) !=
+              RunState::done)
+            throw std::runtime_error(dir + "/row.csv: the worker process left no row for this run" +
+                                     (why.empty() ? "" : " (" + why + ")"));
         } else {
           const RunResult r =
               run_scenario(s, {}, [&](const Scenario& twin) { return twins.get(twin); });
@@ -196,14 +204,18 @@ int merge_sweep(const SweepPlan& plan, const SweepOptions& opt) {
   std::size_t not_done = 0;
   constexpr std::size_t kShown = 20;
   for (std::size_t i = 0; i < n; ++i) {
-    const RunState st = run_state(plan, i, opt.out, headers, rows[i]);
+    std::string why;
+    const RunState st = run_state(plan, i, opt.out, headers, rows[i], &why);
+    // A row changed after its run cannot be merged, nor silently taken for a missing run.
+    if (st == RunState::bad) throw InputError(why + " (run the sweep again: it reruns this run)");
     if (st == RunState::done) continue;
     if (++not_done > kShown) continue;
     const SweepRun r = plan.run(i);
     missing.push_back(fmt::format(
         "  run {} (c{:03} seed {}, {}): {}", r.index, r.config, r.seed, r.label,
-        st == RunState::missing ? "no row.csv"
-                                : "its row.csv is of another configuration or unreadable"));
+        st == RunState::missing
+            ? "no row.csv"
+            : "its row.csv is of another configuration (the sweep or a file it names changed)"));
   }
   if (not_done > 0) {
     fmt::print(stderr, "fedrl sweep: {}: {} of {} runs are not finished, no table written:\n",

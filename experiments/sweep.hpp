@@ -65,13 +65,15 @@ constexpr int kSweepIncomplete = 3;
 
 // Writes opt.out's results.csv and aggregate.csv from the finished runs' row.csv files and prints
 // the table (unless quiet), running nothing; returns 0. If any run of the plan is not finished
-// (for its current configuration), names those runs on stderr, writes nothing and returns
-// kSweepIncomplete. Throws on I/O errors.
+// (for its current configuration and input files), names those runs on stderr, writes nothing
+// and returns kSweepIncomplete. A row.csv changed after its run (RunState::bad) throws
+// InputError naming its file, line, column and value. Throws on I/O errors.
 int merge_sweep(const SweepPlan& plan, const SweepOptions& opt);
 
 // The selection's runs as TSV, a header line then one line per run in index order: run (index),
-// config, seed, state (done; missing: no row.csv; stale: a row.csv of another configuration or
-// unreadable), dir (the run's folder relative to opt.out) and label. Reads opt.out, writes nothing.
+// config, seed, state (done; missing: no row.csv; stale: a row.csv of another configuration; bad:
+// a row.csv changed after its run), dir (the run's folder relative to opt.out) and label. Reads
+// opt.out, writes nothing.
 std::string sweep_list_tsv(const SweepPlan& plan, const SweepOptions& opt);
 
 // One run of a sweep, in this process: load_scenario(scenario, overrides), run it (and its twin if

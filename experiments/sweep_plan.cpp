@@ -59,7 +59,27 @@ std::string display_value(const std::string& toml_text) {
   throw InputError(input_message(file, line_of(n), key, expected, found));
 }
 
+void check_sweep_memory(const SweepPlan& plan, int jobs) {
+  ParamSet base = plan.scenario_params;
+  for (const auto& a : plan.base)
+    base.apply_override(a.key + "=" + a.text, ParamOrigin{plan.file, a.line});
+  const MemoryLimit limit = memory_limit(base);
+  const auto at_once =
+      std::min<std::size_t>(static_cast<std::size_t>(std::max(jobs, 1)), plan.size());
+  MemoryEstimate e = plan.table_memory;
+  e.add(plan.run_memory, static_cast<double>(at_once),
+        fmt::format("{} jobs x c{:03}'s ", at_once, plan.run_memory_config));
+  if (limit.bytes <= 0 || e.total() <= limit.bytes) return;
+  throw InputError(
+      input_message("--jobs", 0, "", limit.expected("a sweep"),
+                    fmt::format("{} jobs at once: an estimate of {}", at_once, e.text())));
+}
+
 namespace {
+// A finished run's row in the table: its handle (48 bytes), its cells (about 400 bytes) and its
+// line of results.csv, and its seed.
+constexpr double kTableBytesPerRun = 600;
+
 std::vector<const SweepAssign*> config_assigns(const SweepPlan& plan, int config) {
   std::size_t points = 1;
   for (const auto& [k, vals] : plan.grid) points *= vals.size();
@@ -144,13 +164,19 @@ SweepPlan load_sweep(const std::string& path) {
   plan.scenario = !sp.empty() && sp[0] == '/' ? sp : dir + "/" + sp;
 
   plan.seeds = {1};
+  std::size_t seed_count = 0;  // seeds = N: made into 1..N once the sweep's size is checked
   if (const toml::node* sn = t.get("seeds")) {
     plan.seeds.clear();
     plan.seeds_line = line_of(*sn);
     if (auto cnt = sn->as_integer()) {
       if (cnt->get() < 1)
         sweep_error(path, *sn, "seeds", "a count >= 1 or an array", node_text(*sn));
-      for (long s = 1; s <= cnt->get(); ++s) plan.seeds.push_back(s);
+      if (static_cast<std::uint64_t>(cnt->get()) > kMaxSweepRuns)
+        sweep_error(
+            path, *sn, "seeds",
+            fmt::format("a sweep of at most {} runs (configurations x seeds)", kMaxSweepRuns),
+            fmt::format("{} seeds", cnt->get()));
+      seed_count = static_cast<std::size_t>(cnt->get());
     } else if (auto arr = sn->as_array()) {
       std::set<long> seen;
       for (std::size_t i = 0; i < arr->size(); ++i) {
@@ -268,9 +294,27 @@ SweepPlan load_sweep(const std::string& path) {
   for (const auto& [k, vals] : plan.grid)
     if (std::find(plan.swept_keys.begin(), plan.swept_keys.end(), k) == plan.swept_keys.end())
       plan.swept_keys.push_back(k);
-  std::size_t points = 1;
-  for (const auto& [k, vals] : plan.grid) points *= vals.size();
-  plan.configs = static_cast<int>(plan.cases.size() * points);
+  // The sweep's size, checked as it is multiplied out (a 65536 x 65536 grid is 2^32 runs).
+  const std::size_t seeds = seed_count > 0 ? seed_count : plan.seeds.size();
+  std::size_t configs = plan.cases.size();
+  for (const auto& [k, vals] : plan.grid) {
+    const double runs = static_cast<double>(configs) * static_cast<double>(vals.size()) *
+                        static_cast<double>(seeds);
+    if (configs * vals.size() * seeds > kMaxSweepRuns || runs > kMaxSweepRuns)
+      throw InputError(input_message(
+          path, vals.front().line, "grid." + k,
+          fmt::format("a sweep of at most {} runs (configurations x seeds)", kMaxSweepRuns),
+          fmt::format("{:.0f} runs ({} configurations x {} values of {} x {} seeds)", runs, configs,
+                      vals.size(), k, seeds)));
+    configs *= vals.size();
+  }
+  if (configs * seeds > kMaxSweepRuns)
+    throw InputError(input_message(
+        path, plan.seeds_line, "seeds",
+        fmt::format("a sweep of at most {} runs (configurations x seeds)", kMaxSweepRuns),
+        fmt::format("{:.0f} runs ({} configurations x {} seeds)",
+                    static_cast<double>(configs) * static_cast<double>(seeds), configs, seeds)));
+  plan.configs = configs;
 
   // Validate before any run: every assignment alone (its own line), then every configuration's
   // whole scenario (the checks across keys; the seed changes none of them).
@@ -288,8 +332,35 @@ SweepPlan load_sweep(const std::string& path) {
     for (const auto& a : c.sets) check(a);
   for (const auto& [k, vals] : plan.grid)
     for (const auto& a : vals) check(a);
-  for (int c = 0; c < plan.configs; ++c)
-    build_scenario(plan.params(static_cast<std::size_t>(c) * plan.seeds.size()));
+  // The table of runs (held whole while the sweep runs), before it or the seeds are made.
+  ParamSet base = plan.scenario_params;
+  for (const auto& a : plan.base)
+    base.apply_override(a.key + "=" + a.text, ParamOrigin{path, a.line});
+  const double runs = static_cast<double>(configs) * static_cast<double>(seeds);
+  plan.table_memory.parts.push_back(
+      {fmt::format("the table of runs ({:.0f} runs x {:.0f} bytes)", runs, kTableBytesPerRun),
+       runs * kTableBytesPerRun, "seeds"});
+  const MemoryLimit limit = memory_limit(base);
+  if (limit.bytes > 0 && plan.table_memory.total() > limit.bytes) {
+    const bool by_seeds = plan.grid.empty() || seeds >= configs;
+    throw InputError(
+        input_message(path, by_seeds ? plan.seeds_line : plan.grid.back().second.front().line,
+                      by_seeds ? "seeds" : "grid." + plan.grid.back().first,
+                      limit.expected("a sweep"), "an estimate of " + plan.table_memory.text()));
+  }
+  if (seed_count > 0) {
+    plan.seeds.reserve(seed_count);
+    for (std::size_t s = 1; s <= seed_count; ++s) plan.seeds.push_back(static_cast<long>(s));
+  }
+  // Every configuration's whole scenario, and its run's memory (build_scenario checks it alone).
+  for (std::size_t c = 0; c < plan.configs; ++c) {
+    const Scenario s = build_scenario(plan.params(c * plan.seeds.size()));
+    MemoryEstimate e = run_memory(s);
+    if (c == 0 || e.total() > plan.run_memory.total()) {
+      plan.run_memory = std::move(e);
+      plan.run_memory_config = c;
+    }
+  }
   return plan;
 }
 

@@ -6,6 +6,9 @@
 #include <fmt/ostream.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -16,6 +19,7 @@
 #include "analysis/metrics.hpp"
 #include "engine/csv.hpp"
 #include "engine/files.hpp"
+#include "engine/fingerprint.hpp"
 #include "experiments/outputs.hpp"
 
 namespace fedrl {
@@ -29,10 +33,6 @@ std::shared_ptr<const Header> Headers::get(const std::vector<std::string>& keys)
   pool_.push_back(h);
   return h;
 }
-
-
-
-
 
 // A run's folder, relative to the sweep's output folder.
 std::string run_subdir(int config, long seed) {
@@ -62,25 +62,77 @@ Row Headers::row(const Metrics& m) {
   for (const auto& [k, v] : m) keys.push_back(k);
   return Row{get(keys), value_line(m)};
 }
-std::string row_csv(const Metrics& m) { return header_line(m) + "\n" + value_line(m) + "\n"; }
 
-// The row of a finished run from its row.csv, if it holds `hash` (the run's configuration).
-bool read_row(const std::string& path, const std::string& hash, Headers& headers, Row& row) {
-  std::ifstream f(path);
-  if (!f) return false;
-  std::string h, v;
-  if (!std::getline(f, h) || !std::getline(f, v)) return false;
-  const auto hs = split_csv_line(h), vs = split_csv_line(v);
-  if (hs.size() != vs.size()) return false;
-  for (std::size_t i = 0; i < hs.size(); ++i)
-    if (hs[i] == "config_hash") {
-      if (vs[i] != hash) return false;
-      row = Row{headers.get(hs), v};
-      return true;
-    }
-  return false;
+namespace {
+std::string row_digest(const std::string& header, const std::string& values) {
+  Fingerprint f;
+  f.add_string(header);
+  f.add_string(values);
+  return f.hex();
+}
+}  // namespace
+
+std::string row_csv(const Metrics& m) {
+  const std::string h = header_line(m), v = value_line(m);
+  return h + ",row_digest\n" + v + "," + row_digest(h, v) + "\n";
 }
 
+bool aggregated_metric(const std::string& k) {
+  static const std::set<std::string> headline = {
+      "win_ratio",     "train_win_ratio", "baseline_win_ratio",  "p_sa",
+      "consensus_std", "consensus_norm",  "policy_disagreement", "sim_time_seconds"};
+  return headline.count(k) > 0 || k.rfind("detection_", 0) == 0 || k.rfind("mean_", 0) == 0 ||
+         k.rfind("baseline_mean_", 0) == 0;
+}
+
+RunState read_row(const std::string& path, const std::string& hash, Headers& headers, Row& row,
+                  std::string* why) {
+  std::ifstream f(path);
+  if (!f) return RunState::missing;
+  auto bad = [&](int line, int column, const std::string& name, const std::string& expected,
+                 const std::string& found) {
+    if (why != nullptr)
+      *why = fmt::format("{}:{}{}: {}{}expected {}, found {}", path, line,
+                         column > 0 ? fmt::format(":{}", column) : "", name,
+                         name.empty() ? "" : ": ", expected, found);
+    return RunState::bad;
+  };
+  std::string h, v, extra;
+  if (!std::getline(f, h) || !std::getline(f, v))
+    return bad(1, 0, "", "a header line and a line of values", "fewer lines");
+  if (std::getline(f, extra) && !extra.empty())
+    return bad(3, 1, "", "a header line and a line of values", "a third line");
+  const auto hs = split_csv_line(h);
+  const auto vs = split_csv(v);
+  if (hs.size() != vs.size() || hs.size() < 2 || hs.back() != "row_digest")
+    return bad(1, 0, "", "the columns of a run's row, row_digest last",
+               fmt::format("{} columns and {} values", hs.size(), vs.size()));
+  // Numbers where numbers belong (aggregate.csv averages them), then the digest of the rest.
+  for (std::size_t i = 0; i + 1 < hs.size(); ++i) {
+    if (!aggregated_metric(hs[i])) continue;
+    const std::string& t = vs[i].text;
+    char* end = nullptr;
+    const double d = t.empty() || t == "null" ? 0.0 : std::strtod(t.c_str(), &end);
+    if (!t.empty() && t != "null" &&
+        (end != t.c_str() + t.size() || !std::isfinite(d) || std::isspace(t[0])))
+      return bad(2, vs[i].column, hs[i], "a number, null or nothing", shown(t));
+  }
+  const std::size_t cut = v.size() - vs.back().text.size() - 1;
+  const std::string header = h.substr(0, h.size() - std::string(",row_digest").size());
+  if (h.size() < 11 || h.compare(header.size(), std::string::npos, ",row_digest") != 0 ||
+      row_digest(header, v.substr(0, cut)) != vs.back().text)
+    return bad(
+        2, vs.back().column, "row_digest",
+        "the digest of the row's other cells (the row its run wrote)",
+        shown(vs.back().text) + ", which they do not give (the row was changed after its run)");
+  for (std::size_t i = 0; i + 1 < hs.size(); ++i)
+    if (hs[i] == "config_hash") {
+      if (vs[i].text != hash) return RunState::stale;
+      row = Row{headers.get(std::vector<std::string>(hs.begin(), hs.end() - 1)), v.substr(0, cut)};
+      return RunState::done;
+    }
+  return bad(1, 0, "config_hash", "a column config_hash", "none");
+}
 
 const char* state_name(RunState s) {
   switch (s) {
@@ -90,19 +142,20 @@ const char* state_name(RunState s) {
       return "missing";
     case RunState::stale:
       return "stale";
+    case RunState::bad:
+      return "bad";
   }
   return "";
 }
 
 // Run i of the plan in out: finished for its current configuration (row filled), or not.
 RunState run_state(const SweepPlan& plan, std::size_t i, const std::string& out, Headers& headers,
-                   Row& row) {
+                   Row& row, std::string* why) {
   const SweepRun r = plan.run(i);
   const std::string path = run_dir(out, r.config, r.seed) + "/row.csv";
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) return RunState::missing;
-  if (read_row(path, config_hash(plan.params(i)), headers, row)) return RunState::done;
-  return RunState::stale;
+  return read_row(path, config_hash(plan.params(i)), headers, row, why);
 }
 
 // A row's cells, looked up by column name ("" where it has no such column).
@@ -124,15 +177,16 @@ class Cells {
 
 // The values of metric `k` over the finished seeds of configuration `config` that gave one
 // (empty and null cells left out). A configuration's runs are consecutive.
-static std::vector<double> metric_values(const SweepPlan& plan, const std::vector<Row>& rows, int config,
-                                  const std::string& k) {
+static std::vector<double> metric_values(const SweepPlan& plan, const std::vector<Row>& rows,
+                                         std::size_t config, const std::string& k) {
   std::vector<double> out;
   const std::size_t ns = plan.seeds.size();
   for (std::size_t i = config * ns; i < (config + 1) * ns; ++i) {
     if (!rows[i].done()) continue;
     const Cells cells(rows[i]);
     const std::string& v = cells[k];
-    if (!v.empty() && v != "null") out.push_back(std::stod(v));
+    if (!v.empty() && v != "null")
+      out.push_back(std::strtod(v.c_str(), nullptr));  // read_row checked it
   }
   return out;
 }
@@ -157,7 +211,7 @@ void write_tables(const SweepPlan& plan, const std::vector<Row>& rows, const std
       break;
     }
   // aggregate.csv: per configuration the seeds run and, per metric, the mean, sample std, count
-  // and Student-t 95% half-width over the seeds that gave a value.
+  // and Student-t 95% half-width over the seeds that gave a value (the headline metrics first).
   static const std::vector<std::string> agg_keys = {
       "win_ratio",     "train_win_ratio", "baseline_win_ratio",  "p_sa",
       "consensus_std", "consensus_norm",  "policy_disagreement", "sim_time_seconds"};
@@ -166,9 +220,7 @@ void write_tables(const SweepPlan& plan, const std::vector<Row>& rows, const std
     if (std::find(metric_keys.begin(), metric_keys.end(), k) != metric_keys.end())
       present.push_back(k);
   for (const auto& k : metric_keys)
-    if (std::find(agg_keys.begin(), agg_keys.end(), k) == agg_keys.end() &&
-        (k.rfind("detection_", 0) == 0 || k.rfind("mean_", 0) == 0 ||
-         k.rfind("baseline_mean_", 0) == 0))
+    if (std::find(agg_keys.begin(), agg_keys.end(), k) == agg_keys.end() && aggregated_metric(k))
       present.push_back(k);
 
   std::string res = "run,config,label";
@@ -183,7 +235,7 @@ void write_tables(const SweepPlan& plan, const std::vector<Row>& rows, const std
     fmt::format_to(std::back_inserter(agg), ",{0}_mean,{0}_std,{0}_n,{0}_ci95", k);
   agg += "\n";
   const std::size_t ns = plan.seeds.size();
-  for (int c = 0; c < plan.configs; ++c) {
+  for (std::size_t c = 0; c < plan.configs; ++c) {
     const SweepRun first = plan.run(c * ns);  // label and swept values of the configuration
     std::string swept;
     for (const auto& k : plan.swept_keys) {
@@ -203,7 +255,7 @@ void write_tables(const SweepPlan& plan, const std::vector<Row>& rows, const std
       res += "\n";
       for (std::size_t m = 0; m < present.size(); ++m) {
         const std::string& v = cells[present[m]];
-        if (!v.empty() && v != "null") values[m].push_back(std::stod(v));
+        if (!v.empty() && v != "null") values[m].push_back(std::strtod(v.c_str(), nullptr));
       }
     }
     if (n == 0) continue;
@@ -232,14 +284,14 @@ void print_table(const SweepPlan& plan, const std::vector<Row>& rows, const std:
   const std::size_t seeds = plan.seeds.size();
   std::vector<std::string> labels;
   std::size_t width = 48;  // the label column: at least 48, as wide as the longest label
-  for (int c = 0; c < plan.configs; ++c) {
+  for (std::size_t c = 0; c < plan.configs; ++c) {
     labels.push_back(plan.run(c * seeds).label);
     width = std::max(width, labels.back().size());
   }
   fmt::print("  {:<{}} {:>6} {:>18} {:>18} {:>3}\n", "configuration", width, "seeds", "win ratio",
              "p_sa", "n");
   bool any_psa = false, partial = false;
-  for (int c = 0; c < plan.configs; ++c) {
+  for (std::size_t c = 0; c < plan.configs; ++c) {
     const std::string& label = labels[static_cast<std::size_t>(c)];
     const SampleStats wr = sample_stats(metric_values(plan, rows, c, "win_ratio"));
     const SampleStats ps = sample_stats(metric_values(plan, rows, c, "p_sa"));

@@ -41,24 +41,36 @@ class Headers {
   std::vector<std::shared_ptr<const Header>> pool_;
 };
 
-enum class RunState { done, missing, stale };
+// done: a row.csv of this configuration; missing: none; stale: a row.csv of another
+// configuration; bad: a row.csv that is not what its run wrote (a cell that is not a number
+// where a number belongs, a column dropped or a value changed: its row_digest does not match).
+enum class RunState { done, missing, stale, bad };
 
 // A run's folder, relative to the sweep's output folder.
 std::string run_subdir(int config, long seed);
 
 std::string run_dir(const std::string& out, int config, long seed);
 
-// A row.csv: its header line and one value line.
+// A row.csv: its header line and one value line; its last column, row_digest, is a digest of the
+// others (header and values), so that a row changed after its run is found.
 std::string row_csv(const Metrics& m);
 
-// The row of a finished run from its row.csv, if it holds `hash` (the run's configuration).
-bool read_row(const std::string& path, const std::string& hash, Headers& headers, Row& row);
+// Whether results.csv's column k is a metric aggregate.csv aggregates (a number, null or empty
+// in every row).
+bool aggregated_metric(const std::string& k);
+
+// The row of a finished run from its row.csv (its row_digest checked and left out), if it holds
+// `hash` (the run's configuration): done, missing (no readable file), stale (another
+// configuration's row) or bad (why: "PATH:LINE:COLUMN: NAME: expected ..., found ...").
+RunState read_row(const std::string& path, const std::string& hash, Headers& headers, Row& row,
+                  std::string* why = nullptr);
 
 const char* state_name(RunState s);
 
-// Run i of the plan in out: finished for its current configuration (row filled), or not.
+// Run i of the plan in out: finished for its current configuration (row filled), or not (why:
+// for a bad row, its message).
 RunState run_state(const SweepPlan& plan, std::size_t i, const std::string& out, Headers& headers,
-                   Row& row);
+                   Row& row, std::string* why = nullptr);
 
 // results.csv and aggregate.csv in out, from the rows of the finished runs (atomically).
 void write_tables(const SweepPlan& plan, const std::vector<Row>& rows, const std::string& out);

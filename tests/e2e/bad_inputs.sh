@@ -149,6 +149,23 @@ bad trace-long-field "long-field.csv:2:1: expected lines of at most 1048576 byte
 bad memory-machine "--set: run.episodes: expected a run whose memory estimate fits in the machine's memory" run $F --set federation.n_agents=100000 --set run.episodes=100000
 bad memory-limit "--set: run.memory_limit: expected a run whose memory estimate fits in run.memory_limit = 1e+06 bytes (976.6 kiB), found an estimate of" run $S --set run.memory_limit=1e6
 bad memory-events "--set: run.events: expected a run whose memory estimate fits in the machine's memory" run $F --set run.events=true --set run.episodes=100000000
+bad memory-seeds "bad/sweep-seeds-huge.toml:3: seeds: expected a sweep whose memory estimate fits in" sweep bad/sweep-seeds-huge.toml
+# Sweep sizes in 64 bits: 2^32 runs, 65536 x 65537, 2^31, and 2^31 - 65536 (which must fit memory).
+# (A [grid]'s keys are taken in sorted order: run.eval_episodes, then run.target_window.)
+grid_sweep() {  # grid_sweep FILE A B: a sweep over A values of run.target_window x B of run.eval_episodes
+  { echo "scenario = \"$src/tests/data/golden/small.toml\""
+    echo "[grid]"
+    echo "\"run.target_window\" = [$(seq -s, 1 "$2")]"
+    echo "\"run.eval_episodes\" = [$(seq -s, 0 $(($3 - 1)))]"; } >"$1"
+}
+grid_sweep "$work/grid-2p32.toml" 65536 65536
+bad sweep-2p32 "grid-2p32.toml:3: grid.run.target_window: expected a sweep of at most 2147483647 runs (configurations x seeds), found 4294967296 runs (65536 configurations x 65536 values of run.target_window x 1 seeds)" sweep "$work/grid-2p32.toml"
+grid_sweep "$work/grid-odd.toml" 65536 65537
+bad sweep-65537 "found 4295032832 runs" sweep "$work/grid-odd.toml"
+grid_sweep "$work/grid-2p31.toml" 65536 32768
+bad sweep-2p31 "found 2147483648 runs" sweep "$work/grid-2p31.toml" --list
+grid_sweep "$work/grid-big.toml" 65536 32767
+bad sweep-big-memory "grid-big.toml:3: grid.run.target_window: expected a sweep whose memory estimate fits in" sweep "$work/grid-big.toml"
 
 echo "bad inputs: $pass passed, $fail failed"
 [[ $fail -eq 0 ]]

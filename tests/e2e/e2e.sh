@@ -251,7 +251,7 @@ rc=$?
 cp "$work/sh/runs/c000/seed-1/row.csv" "$work/row.keep"
 sed -i '2s/,[0-9a-f]\{32\}$/,00000000000000000000000000000000/' "$work/sh/runs/c000/seed-1/row.csv"
 "$fedrl" sweep "$sweep" --merge --out "$work/sh" >/dev/null 2>"$work/stderr"
-[[ $? -eq 3 ]] && grep -qx "  run 0 (c000 seed 1, attack=adaming): its row.csv is of another configuration or unreadable" "$work/stderr" &&
+[[ $? -eq 3 ]] && grep -qx "  run 0 (c000 seed 1, attack=adaming): its row.csv is of another configuration (the sweep or a file it names changed)" "$work/stderr" &&
   "$fedrl" sweep "$sweep" --list --out "$work/sh" | grep -qxP '0\t0\t1\tstale\truns/c000/seed-1\tattack=adaming' && ok || { bad "a stale row.csv"; cat "$work/stderr"; }
 cp "$work/row.keep" "$work/sh/runs/c000/seed-1/row.csv"
 "$fedrl" sweep "$sweep" --shard 2/3 --out "$work/sh" --quiet >/dev/null 2>&1 || bad "--shard 2/3 failed"
@@ -273,6 +273,23 @@ r0=$?
 "$fedrl" sweep "$sweep" --merge --out "$work/sh2" --quiet >/dev/null 2>&1
 [[ $r0 -eq 0 && $r1 -eq 0 ]] && cmp -s "$work/sh2/results.csv" "$work/sw2/results.csv" && cmp -s "$work/sh2/aggregate.csv" "$work/sw2/aggregate.csv" && ok || bad "two concurrent shards and --merge"
 [[ -z $(find "$work/sh" "$work/sh2" "$work/sw2" -name '*.tmp*') ]] && ok || bad "temporary files left: $(find "$work/sh" "$work/sh2" "$work/sw2" -name '*.tmp*')"
+# A trace edited between two shards: the first shard's run is of another configuration (the
+# trace's contents are in config_hash), so --merge exits 3 naming it instead of mixing two traces,
+# and the plain command runs it again.
+mkdir -p "$work/tr"
+printf 'client_id,offline_from_s,offline_to_s\nc0,0.5,0.6\nc1,0.2,0.3\nc2,0.1,0.15\nc3,0.3,0.4\n' >"$work/tr/avail.csv"
+printf 'scenario = "%s/%s"\nseeds = [1, 2]\n[set]\n"run.episodes" = 5\n"run.eval_episodes" = 2\n"network.model" = "analytic"\n"network.availability_trace" = "%s"\n' \
+  "$src" "$small" "$work/tr/avail.csv" >"$work/tr/sweep.toml"
+"$fedrl" sweep "$work/tr/sweep.toml" --shard 0/2 --out "$work/tr/out" --quiet >/dev/null 2>&1 || bad "trace sweep: --shard 0/2 failed"
+sed -i 's/^c0,0.5,0.6$/c0,0.5,0.7/' "$work/tr/avail.csv"
+"$fedrl" sweep "$work/tr/sweep.toml" --shard 1/2 --out "$work/tr/out" --quiet >/dev/null 2>&1 || bad "trace sweep: --shard 1/2 failed"
+"$fedrl" sweep "$work/tr/sweep.toml" --merge --out "$work/tr/out" >/dev/null 2>"$work/stderr"
+rc=$?
+[[ $rc -eq 3 && ! -e $work/tr/out/results.csv ]] && grep -qF "run 0 (c000 seed 1, all): its row.csv is of another configuration" "$work/stderr" && ok ||
+  { bad "a trace edited between shards: --merge exit $rc"; cat "$work/stderr"; }
+"$fedrl" sweep "$work/tr/sweep.toml" --out "$work/tr/out" >/dev/null 2>"$work/stderr"
+grep -q "2 runs (1 configurations), 1 to run, 1 reused" "$work/stderr" && [[ -s $work/tr/out/results.csv ]] && ok ||
+  { bad "a trace edited between shards: the rerun"; cat "$work/stderr"; }
 # aggregate.csv counts, per metric, the seeds that gave a value: X_n is the number of results.csv
 # cells of the configuration that are not empty, X_ci95 is empty below 2. The paper's n = 4 Random
 # point: p_sa exists in 1 of 5 seeds (the other honest twins win nothing), and the table says so.
