@@ -322,7 +322,7 @@ int cmd_report(const std::vector<std::string>& args) {
   const int rc = WIFEXITED(status) ? WEXITSTATUS(status) : 1;
   if (rc == 0)
     fmt::print("fedrl report: {}/report.md\n", out);
-  else
+  else if (rc != 2)  // 2: bad input, which report.py has named in its one message
     fmt::print(stderr, "fedrl report: report.py failed (exit {})\n", rc);
   return rc;
 }

@@ -1,11 +1,14 @@
 """The command line of analysis/report.py: DIR... --out REPORT_DIR builds the report,
 --check-g checks g(lambda, n) against its closed forms. Exit codes: 0 done (or g ok), 1 a g
-check failed or an input directory is neither a run nor a sweep, 2 a usage error."""
+check failed, 2 a usage error or a bad input (one message naming the file, line and column or
+key; nothing written)."""
+import sys
 import argparse
 
 import gfunc
 
 from .build import build
+from .inputs import BadInput
 
 DESCRIPTION = ("The report: the paper's figures and tables regenerated from fedrl run and sweep "
                "directories.")
@@ -25,6 +28,10 @@ def main(argv):
         return 1 if bad else 0
     if not a.dirs:
         ap.error("give at least one run or sweep directory")
-    path, nfig = build(a.dirs, a.out)
+    try:
+        path, nfig = build(a.dirs, a.out)
+    except BadInput as e:
+        sys.stderr.write(f"fedrl: {e}\n")
+        return 2
     print(f"report: {path} ({nfig} figures)")
     return 0

@@ -13,7 +13,7 @@ def pct(v):
 
 def num(v, fmt):
     if not math.isfinite(v):
-        return str(v)
+        return "n/a"  # not a number fedrl writes (it writes null): never "nan" or "inf"
     return "%.3g" % v if abs(v) >= 1e4 else fmt % v
 
 

@@ -6,6 +6,7 @@ What a sweep holds is read from its swept-key columns (those between label and s
 aggregate.csv) and from each config's resolved parameters in its first seed's summary.json.
 """
 import csv
+import io
 import json
 import math
 import os
@@ -22,24 +23,116 @@ DETECTOR_THRESHOLDS = {"cusum": "defense.cusum_h", "reward_cusum": "defense.rewa
                        "coma": RTH_KEY}
 
 
+class BadInput(Exception):
+    """A report input that cannot be read: its message names the file (and the line and column
+    or key where it applies), what was expected and what was found. report.py exits 2 with it and
+    writes nothing."""
+
+
+def shown(text, limit=60):
+    """A found value for a message: control characters escaped, long text cut."""
+    t = repr(text)[1:-1] if isinstance(text, str) else repr(text)
+    return t if len(t) <= limit else t[:limit] + "... (%d characters)" % len(text)
+
+
 def fnum(s):
+    """A cell's number; None for an empty cell, null, or anything that is not a finite number."""
     if s is None or s == "":
         return None
     try:
         v = float(s)
-    except ValueError:
+    except (TypeError, ValueError):
         return None
-    return None if math.isnan(v) else v
+    return v if math.isfinite(v) else None
 
 
-def read_csv(path):
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
+def checked_num(path, line, col, text, integer=False):
+    """A cell that must be empty, null (fedrl's non-finite value) or a finite number."""
+    if text is None or text == "" or text == "null":
+        return None
+    try:
+        v = int(text) if integer else float(text)
+    except ValueError:
+        v = None
+    if v is None or not math.isfinite(v):
+        what = "an integer" if integer else "a finite number, empty or null"
+        raise BadInput(f"{path}:{line}: {col}: expected {what}, found \"{shown(text)}\"")
+    return v
+
+
+def read_csv(path, required=(), numeric=(), integer=()):
+    """The rows of a CSV file with a header as dicts; the header must hold `required`, and the
+    columns `numeric` (or whose name passes it, a function) and `integer` of every row must be
+    numbers. Raises BadInput naming the file, line and column."""
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            text = f.read()
+    except FileNotFoundError:
+        raise BadInput(f"{path}: expected a file, found nothing (no such file)") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise BadInput(f"{path}: expected a readable UTF-8 CSV file, found {shown(str(e))}") from None
+    if "\0" in text:
+        raise BadInput(f"{path}:{text[:text.index(chr(0))].count(chr(10)) + 1}: expected text, "
+                       "found a NUL byte")
+    reader = csv.reader(io.StringIO(text))
+    header = next(reader, None)
+    if not header:
+        raise BadInput(f"{path}:1: expected a header line, found an empty file")
+    missing = [c for c in required if c not in header]
+    if missing:
+        raise BadInput(f"{path}:1: expected the columns {', '.join(required)}, found no column "
+                       f"\"{missing[0]}\"")
+    is_num = numeric if callable(numeric) else (lambda c: c in numeric)
+    rows = []
+    for row in reader:
+        line = reader.line_num
+        if not row:
+            continue
+        if len(row) != len(header):
+            raise BadInput(f"{path}:{line}: expected {len(header)} fields (the header's columns), "
+                           f"found {len(row)}")
+        d = dict(zip(header, row))
+        for c in header:
+            if c in integer:
+                checked_num(path, line, c, d[c], integer=True)
+            elif is_num(c):
+                checked_num(path, line, c, d[c])
+        rows.append(d)
+    return rows
 
 
 def read_summary(run_dir):
-    with open(os.path.join(run_dir, "summary.json")) as f:
-        return json.load(f)
+    """A run's summary.json, checked for what the report reads: an object with a config object,
+    an agents array and numbers (or null) where fedrl writes numbers."""
+    path = os.path.join(run_dir, "summary.json")
+    try:
+        with open(path, encoding="utf-8") as f:
+            s = json.load(f)
+    except FileNotFoundError:
+        raise BadInput(f"{path}: expected a run's summary.json, found nothing (no such file)") from None
+    except json.JSONDecodeError as e:
+        raise BadInput(f"{path}:{e.lineno}:{e.colno}: expected JSON, found {shown(e.msg)}") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise BadInput(f"{path}: expected a readable UTF-8 file, found {shown(str(e))}") from None
+    if not isinstance(s, dict):
+        raise BadInput(f"{path}: expected a JSON object, found {type(s).__name__}")
+    if not isinstance(s.get("config"), dict):
+        found = "nothing" if "config" not in s else shown(json.dumps(s["config"]))
+        raise BadInput(f"{path}: config: expected an object (the resolved parameters), found {found}")
+    if not isinstance(s.get("agents", []), list):
+        raise BadInput(f"{path}: agents: expected an array, found {shown(json.dumps(s['agents']))}")
+    for key in ("win_ratio", "baseline_win_ratio", "p_sa", "consensus_std", "consensus_norm",
+                "policy_disagreement"):
+        v = s.get(key)
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or
+                              not math.isfinite(v)):
+            raise BadInput(f"{path}: {key}: expected a finite number or null, found "
+                           f"{shown(json.dumps(v))}")
+    for a in s.get("agents", []):
+        if not isinstance(a, dict) or not isinstance(a.get("id"), int):
+            raise BadInput(f"{path}: agents: expected objects with an integer id, found "
+                           f"{shown(json.dumps(a))}")
+    return s
 
 
 def rest_of(swept, key):
@@ -130,11 +223,21 @@ class Input:
         return len(self.values(key)) >= 2 and all(len(v) >= 2 for v in groups.values())
 
 
+def metric_column(c):
+    return c.endswith(("_mean", "_std", "_n", "_ci95"))
+
+
 def load_sweep(path):
-    agg = read_csv(os.path.join(path, "aggregate.csv"))
+    agg_path = os.path.join(path, "aggregate.csv")
+    agg = read_csv(agg_path, required=("config", "label", "seeds"), numeric=metric_column,
+                   integer=("config", "seeds"))
     header = list(agg[0].keys()) if agg else []
+    if agg and header.index("seeds") < header.index("label"):
+        raise BadInput(f"{agg_path}:1: expected the swept keys between label and seeds, found "
+                       "seeds before label")
     keys = header[header.index("label") + 1:header.index("seeds")] if agg else []
-    results = read_csv(os.path.join(path, "results.csv"))
+    results = read_csv(os.path.join(path, "results.csv"), required=("run", "config", "seed"),
+                       integer=("run", "config", "seed"))
     seeds_of = {}
     for r in results:
         seeds_of.setdefault(r["config"], []).append(r["seed"])
@@ -189,11 +292,17 @@ def adversary_ids(summary):
     return [a["id"] for a in summary.get("agents", []) if str(a.get("role", "")).startswith("adv")]
 
 
+def read_episodes(run_dir):
+    """A run's episodes.csv, checked: episode and agent integers, return a finite number."""
+    return read_csv(os.path.join(run_dir, "episodes.csv"), required=("episode", "agent", "return"),
+                    numeric=("return",), integer=("episode", "agent"))
+
+
 def honest_return_curve(run_dir, summary):
     hon = set(honest_ids(summary))
     per_ep = {}
-    for r in read_csv(os.path.join(run_dir, "episodes.csv")):
-        if int(r["agent"]) in hon:
+    for r in read_episodes(run_dir):
+        if int(r["agent"]) in hon and r["return"] not in ("", "null"):
             per_ep.setdefault(int(r["episode"]), []).append(float(r["return"]))
     eps = sorted(per_ep)
     return np.array(eps), np.array([sum(per_ep[e]) / len(per_ep[e]) for e in eps])
@@ -203,8 +312,9 @@ def interval_curves(run_dir, summary):
     path = os.path.join(run_dir, "intervals.csv")
     if not os.path.exists(path):
         return None
-    rows = read_csv(path)
     adv, hon = adversary_ids(summary), honest_ids(summary)
+    rows = read_csv(path, required=["episode"] + ["agent%d" % i for i in adv + hon],
+                    numeric=lambda c: c.startswith("agent"), integer=("episode",))
     ep = np.array([int(r["episode"]) for r in rows])
 
     def mean_of(ids):
@@ -220,7 +330,8 @@ def consensus_curve(run_dir):
     path = os.path.join(run_dir, "consensus.csv")
     if not os.path.exists(path):
         return None
-    rows = read_csv(path)
+    rows = read_csv(path, required=("round", "norm", "std"), numeric=("norm", "std"),
+                    integer=("round",))
     rnd = np.array([int(r["round"]) for r in rows])
     norm = np.array([fnum(r["norm"]) for r in rows], dtype=float)
     std = np.array([fnum(r["std"]) for r in rows], dtype=float)

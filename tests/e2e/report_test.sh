@@ -284,5 +284,52 @@ for panel, agents in (("1 adversary", "[0]"), ("2 adversaries", "[0, 1]")):
 sys.exit(1 if bad else 0)
 PY
 
+# Bad inputs: exit 2, one message on stderr naming the file (and line, column or key), and no
+# report folder (nothing half-written: the figures go to a temporary folder first).
+refused() {  # refused NAME WANT DIR...: fedrl report DIR... --out $work/bad-NAME
+  local name=$1 want=$2
+  shift 2
+  local out="$work/bad-$name"
+  "$fedrl" report "$@" --out "$out" >"$work/bad.out" 2>"$work/bad.err"
+  local rc=$?
+  if [[ $rc -ne 2 ]]; then
+    bad "report $name: exit $rc, expected 2"
+  elif [[ $(wc -l <"$work/bad.err") -ne 1 ]] || ! grep -q '^fedrl: ' "$work/bad.err"; then
+    bad "report $name: expected one message on stderr"
+  elif ! grep -qF -- "$want" "$work/bad.err"; then
+    bad "report $name: the message lacks '$want'"
+  elif [[ -e $out ]] || compgen -G "$work/.report-*" >/dev/null; then
+    bad "report $name: wrote $out"
+  else
+    return 0
+  fi
+  cat "$work/bad.err"
+}
+broken() {  # broken NAME SRC: a copy of the run or sweep directory SRC as $work/in-NAME
+  rm -rf "$work/in-$1"
+  cp -r "$2" "$work/in-$1"
+  echo "$work/in-$1"
+}
+d=$(broken json "$work/coma")
+printf '{"config": {' >"$d/summary.json"
+refused json "$d/summary.json:1:" "$d"
+d=$(broken empty "$work/coma")
+echo '{}' >"$d/summary.json"
+refused empty "$d/summary.json: config: expected an object (the resolved parameters), found nothing" "$d"
+d=$(broken no-episodes "$work/coma")
+rm "$d/episodes.csv"
+refused no-episodes "$d/episodes.csv: expected a file, found nothing (no such file)" "$d"
+d=$(broken episodes-text "$work/coma")
+sed -i '3s/^\([^,]*\),\([^,]*\),[^,]*,/\1,\2,x1,/' "$d/episodes.csv"
+refused episodes-text "$d/episodes.csv:3: return: expected a finite number, empty or null, found \"x1\"" "$d"
+d=$(broken agg-nan "$work/sweep")
+awk -F, -v OFS=, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "win_ratio_mean") c = i } NR == 2 { $c = "nan" } { print }' \
+  "$work/sweep/aggregate.csv" >"$d/aggregate.csv"
+refused agg-nan "$d/aggregate.csv:2: win_ratio_mean: expected a finite number, empty or null, found \"nan\"" "$d"
+d=$(broken agg-no-seeds "$work/sweep")
+cut -d, -f1-2 "$work/sweep/aggregate.csv" >"$d/aggregate.csv"
+refused agg-no-seeds "$d/aggregate.csv:1: expected the columns config, label, seeds, found no column \"seeds\"" "$d"
+refused neither "$work/in-json/nothing: expected a sweep directory (aggregate.csv) or a run directory" "$work/in-json/nothing"
+
 if [[ $fail -ne 0 ]]; then echo "report test: $fail failure(s)"; exit 1; fi
 echo "report test: ok ($nfig figures)"
