@@ -58,4 +58,39 @@ TOML
 # agent 0 (client 1) is offline at 0: its first episode ends after 10 s
 first=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i } NR > 1 && $c["agent"] == 0 && $c["episode"] == 1 { print $c["sim_time"] }' run/episodes.csv)
 awk -v t="$first" 'BEGIN { exit !(t > 10) }'
+
+# Bad input: exit 2, one message naming the file, the client and the field, and nothing written.
+/usr/bin/python3 - <<'PY'
+import pickle
+pickle.dump({"a,b": {"computation": 1, "communication": 1}}, open("comma", "wb"))
+pickle.dump({1: {"computation": float("nan"), "communication": 1}}, open("nan", "wb"))
+pickle.dump({1: {"computation": -1, "communication": 1}}, open("negative", "wb"))
+pickle.dump({1: {"computation": 1, "communication": float("inf")}}, open("inf", "wb"))
+pickle.dump({1: {"active": [10, 5], "inactive": [30, 8], "finish_time": 100}}, open("order", "wb"))
+pickle.dump({1: {"active": [0], "inactive": [1e-9], "finish_time": 1e-6}}, open("tiny", "wb"))
+pickle.dump([1, 2], open("list", "wb"))
+open("junk", "w").write("not a pickle")
+PY
+refused() {  # refused WANT ARGS...: exit 2, one line on stderr containing WANT, no output folder
+  local want=$1
+  shift
+  rm -rf bad-out
+  local rc=0
+  /usr/bin/python3 "$src/tools/convert_fedscale_traces.py" "$@" 2>err || rc=$?
+  if [[ $rc -ne 2 || $(wc -l <err) -ne 1 || -e bad-out ]] || ! grep -qF -- "$want" err; then
+    echo "FAIL: convert_fedscale_traces.py $*: exit $rc, expected 2 and one message with '$want'"
+    cat err
+    exit 1
+  fi
+}
+refused "comma: client 'a,b': expected a client id of letters" comma behave bad-out
+refused "nan: client '1': computation: expected a number >= 0" nan behave bad-out
+refused "negative: client '1': computation: expected a number >= 0" negative behave bad-out
+refused "inf: client '1': communication: expected a number > 0" inf behave bad-out
+refused "order: client '1': expected online spans in order" capacity order bad-out
+refused "tiny: client '1': finish_time: expected at most 10000000 windows" capacity tiny bad-out
+refused "list: expected a client_behave_trace file (a dict of clients), found list" capacity list bad-out
+refused "junk: expected a client_device_capacity file (a pickle)" junk behave bad-out
+refused "--horizon: expected a number > 0" capacity behave bad-out --horizon inf
+refused "--latency: expected a number >= 0" capacity behave bad-out --latency nan
 echo "convert_fedscale_traces: ok"
