@@ -4,10 +4,12 @@
 # federation` runs the tests that guard federation/. End-to-end tests drive the fedrl binary
 # through the scripts in tests/e2e/ (label e2e). Their inputs are in tests/data/.
 file(GLOB_RECURSE FEDRL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*_test.cpp)
-add_executable(fedrl_tests main.cpp ${FEDRL_TEST_SOURCES} ${FEDRL_OBJECTS})
+# cli/command_line.cpp too: the command line's own tests (tests/cli/).
+add_executable(fedrl_tests main.cpp ${FEDRL_TEST_SOURCES} ${FEDRL_OBJECTS}
+               ${CMAKE_SOURCE_DIR}/cli/command_line.cpp)
 target_include_directories(fedrl_tests PRIVATE ${DOCTEST_INCLUDE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}
                            ${FEDRL_INCLUDE_ROOT}/cli)
-target_link_libraries(fedrl_tests PRIVATE fedrl_experiments)
+target_link_libraries(fedrl_tests PRIVATE fedrl_experiments Boost::program_options)
 # The SimGrid tests load the simgrid module as fedrl does (dlopen, named by FEDRL_SIMGRID_MODULE).
 set_target_properties(fedrl_tests PROPERTIES ENABLE_EXPORTS ON)
 add_dependencies(fedrl_tests fedrl_simgrid)
@@ -15,7 +17,7 @@ target_compile_definitions(fedrl_tests PRIVATE
   FEDRL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   FEDRL_SIMGRID_MODULE_PATH="$<TARGET_FILE:fedrl_simgrid>")
 
-set(FEDRL_TEST_FOLDERS engine network envs agents federation analysis scenarios experiments
+set(FEDRL_TEST_FOLDERS engine network envs agents federation analysis scenarios experiments cli
     contract)
 foreach(folder ${FEDRL_TEST_FOLDERS})
   add_test(NAME unit-${folder} COMMAND fedrl_tests --source-file=*tests/${folder}/*)

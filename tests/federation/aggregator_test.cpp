@@ -117,6 +117,28 @@ TEST_CASE("krum: the input of least score; ties to the lowest agent id") {
              v2(1, 0));
 }
 
+TEST_CASE("krum: the neighbour count c - f - 2 decides the winner, in both code paths") {
+  // f = 1, c = 5: 2 neighbours. x0 (1, 2), x1 (3, 0), x2 (5, 0), x3 (5, 1), x4 (4, 1). Squared
+  // distances: 01 8, 02 20, 03 17, 04 10, 12 4, 13 5, 14 2, 23 1, 24 2, 34 1. Nearest first:
+  // x0 8 10 17, x1 2 4 5, x2 1 2 4, x3 1 1 5, x4 1 2 2. With 2 neighbours the scores are 18, 6,
+  // 3, 2, 3: R = x3 = (5, 1). One neighbour fewer (scores 8, 2, 1, 1, 1) would pick x2 (a tie
+  // to the lowest id), one more (35, 11, 7, 7, 5) x4: the count is what picks x3.
+  std::vector<Params> x = {v2(1, 2), v2(3, 0), v2(5, 0), v2(5, 1), v2(4, 1)};
+  CHECK(krum_scores(inputs(x), 2) == std::vector<double>{18, 6, 3, 2, 3});
+  CHECK(krum_scores(inputs(x), 1) == std::vector<double>{8, 2, 1, 1, 1});
+  CHECK(krum_scores(inputs(x), 3) == std::vector<double>{35, 11, 7, 7, 5});
+  check_near(rule("krum")->aggregate(inputs(x)), v2(5, 1));
+  // The leave-one-out path (scope others): a sixth input far away, left out, leaves the same five
+  // (c = 5 per reply): R = x3 again; leaving out x3 instead, c = 5 of x0, x1, x2, x4, x5: x2 and x4
+  // are each other's nearest (2) and next x1 (4, 2): scores x2 6, x4 4: R = x4.
+  std::vector<Params> y = x;
+  y.push_back(v2(100, 100));
+  const auto without = rule("krum")->aggregate_without(inputs(y), {5, 3});
+  REQUIRE(without.size() == 2);
+  check_near(without[0], v2(5, 1));
+  check_near(without[1], v2(4, 1));
+}
+
 TEST_CASE("multi_krum: the mean of the q inputs of least score") {
   // Krum's example: scores x0 8, x1 5, x2 10, x3 12, x4 313. q = c - f = 4: x0, x1, x2, x3:
   // ((0 + 2 + 3 + 0)/4, (0 + 0 + 0 + 2)/4) = (1.25, 0.5). q = 2: x1 and x0: (1, 0). q = 1: krum.
@@ -146,6 +168,29 @@ TEST_CASE("geometric_median: where a convex quadrilateral's diagonals cross") {
   c.name = "geometric_median";
   c.params.set("defense.gm_iterations", std::int64_t{1});
   CHECK((make_aggregator(c)->aggregate(inputs(x)) - v2(3, 1.5)).norm() > 1e-3);
+}
+
+TEST_CASE("geometric_median: the stopping rule is relative, the same at every scale") {
+  // The quadrilateral above from v_0 = (2, 1): its distances are sqrt(5) to x0, x1, x2 and
+  // sqrt(29) to x3, so v_1 = ((8 / sqrt 5) / w, (2 / sqrt 5 + 6 / sqrt 29) / w) with
+  // w = 3 / sqrt 5 + 1 / sqrt 29: (2.34245..., 1.31510...), a step of 0.46536 from v_0, whose
+  // norm is sqrt 5 = 2.23607. With defense.gm_tolerance = 0.5 the rule stops there (0.46536 <=
+  // 0.5 x 2.23607), and the same for the inputs scaled by s: R = s v_1 for every s. (A tolerance
+  // read as absolute would stop at s = 1e-3 and 1 but go on at 1e3 and 1e6.)
+  const double r5 = std::sqrt(5.0), r29 = std::sqrt(29.0), w = 3 / r5 + 1 / r29;
+  const Params v1 = v2((8 / r5) / w, (2 / r5 + 6 / r29) / w);
+  for (double scale : {1e-3, 1.0, 1e3, 1e6}) {
+    INFO("scale " << scale);
+    std::vector<Params> x = {v2(0, 0), v2(4 * scale, 0), v2(4 * scale, 2 * scale),
+                             v2(0, 6 * scale)};
+    AggregatorConfig c;
+    c.name = "geometric_median";
+    c.params.set("defense.gm_tolerance", 0.5);
+    check_near(make_aggregator(c)->aggregate(inputs(x)), scale * v1, 1e-12 * scale);
+    // A tolerance of 0.2 (0.447 x scale) takes a second step, at every scale alike.
+    c.params.set("defense.gm_tolerance", 0.2);
+    CHECK((make_aggregator(c)->aggregate(inputs(x)) - scale * v1).norm() > 1e-3 * scale);
+  }
 }
 
 TEST_CASE("centered_clipping: L clipped steps from the coordinate-wise median") {

@@ -207,3 +207,37 @@ TEST_CASE(
   CHECK(replied[0] == 20);
   for (int j = 1; j < 4; ++j) CHECK(replied[j] == 20);
 }
+
+TEST_CASE("detection: the interval response inside the federation, on the hand-worked clock") {
+  // kClock with defense.response = "interval", coma.high_comm = 2, 12 episodes. FedRL sends at
+  // episodes k with k % interval == 0; every round close that holds a flagged agent's update sets
+  // its interval to high_comm the first time, then doubles it. Agent 0 is flagged at T_3: 2, so
+  // it sends at episode 4 (still flagged at T_4: 4), then at episode 8 (8), then no more. Its
+  // episodes: 1-4 end at (k - 1) kRound + 10 ms as before; 5 begins with round 4's reply at
+  // 4 kRound; 6, 7 and 8 follow at once (10 ms each: it waits for no reply); its update of episode
+  // 8 arrives long before the honest agents' (round 8 closes at 7 kRound + kClose), whose reply
+  // starts its episode 9 at 8 kRound; 10 to 12 follow at once.
+  const RunResult r = run_scenario(test::scenario_from(
+      kClock, {"run.episodes=12", "defense.response=\"interval\"", "coma.high_comm=2"}));
+  std::vector<int> interval;
+  std::vector<Time> ended;
+  for (const EpisodeRecord& e : r.episodes)
+    if (e.agent == 0) {
+      interval.push_back(e.interval);
+      ended.push_back(e.sim_time);
+    }
+  CHECK(interval == std::vector<int>{1, 1, 1, 2, 4, 4, 4, 4, 8, 8, 8, 8});
+  const Time ms = 1'000'000;
+  CHECK(ended == std::vector<Time>{10 * ms, kRound + 10 * ms, 2 * kRound + 10 * ms,
+                                   3 * kRound + 10 * ms, 4 * kRound + 10 * ms, 4 * kRound + 20 * ms,
+                                   4 * kRound + 30 * ms, 4 * kRound + 40 * ms, 8 * kRound + 10 * ms,
+                                   8 * kRound + 20 * ms, 8 * kRound + 30 * ms,
+                                   8 * kRound + 40 * ms});
+  // Its sends: episodes 1, 2, 3, 4 and 8 only.
+  std::istringstream csv(events_csv(r));
+  std::string line;
+  std::vector<Time> sent;
+  while (std::getline(csv, line))
+    if (line.find(",send,0,-1,") != std::string::npos) sent.push_back(std::stoll(line));
+  CHECK(sent == std::vector<Time>{ended[0], ended[1], ended[2], ended[3], ended[7]});
+}
