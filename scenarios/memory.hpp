@@ -5,7 +5,8 @@
 // The estimate counts what grows with the run: the episode records (one per agent per episode,
 // reserved at the start) and their episodes.csv, the events kept for run.events, the agents'
 // parameters and optimiser state, the aggregator's pairwise tables, the traces; a sweep adds its
-// table of runs and, per job, a run. Formulas: docs/inputs.md, "Memory".
+// table of runs and, per job, a run (run_memory: scenarios/scenario.hpp). Formulas: docs/inputs.md,
+// "Memory".
 #pragma once
 
 #include <cstdint>
@@ -15,7 +16,6 @@
 namespace fedrl {
 
 class ParamSet;
-struct Scenario;
 
 struct MemoryPart {
   std::string what;  // "episode records (10000 agents x 100000 episodes x 48 bytes)"
@@ -35,9 +35,6 @@ struct MemoryEstimate {
 std::uint64_t machine_memory();
 // "1.5 GiB", "312 MiB".
 std::string memory_text(double bytes);
-
-// What one run of `s` needs at its peak (with its honest twin, if it has one).
-MemoryEstimate run_memory(const Scenario& s);
 
 // The limit an estimate must fit: run.memory_limit if > 0, else the machine's memory (0: unknown,
 // nothing is checked).

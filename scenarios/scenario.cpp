@@ -11,6 +11,7 @@
 #include "engine/fingerprint.hpp"
 #include "engine/input_error.hpp"
 #include "engine/time.hpp"
+#include "engine/trace.hpp"
 #include "network/network_params.hpp"
 #include "scenarios/memory.hpp"
 #include "scenarios/params.hpp"
@@ -227,6 +228,57 @@ FederationConfig federation_config(const ParamSet& p, std::uint64_t seed, int ep
 }
 
 }  // namespace
+
+namespace {
+// The memory estimate of run_memory (docs/inputs.md, "Memory").
+// Per agent: the policy's parameters, its gradient, Adam's two moments, the server's copy of its
+// latest update, its reply and the aggregation's working copies: about eight vectors of the
+// parameters, and a few kB of fixed state (environment, streams, buffers).
+constexpr double kParamCopies = 8;
+constexpr double kAgentFixed = 4096;
+// run.events keeps every traced event: a run traces about 8 per agent-episode (episode begin and
+// end, send and receive both ways, its share of the rounds and cross-evaluations), each kept as a
+// record and then as a line of events.csv.
+constexpr double kEventsPerEpisode = 8;
+constexpr double kEventLine = 40;
+// episodes.csv: about 48 characters a record (outputs.cpp reserves that), intervals.csv a few more.
+constexpr double kEpisodeLine = 56;
+// fedrl itself: code, libraries, thread stacks, the scenario.
+constexpr double kProcess = 64.0 * 1024 * 1024;
+}  // namespace
+
+MemoryEstimate run_memory(const Scenario& s) {
+  const ParamSet& p = s.params;
+  const double n = s.n_agents, episodes = s.episodes;
+  const double values = static_cast<double>(make_policy(p, *s.task->make(0))->num_params());
+  const bool twin = s.baseline && !s.adversaries.empty();
+  const std::string grows = p.is_set("run.episodes") ? "run.episodes" : "federation.n_agents";
+  MemoryEstimate e;
+  e.parts.push_back({"fedrl itself", kProcess, grows});
+  // The main run's records are kept while its twin runs and keeps its own.
+  const double records = (twin ? 2 : 1) * n * episodes;
+  e.parts.push_back({fmt::format("episode records ({:g} agents x {:g} episodes{} x {} bytes)", n,
+                                 episodes, twin ? " x 2 with the twin" : "", sizeof(EpisodeRecord)),
+                     records * static_cast<double>(sizeof(EpisodeRecord)), grows});
+  e.parts.push_back({fmt::format("episodes.csv ({} bytes a record)", kEpisodeLine),
+                     n * episodes * kEpisodeLine, grows});
+  if (s.events)
+    e.parts.push_back(
+        {fmt::format("run.events ({} events an agent-episode x {} bytes)", kEventsPerEpisode,
+                     sizeof(TraceRecord) + kEventLine),
+         n * episodes * kEventsPerEpisode * (static_cast<double>(sizeof(TraceRecord)) + kEventLine),
+         "run.events"});
+  e.parts.push_back({fmt::format("agents ({:g} x ({:g} parameters x {:g} copies x 8 bytes + {:g} "
+                                 "bytes))",
+                                 n, values, kParamCopies, kAgentFixed),
+                     n * (values * kParamCopies * 8 + kAgentFixed), "federation.n_agents"});
+  // Krum's scores: the pairwise distances, their order and prefix sums, c x c each.
+  const std::string& rule = s.federation.aggregator.name;
+  if (rule == "krum" || rule == "multi_krum")
+    e.parts.push_back({fmt::format("{}'s pairwise tables (4 x {:g} x {:g} x 8 bytes)", rule, n, n),
+                       4 * n * n * 8, "federation.n_agents"});
+  return e;
+}
 
 Scenario build_scenario(const ParamSet& p) {
   Scenario s(p);

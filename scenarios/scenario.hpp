@@ -15,6 +15,7 @@
 #include "envs/task.hpp"
 #include "federation/federation.hpp"
 #include "network/network_spec.hpp"
+#include "scenarios/memory.hpp"
 
 namespace fedrl {
 
@@ -66,6 +67,11 @@ struct Scenario {
 // outside [0, n_agents), a list whose length is neither 1 nor the number of entries, ...).
 Scenario build_scenario(const ParamSet& params);
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides);
+
+// What one run of `s` needs at its peak (with its honest twin, if it has one):
+// scenarios/memory.hpp, and the formulas in docs/inputs.md, "Memory". build_scenario checks it
+// against the limit.
+MemoryEstimate run_memory(const Scenario& s);
 
 // The input files a configuration names (traces, platform, the task's mazes or floor plans), as
 // (key, resolved path), in key order.

@@ -6,7 +6,6 @@
 #include "engine/params.hpp"
 #include "experiments/outputs.hpp"
 #include "experiments/runner.hpp"
-#include "scenarios/memory.hpp"
 #include "test_util.hpp"
 
 using namespace fedrl;
