@@ -53,8 +53,12 @@ std::unique_ptr<PreparedRun> prepare_run(const Scenario& s) {
 }
 
 namespace {
-// The keys whose values add up to a run's simulated time, in the order a message names them.
-const std::vector<std::string> kTimeKeys = {"timing.step_time",
+// The keys whose values add up to a run's simulated time, in the order a message names them (the
+// traces first: what they give every agent is behind the keys they replace).
+const std::vector<std::string> kTimeKeys = {"timing.device_trace",
+                                            "network.availability_trace",
+                                            "network.availability_period",
+                                            "timing.step_time",
                                             "timing.update_time",
                                             "federation.aggregation_time",
                                             "federation.reply_timeout",

@@ -31,14 +31,17 @@ std::optional<std::pair<Time, Time>> Availability::next_window(int agent, Time t
     it = w.begin();
   }
   Time a = 0, b = 0;
-  if (__builtin_add_overflow(base, it->first, &a) || __builtin_add_overflow(base, it->second, &b))
-    return std::nullopt;
+  if (__builtin_add_overflow(base, it->first, &a)) return std::nullopt;  // begins past the clock
+  // A window that begins within the clock's range but ends past it lasts to the clock's end (it
+  // is not dropped: the agent stays offline).
+  if (__builtin_add_overflow(base, it->second, &b)) b = kTimeNever;
   return std::make_pair(a, b);
 }
 
 Time Availability::online_at(int agent, Time t) const {
   // Terminates: validation refuses a periodic agent that is offline for its whole period.
   for (auto w = next_window(agent, t); w && w->first <= t; w = next_window(agent, t)) t = w->second;
+  if (t == kTimeNever) throw ClockOverflow("an agent offline until past the clock's end");
   return t;
 }
 
@@ -57,8 +60,10 @@ Time Availability::finish(int agent, Time start, Time work) const {
 
 std::optional<Time> Availability::overlap(int agent, Time from, Time to) const {
   std::optional<Time> end;
-  for (auto w = next_window(agent, from); w && w->first <= to; w = next_window(agent, w->second))
+  for (auto w = next_window(agent, from); w && w->first <= to; w = next_window(agent, w->second)) {
+    if (w->second == kTimeNever) throw ClockOverflow("an agent offline until past the clock's end");
     end = w->second;
+  }
   return end;
 }
 

@@ -24,13 +24,15 @@ struct Availability {
 
   bool empty() const;
   // t if the agent is online at t, else the end of the offline stretch that holds t (windows
-  // that touch are one stretch).
+  // that touch are one stretch). Throws ClockOverflow if that end is past the clock's range (a
+  // periodic window that begins within it and ends beyond it lasts to its end).
   Time online_at(int agent, Time t) const;
   // When `work` of online time begun at `start` is done: offline time does not count (an
   // episode in progress pauses while its agent is offline). Throws ClockOverflow past the clock.
   Time finish(int agent, Time start, Time work) const;
   // The end of the last offline window of the agent that overlaps [from, to] (a message sent or
-  // in flight while it is offline), or nullopt if none does.
+  // in flight while it is offline), or nullopt if none does; ClockOverflow if it ends past the
+  // clock's range.
   std::optional<Time> overlap(int agent, Time from, Time to) const;
 
  private:

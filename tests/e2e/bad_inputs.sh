@@ -137,6 +137,8 @@ bad trace-slow-run "bad/traces/slow-run.csv:4:3: step_time_s: expected episodes 
 bad trace-period-alone "--set: network.availability_period: expected 0 without network.availability_trace, found 5" run $F --set federation.n_agents=2 --set timing.device_trace="\"$T/devices.csv\"" --set network.availability_period=5
 # No hang: a message that can never cross in any online stretch of a periodic trace is refused.
 bad trace-short-online 'bad/short-online.toml:8: network.availability_trace: bad/traces/short-online.csv:4:1: client_id: expected a client online long enough for the largest message (1360 bytes) to cross its links, found "a" online for at most 0.01 s at a time' run bad/short-online.toml
+# A run that passes the clock's range because its trace keeps an agent offline blames the trace.
+bad trace-clock "bad/trace-clock.toml:6: network.availability_trace: expected durations whose run fits the clock's range (9223372036 s, about 292 years), found network.availability_trace = \"traces/rare-online.csv\": the run passes it after" run bad/trace-clock.toml
 # Messages: sub-nanosecond windows, control bytes shown escaped, an empty file's line 1.
 bad trace-subnanosecond "bad/traces/subnanosecond.csv:3:5: offline_to_s: expected a window of at least 1 ns (times are rounded to whole nanoseconds), found [0, 1e-310) s, which rounds to [0, 0) ns" run $F --set network.model=analytic --set network.availability_trace="\"$T/subnanosecond.csv\""
 bad trace-control-chars 'bad/traces/control-chars.csv:3:3: offline_from_s: expected a finite decimal number, found "1\x0d\x002"' run $F --set network.model=analytic --set network.availability_trace="\"$T/control-chars.csv\""
