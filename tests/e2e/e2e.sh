@@ -247,12 +247,19 @@ rc=$?
   grep -qx "fedrl sweep: $work/sh: 1 of 4 runs are not finished, no table written:" "$work/stderr" &&
   grep -qx "  run 2 (c001 seed 1, attack=random): no row.csv" "$work/stderr" && [[ $(grep -c '^  run ' "$work/stderr") -eq 1 ]] &&
   ok || { bad "--merge with run 2 missing: exit $rc"; cat "$work/stderr"; }
-# A row.csv of another configuration (the sweep file changed since) is not a finished run.
+# A row.csv of another configuration (the sweep file changed since) is not a finished run: here
+# run 3's row (configuration 1) in run 0's folder.
 cp "$work/sh/runs/c000/seed-1/row.csv" "$work/row.keep"
-sed -i '2s/,[0-9a-f]\{32\}$/,00000000000000000000000000000000/' "$work/sh/runs/c000/seed-1/row.csv"
+cp "$work/sh/runs/c001/seed-2/row.csv" "$work/sh/runs/c000/seed-1/row.csv"
 "$fedrl" sweep "$sweep" --merge --out "$work/sh" >/dev/null 2>"$work/stderr"
 [[ $? -eq 3 ]] && grep -qx "  run 0 (c000 seed 1, attack=adaming): its row.csv is of another configuration (the sweep or a file it names changed)" "$work/stderr" &&
   "$fedrl" sweep "$sweep" --list --out "$work/sh" | grep -qxP '0\t0\t1\tstale\truns/c000/seed-1\tattack=adaming' && ok || { bad "a stale row.csv"; cat "$work/stderr"; }
+# A row changed after its run (its config_hash here) is bad input for --merge: exit 2, its file.
+cp "$work/row.keep" "$work/sh/runs/c000/seed-1/row.csv"
+sed -i '2s/,[0-9a-f]\{32\},\([0-9a-f]\{32\}\)$/,00000000000000000000000000000000,\1/' "$work/sh/runs/c000/seed-1/row.csv"
+"$fedrl" sweep "$sweep" --merge --out "$work/sh" >/dev/null 2>"$work/stderr"
+[[ $? -eq 2 ]] && grep -qF "fedrl: $work/sh/runs/c000/seed-1/row.csv:2:" "$work/stderr" && grep -qF "row_digest: expected the digest of the row's other cells" "$work/stderr" &&
+  "$fedrl" sweep "$sweep" --list --out "$work/sh" | grep -qxP '0\t0\t1\tbad\truns/c000/seed-1\tattack=adaming' && ok || { bad "an edited row.csv"; cat "$work/stderr"; }
 cp "$work/row.keep" "$work/sh/runs/c000/seed-1/row.csv"
 "$fedrl" sweep "$sweep" --shard 2/3 --out "$work/sh" --quiet >/dev/null 2>&1 || bad "--shard 2/3 failed"
 "$fedrl" sweep "$sweep" --merge --out "$work/sh" >"$work/stdout" 2>"$work/stderr" && ok || { bad "--merge of a complete sweep: exit $?"; cat "$work/stderr"; }

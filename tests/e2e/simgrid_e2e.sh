@@ -125,10 +125,20 @@ for _ in $(seq 200); do  # until a worker has started its twin (or 20 s)
 done
 kill -9 "$parent"
 wait "$parent" 2>/dev/null
-sleep 1
-alive=""
-for p in $kids $twins; do kill -0 "$p" 2>/dev/null && alive="$alive $p"; done
-if [[ -n $kids && -n ${twins// /} && -z $alive ]]; then ok; else
+running() {  # the processes of $kids $twins still running (a zombie has ended)
+  local p st out=""
+  for p in $kids $twins; do
+    st=$(ps -o stat= -p "$p" 2>/dev/null)
+    [[ -n $st && $st != Z* ]] && out="$out $p"
+  done
+  echo "$out"
+}
+for _ in $(seq 50); do  # SIGKILL is sent at once; allow a loaded machine 5 s to deliver it
+  alive=$(running)
+  [[ -z ${alive// /} ]] && break
+  sleep 0.1
+done
+if [[ -n $kids && -n ${twins// /} && -z ${alive// /} ]]; then ok; else
   bad "kill -9 of a sweep: workers ($kids), twins ($twins), still running: ($alive)"
   for p in $alive; do kill -9 "$p" 2>/dev/null; done
 fi
