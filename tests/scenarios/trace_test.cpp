@@ -187,6 +187,11 @@ TEST_CASE("trace text: a byte order mark is skipped; control bytes and long fiel
   CHECK(test::input_error_of([&] { load_availability_trace(long_id, 0); }) ==
         long_id + ":2:1: client_id: expected a client id of letters, digits and _ - . :, found \"" +
             std::string(40, 'x') + "\"... (5001 bytes)");
+  // Windows of one client may touch ([0, 1) then [1, 2)): one offline stretch, not an overlap.
+  const AvailabilityTrace touching = load_availability_trace(
+      d.file("touch.csv", "client_id,offline_from_s,offline_to_s\na,1,2\na,0,1\n"), 0);
+  REQUIRE(touching.windows[0].size() == 2);
+  CHECK(touching.windows[0][0].to == touching.windows[0][1].from);
   // 1e-310 is a number (the nearest double, a subnormal), not "not finite".
   const std::string tiny =
       d.file("tiny.csv", "client_id,offline_from_s,offline_to_s\na,1e-310,1\n");
