@@ -323,16 +323,8 @@ SweepPlan load_sweep(const std::string& path) {
   } catch (const InputError& e) {
     throw InputError(fmt::format("{}: scenario: {}", input_location(path, line_of(*sc)), e.what()));
   }
-  auto check = [&](const SweepAssign& a) {
-    ParamSet p = plan.scenario_params;
-    p.apply_override(a.key + "=" + a.text, ParamOrigin{path, a.line});
-  };
-  for (const auto& a : plan.base) check(a);
-  for (const auto& c : plan.cases)
-    for (const auto& a : c.sets) check(a);
-  for (const auto& [k, vals] : plan.grid)
-    for (const auto& a : vals) check(a);
-  // The table of runs (held whole while the sweep runs), before it or the seeds are made.
+  // The table of runs (held whole while the sweep runs), before it or the seeds are made, and
+  // before every value is checked (a sweep too large to hold is refused at once).
   ParamSet base = plan.scenario_params;
   for (const auto& a : plan.base)
     base.apply_override(a.key + "=" + a.text, ParamOrigin{path, a.line});
@@ -348,6 +340,15 @@ SweepPlan load_sweep(const std::string& path) {
                       by_seeds ? "seeds" : "grid." + plan.grid.back().first,
                       limit.expected("a sweep"), "an estimate of " + plan.table_memory.text()));
   }
+  auto check = [&](const SweepAssign& a) {
+    ParamSet p = plan.scenario_params;
+    p.apply_override(a.key + "=" + a.text, ParamOrigin{path, a.line});
+  };
+  for (const auto& a : plan.base) check(a);
+  for (const auto& c : plan.cases)
+    for (const auto& a : c.sets) check(a);
+  for (const auto& [k, vals] : plan.grid)
+    for (const auto& a : vals) check(a);
   if (seed_count > 0) {
     plan.seeds.reserve(seed_count);
     for (std::size_t s = 1; s <= seed_count; ++s) plan.seeds.push_back(static_cast<long>(s));
