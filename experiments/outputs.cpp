@@ -34,7 +34,9 @@ namespace {
 std::string detection_first(const RunResult& r, const std::string& what) {
   if (r.detection_adversaries.empty()) return "";
   const auto& d = r.detection_adversaries.front();
-  if (what == "episodes") return d.latency_episodes ? std::to_string(*d.latency_episodes) : "";
+  if (what == "episodes") return d.latency_episodes ? csv_number(*d.latency_episodes) : "";
+  if (what == "adversary_episodes")
+    return d.latency_adversary_episodes ? std::to_string(*d.latency_adversary_episodes) : "";
   if (what == "rounds") return d.latency_rounds ? std::to_string(*d.latency_rounds) : "";
   if (what == "before") return d.detected_seconds ? (d.flagged_before_attack ? "1" : "0") : "";
   return d.latency_seconds ? csv_number(*d.latency_seconds) : "";
@@ -54,6 +56,10 @@ std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult&
           {"train_win_ratio", csv_number(r.train_win_ratio)},
           {"baseline_win_ratio", opt(r.baseline_win_ratio)},
           {"p_sa", opt(r.p_sa)},
+          {"eval_return", csv_number(r.eval_return)},
+          {"baseline_eval_return", opt(r.baseline_eval_return)},
+          {"trajectories_to_target", opt(r.trajectories_to_target)},
+          {"curve_trajectories_to_target", opt(r.curve_trajectories_to_target)},
           {"consensus_std", csv_number(r.consensus_std)},
           {"consensus_norm", csv_number(r.consensus_norm)},
           {"policy_disagreement", opt(r.policy_disagreement)},
@@ -65,6 +71,7 @@ std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult&
           {"mean_comm_adversarial", opt(r.mean_comm_adversarial)},
           {"mean_comm_honest", opt(r.mean_comm_honest)},
           {"detection_latency_episodes", detection_first(r, "episodes")},
+          {"detection_latency_adversary_episodes", detection_first(r, "adversary_episodes")},
           {"detection_latency_seconds", detection_first(r, "seconds")},
           {"detection_latency_rounds", detection_first(r, "rounds")},
           {"detection_flagged_before_attack", detection_first(r, "before")},
@@ -91,6 +98,12 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
   j["train_win_ratio"] = r.train_win_ratio;
   j["baseline_win_ratio"] = optional_json(r.baseline_win_ratio);
   j["p_sa"] = optional_json(r.p_sa);
+  j["eval_return"] = r.eval_return;
+  j["baseline_eval_return"] = optional_json(r.baseline_eval_return);
+  j["target_return"] = s.target_return;
+  j["trajectories_to_target"] = optional_json(r.trajectories_to_target);
+  j["seconds_to_target_return"] = optional_json(r.seconds_to_target_return);
+  j["curve_trajectories_to_target"] = optional_json(r.curve_trajectories_to_target);
   if (!r.progress_metric.empty()) {
     j[r.progress_metric] = optional_json(r.mean_safe_flight);
     j["baseline_" + r.progress_metric] = optional_json(r.baseline_mean_safe_flight);
@@ -141,6 +154,7 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
       o["detected_seconds"] = optional_json(a.detected_seconds);
       o["latency_seconds"] = optional_json(a.latency_seconds);
       o["latency_episodes"] = optional_json(a.latency_episodes);
+      o["latency_adversary_episodes"] = optional_json(a.latency_adversary_episodes);
       o["latency_rounds"] = optional_json(a.latency_rounds);
       o["flagged_before_attack"] = a.flagged_before_attack;
       adv.push_back(std::move(o));
@@ -149,12 +163,20 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
     for (const auto& h : r.detection_honest) {
       Json o;
       o["agent"] = h.agent;
-      o["rounds_flagged"] = h.rounds_flagged;
+      o["episodes"] = h.episodes;
+      o["episodes_flagged"] = h.episodes_flagged;
+      if (r.pretrain_episodes > 0) {
+        o["pretrain_episodes"] = h.pretrain_episodes;
+        o["pretrain_episodes_flagged"] = h.pretrain_episodes_flagged;
+      }
       o["flagged_at_end"] = h.flagged_at_end;
       honest.push_back(std::move(o));
     }
     d["false_alarm_rate"] = optional_json(r.false_alarm_rate);
-    d["honest_agent_rounds"] = r.honest_agent_rounds;
+    d["honest_agent_episodes"] = r.honest_agent_episodes;
+    d["pretrain_episodes"] = r.pretrain_episodes;
+    d["false_alarm_rate_pretrain"] = optional_json(r.false_alarm_rate_pretrain);
+    d["honest_agent_episodes_pretrain"] = r.honest_agent_episodes_pretrain;
     d["honest_flagged_at_end"] = r.honest_flagged_at_end;
     d["decisions"] = r.decisions;
     d["mean_comm_interval_adversarial"] = optional_json(r.mean_comm_adversarial);
@@ -201,7 +223,7 @@ void append_number(std::string& out, double d) {
 }  // namespace
 
 std::string episodes_csv(const Scenario&, const RunResult& r) {
-  std::string out = "episode,agent,return,steps,win,progress,sim_time,interval\n";
+  std::string out = "episode,agent,return,steps,win,progress,sim_time,interval,trajectories\n";
   out.reserve(out.size() + 48 * r.episodes.size());
   for (const auto& e : r.episodes) {
     fmt::format_to(std::back_inserter(out), FMT_COMPILE("{},{},"), e.episode, e.agent);
@@ -210,7 +232,7 @@ std::string episodes_csv(const Scenario&, const RunResult& r) {
     append_number(out, e.progress);
     out += ',';
     append_number(out, to_seconds(e.sim_time));
-    fmt::format_to(std::back_inserter(out), FMT_COMPILE(",{}\n"), e.interval);
+    fmt::format_to(std::back_inserter(out), FMT_COMPILE(",{},{}\n"), e.interval, e.trajectories);
   }
   return out;
 }
@@ -239,6 +261,14 @@ std::string intervals_csv(const Scenario& s, const RunResult& r) {
   return out;
 }
 
+std::string curve_csv(const RunResult& r) {
+  std::string out = "agent,round,trajectories,sim_time,eval_return\n";
+  for (const CurvePoint& c : r.curve)
+    fmt::format_to(std::back_inserter(out), "{},{},{},{},{}\n", c.agent, c.round, c.trajectories,
+                   csv_number(to_seconds(c.time)), csv_number(c.eval_return));
+  return out;
+}
+
 std::string events_csv(const RunResult& r) {
   std::string csv = "time_ns,kind,entity,a,b\n";
   for (const TraceRecord& e : r.event_records)
@@ -255,6 +285,7 @@ void write_outputs(const std::string& dir, const Scenario& s, const RunResult& r
   write_file_atomic(dir + "/episodes.csv", episodes_csv(s, r));
   if (r.intervals) write_file_atomic(dir + "/intervals.csv", intervals_csv(s, r));
   write_file_atomic(dir + "/consensus.csv", consensus_csv(r));
+  if (!r.curve.empty()) write_file_atomic(dir + "/curve.csv", curve_csv(r));
   if (s.events) write_file_atomic(dir + "/events.csv", events_csv(r));
   for (const auto& [name, content] : r.files) write_file_atomic(dir + "/" + name, content);
   write_file_atomic(dir + "/summary.json", summary_json(s, r));

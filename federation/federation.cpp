@@ -16,13 +16,14 @@ Federation::Federation(Simulation& sim, NetworkModel& net, FederationConfig cfg,
       strategy_(make_strategy(cfg_.strategy)),
       aggregator_(make_aggregator(cfg_.aggregator)),
       rng_server_(Rng::stream(cfg_.seed, 0, "server")) {
-  FEDRL_CHECK(setups.size() >= 2);
+  FEDRL_CHECK(!setups.empty());
   FEDRL_CHECK(strategy_ != nullptr);
   FEDRL_CHECK(aggregator_ != nullptr);
   aggregator_->set_pool(sim_.pool());  // the simulation's workers are set before it is built
   const int n = static_cast<int>(setups.size());
   if (cfg_.detector.name != "none") {
     cfg_.detector.n_agents = n;
+    cfg_.detector.seed = cfg_.seed;
     detector_ = make_detector(cfg_.detector);
     FEDRL_CHECK(detector_ != nullptr);
   }

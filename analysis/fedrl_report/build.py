@@ -5,6 +5,8 @@ import os
 import shutil
 import tempfile
 
+from .benchmark import benchmark_section, is_benchmark
+from .curves import CONTROL_TASKS, curves_section, has_curves
 from .detection import detection_curves, rth_plot
 from .document import Report, config_table
 from .figures import (bars_by_attack, consensus_bars, consensus_curves, interval_plot,
@@ -35,6 +37,10 @@ def section(rep, inp):
            f"{len(inp.configs)} config(s). ± is the half-width of the 95% confidence interval of "
            "the mean (Student t) over the seeds; \"(n = k)\": only k of the seeds gave a value "
            "(p_sa is undefined where the honest twin scores 0).", "")
+    if inp.configs and inp.configs[0].info["env"] in CONTROL_TASKS:
+        if has_curves(inp):
+            curves_section(rep, inp, inp.configs[0].summary.get("target_return", 475.0))
+        return
     config_table(rep, inp)
     if kind == "detect":
         detection_curves(rep, inp)
@@ -111,6 +117,9 @@ def write_report(paths, inputs, out):
     paper_table(rep, inputs)
     g_section(rep)
     for inp in inputs:
+        if is_benchmark(inp):
+            benchmark_section(rep, inp)
+            continue
         (grid_section if is_grid(inp) else section)(rep, inp)
     rep.write()
     return rep.figs

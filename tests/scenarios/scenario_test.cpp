@@ -47,11 +47,11 @@ TEST_CASE("unknown keys are rejected with the closest valid name") {
 }
 
 TEST_CASE("wrong types and out-of-range values name file, line, key, expected and found") {
-  CHECK(load_error("[federation]\n\nn_agents = 1\n") ==
-        "test.toml:3: federation.n_agents: expected an integer in [2, 100000], found 1 (an "
+  CHECK(load_error("[federation]\n\nn_agents = 0\n") ==
+        "test.toml:3: federation.n_agents: expected an integer in [1, 100000], found 0 (an "
         "integer)");
   CHECK(load_error("[federation]\nn_agents = \"twelve\"\n") ==
-        "test.toml:2: federation.n_agents: expected an integer in [2, 100000], found \"twelve\" "
+        "test.toml:2: federation.n_agents: expected an integer in [1, 100000], found \"twelve\" "
         "(a string)");
   CHECK(load_error("[timing]\nstep_time = -0.5\n") ==
         "test.toml:2: timing.step_time: expected a number or an array of numbers in [0, "
@@ -236,7 +236,8 @@ TEST_CASE("a detector without what it looks at, or a response that fights ComA, 
   CHECK(load_error("", {"defense.detector=cusum", "defense.response=interval"}) == "");
   CHECK(load_error("", {"defense.detector=nope"})
             .find("defense.detector: expected a string (one of "
-                  "\"none\", \"cusum\", \"reward_cusum\")") != std::string::npos);
+                  "\"none\", \"cusum\", \"reward_cusum\", \"history_cusum\", \"foolsgold\", "
+                  "\"dnc\", \"fldetector\")") != std::string::npos);
   // The barrier timeout: as set, else the reply timeout under a lossy transport, else none.
   CHECK(scenario_from("").federation.barrier_timeout == 0);
   CHECK(scenario_from("", {"federation.barrier_timeout=0.7"}).federation.barrier_timeout ==
