@@ -274,7 +274,7 @@ int cmd_sweep(const std::vector<std::string>& args) {
             "naming the runs not finished, if any is missing")
       .flag("list",
             "run nothing: print the runs (of --shard's, if given) as TSV: run, config, seed, state "
-            "(done, missing, stale), dir, label")
+            "(done, missing, stale, bad), dir, label")
       .value("out", "DIR", "a directory", "output directory (default: runs/<sweep name>)")
       .flag("quiet", "no progress on stderr and no table")
       .positional("sweep file", "a sweep file");
@@ -335,7 +335,7 @@ int cmd_report(const std::vector<std::string>& args) {
   const int rc = WIFEXITED(status) ? WEXITSTATUS(status) : 1;
   if (rc == 0)
     fmt::print("fedrl report: {}/report.md\n", out);
-  else
+  else if (rc != 2)  // 2: bad input, which report.py has named in its one message
     fmt::print(stderr, "fedrl report: report.py failed (exit {})\n", rc);
   return rc;
 }

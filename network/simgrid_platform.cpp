@@ -161,6 +161,10 @@ void SimgridNetwork::Impl::load_file(const NetworkSpec& spec, int n) {
         if (!(l->get_bandwidth() > 0))
           throw refuse(at, "expected links of bandwidth > 0, found link \"" + l->get_name() +
                                "\" of bandwidth 0 on " + between);
+        if (!(l->get_latency() >= 0))
+          throw refuse(at, fmt::format("expected links of latency >= 0, found link \"{}\" of "
+                                       "latency {:g} s on {}",
+                                       l->get_name(), l->get_latency(), between));
         if (l->get_sharing_policy() == sg4::Link::SharingPolicy::WIFI)
           throw refuse(at, "link \"" + l->get_name() + "\" on " + between +
                                " is a WIFI link, which the simgrid model does not support");

@@ -62,6 +62,10 @@ ParamSpecs own_specs() {
                    "greedy evaluation episodes per point of the learning curve", 1.0));
   v.push_back(spec("run.baseline", T::kBool, false, "",
                    "also run the no-adversary twin (same seed, every agent honest) for p_sa"));
+  v.push_back(spec("run.memory_limit", T::kDouble, 0.0, "bytes",
+                   "refuse a run or sweep whose memory estimate exceeds this (before it starts); "
+                   "0: the machine's memory (MemTotal in /proc/meminfo)",
+                   0.0));
   // federation
   v.push_back(spec("federation.n_agents", T::kInt, std::int64_t{12}, "agents",
                    "number of agents, each in its own environment (1: a lone learner)", 1.0,

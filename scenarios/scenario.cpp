@@ -7,10 +7,13 @@
 
 #include "agents/policies.hpp"
 #include "analysis/json.hpp"
+#include "engine/files.hpp"
 #include "engine/fingerprint.hpp"
 #include "engine/input_error.hpp"
 #include "engine/time.hpp"
+#include "engine/trace.hpp"
 #include "network/network_params.hpp"
+#include "scenarios/memory.hpp"
 #include "scenarios/params.hpp"
 #include "scenarios/traces.hpp"
 
@@ -42,9 +45,30 @@ Scenario Scenario::honest_twin() const {
   return s;
 }
 
+std::vector<std::pair<std::string, std::string>> input_files(const ParamSet& p) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const char* key : {"timing.device_trace", "network.availability_trace", "network.platform"})
+    if (!p.get_string(key).empty()) out.emplace_back(key, p.resolve_path(p.get_string(key)));
+  // The task's data files, named as its keys name them (a shipped name or a path).
+  const std::string& kind = p.get_string("env.kind");
+  const auto data = [&](const std::string& key, const std::string& shipped_dir) {
+    for (const std::string& e : p.get_string_list(key))
+      out.emplace_back(key, resolve_data_file(p, e, shipped_dir));
+  };
+  if (kind == "gridworld") data("env.mazes", "envs/gridworld/mazes");
+  if (kind == "autonav") data("autonav.floorplans", "envs/autonav/floorplans");
+  return out;
+}
+
 std::string config_hash(const ParamSet& p) {
   Fingerprint f;
   f.add_string(config_json(p));
+  // What the files hold, not only their names: a trace edited between two runs is another
+  // configuration (an unreadable file gives "", and the run then names it).
+  for (const auto& [key, path] : input_files(p)) {
+    f.add_string(key);
+    f.add_string(file_digest(path));
+  }
   return f.hex();
 }
 
@@ -216,6 +240,57 @@ FederationConfig federation_config(const ParamSet& p, const Task& task, std::uin
 
 }  // namespace
 
+namespace {
+// The memory estimate of run_memory (docs/inputs.md, "Memory").
+// Per agent: the policy's parameters, its gradient, Adam's two moments, the server's copy of its
+// latest update, its reply and the aggregation's working copies: about eight vectors of the
+// parameters, and a few kB of fixed state (environment, streams, buffers).
+constexpr double kParamCopies = 8;
+constexpr double kAgentFixed = 4096;
+// run.events keeps every traced event: a run traces about 8 per agent-episode (episode begin and
+// end, send and receive both ways, its share of the rounds and cross-evaluations), each kept as a
+// record and then as a line of events.csv.
+constexpr double kEventsPerEpisode = 8;
+constexpr double kEventLine = 40;
+// episodes.csv: about 48 characters a record (outputs.cpp reserves that), intervals.csv a few more.
+constexpr double kEpisodeLine = 56;
+// fedrl itself: code, libraries, thread stacks, the scenario.
+constexpr double kProcess = 64.0 * 1024 * 1024;
+}  // namespace
+
+MemoryEstimate run_memory(const Scenario& s) {
+  const ParamSet& p = s.params;
+  const double n = s.n_agents, episodes = s.episodes;
+  const double values = static_cast<double>(make_policy(p, *s.task->make(0))->num_params());
+  const bool twin = s.baseline && !s.adversaries.empty();
+  const std::string grows = p.is_set("run.episodes") ? "run.episodes" : "federation.n_agents";
+  MemoryEstimate e;
+  e.parts.push_back({"fedrl itself", kProcess, grows});
+  // The main run's records are kept while its twin runs and keeps its own.
+  const double records = (twin ? 2 : 1) * n * episodes;
+  e.parts.push_back({fmt::format("episode records ({:g} agents x {:g} episodes{} x {} bytes)", n,
+                                 episodes, twin ? " x 2 with the twin" : "", sizeof(EpisodeRecord)),
+                     records * static_cast<double>(sizeof(EpisodeRecord)), grows});
+  e.parts.push_back({fmt::format("episodes.csv ({} bytes a record)", kEpisodeLine),
+                     n * episodes * kEpisodeLine, grows});
+  if (s.events)
+    e.parts.push_back(
+        {fmt::format("run.events ({} events an agent-episode x {} bytes)", kEventsPerEpisode,
+                     sizeof(TraceRecord) + kEventLine),
+         n * episodes * kEventsPerEpisode * (static_cast<double>(sizeof(TraceRecord)) + kEventLine),
+         "run.events"});
+  e.parts.push_back({fmt::format("agents ({:g} x ({:g} parameters x {:g} copies x 8 bytes + {:g} "
+                                 "bytes))",
+                                 n, values, kParamCopies, kAgentFixed),
+                     n * (values * kParamCopies * 8 + kAgentFixed), "federation.n_agents"});
+  // Krum's scores: the pairwise distances, their order and prefix sums, c x c each.
+  const std::string& rule = s.federation.aggregator.name;
+  if (rule == "krum" || rule == "multi_krum")
+    e.parts.push_back({fmt::format("{}'s pairwise tables (4 x {:g} x {:g} x 8 bytes)", rule, n, n),
+                       4 * n * n * 8, "federation.n_agents"});
+  return e;
+}
+
 Scenario build_scenario(const ParamSet& p) {
   Scenario s(p);
   s.name = p.get_string("run.name");
@@ -244,6 +319,8 @@ Scenario build_scenario(const ParamSet& p) {
       per_entity(p, "timing.update_time", p.get_double_list("timing.update_time"), n, "agent");
 
   s.network = build_network_spec(p, s.n_agents);
+  const std::uint64_t max_bytes = values * static_cast<std::uint64_t>(s.network.bytes_per_value) +
+                                  static_cast<std::uint64_t>(s.network.header_bytes);
   // timing.device_trace, network.availability_trace
   const AgentTraces traces = load_traces(p, s.n_agents, s.seed, s.network.model);
   if (!traces.device.empty()) {
@@ -258,6 +335,9 @@ Scenario build_scenario(const ParamSet& p) {
     }
   }
   if (traces.availability) s.network.availability = *traces.availability;
+  // What the traces give an agent is blamed on the trace's file, line and column, before the
+  // checks below would blame the keys they replace.
+  check_traces(p, traces, s.network, s.seed, max_bytes, s.max_steps(), s.episodes);
   s.federation = federation_config(p, *s.task, s.seed, s.episodes, !s.network.reliable);
   s.federation.availability = s.network.availability;
   // The strategy's own keys' checks (e.g. fedpg_br's batch range). A gradient strategy's server
@@ -323,9 +403,9 @@ Scenario build_scenario(const ParamSet& p) {
            "would wait forever)",
            "\"lossy\" with federation.reply_timeout = 0");
   }
-  check_transfer_times(p, s.network,
-                       values * static_cast<std::uint64_t>(s.network.bytes_per_value) +
-                           static_cast<std::uint64_t>(s.network.header_bytes));
+  check_transfer_times(p, s.network, max_bytes);
+  // Last: the memory the run will take, against run.memory_limit or the machine's.
+  check_memory(p, run_memory(s), "a run");
   return s;
 }
 

@@ -8,12 +8,14 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "engine/params.hpp"
 #include "envs/task.hpp"
 #include "federation/federation.hpp"
 #include "network/network_spec.hpp"
+#include "scenarios/memory.hpp"
 
 namespace fedrl {
 
@@ -71,9 +73,20 @@ struct Scenario {
 Scenario build_scenario(const ParamSet& params);
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides);
 
-// A digest of the resolved configuration (every key's value): equal for equal scenarios. A
-// finished sweep run's row.csv carries it, so a rerun reuses only runs whose configuration is
-// unchanged; a worker process checks with it that it rebuilt the scenario it was asked for.
+// What one run of `s` needs at its peak (with its honest twin, if it has one):
+// scenarios/memory.hpp, and the formulas in docs/inputs.md, "Memory". build_scenario checks it
+// against the limit.
+MemoryEstimate run_memory(const Scenario& s);
+
+// The input files a configuration names (traces, platform, the task's mazes or floor plans), as
+// (key, resolved path), in key order.
+std::vector<std::pair<std::string, std::string>> input_files(const ParamSet& p);
+
+// A digest of the resolved configuration (every key's value) and of the contents of every input
+// file it names (input_files): equal for equal scenarios on equal files. A finished sweep run's
+// row.csv carries it, so a rerun reuses only runs whose configuration and files are unchanged,
+// and a merge refuses to mix runs made with two versions of a trace; a worker process checks
+// with it that it rebuilt the scenario it was asked for.
 std::string config_hash(const ParamSet& p);
 
 }  // namespace fedrl

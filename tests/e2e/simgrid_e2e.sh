@@ -95,12 +95,53 @@ plat_error zero-bandwidth.xml ':10: expected links of bandwidth > 0, found link 
 plat_error host-profile.xml ':18: host "h2" has a state profile: fedrl does not model host failures'
 plat_error link-profile.xml ':10: link "l2" on the route from "h2" to "server" (agent 1) has a state profile'
 plat_error link-trace.xml ':19: link "l2" has a state profile (trace_connect LINK_AVAIL)'
+plat_error negative-latency.xml ':10: expected links of latency >= 0, found link "l2" of latency -0.005 s on the route from "h2" to "server" (agent 1)'
 # An empty <zone> is not valid XML for SimGrid's parser: exit 2 with its file and line.
 timeout 60 "$fedrl" run "$work/plat.toml" --set network.platform="$src/tests/data/platforms/empty-subzone.xml" --out "$work/plat-out" >/dev/null 2>"$work/stderr"
 [[ $? -eq 2 ]] && grep -qF "network.platform: expected a SimGrid platform file, found $src/tests/data/platforms/empty-subzone.xml (Parse error at $src/tests/data/platforms/empty-subzone.xml:10" "$work/stderr" && [[ ! -e $work/plat-out ]] && ok || { bad "platform empty-subzone.xml"; cat "$work/stderr"; }
 # A <config> is honoured except for the settings the model fixes: those are overridden, with a warning.
 "$fedrl" run "$work/plat.toml" --set network.platform="$src/tests/data/platforms/config.xml" --out "$work/plat-cfg" --quiet >/dev/null 2>"$work/stderr"
 [[ $? -eq 0 ]] && grep -qF "fedrl: warning: $src/tests/data/platforms/config.xml:6: <config> network/model = \"LV08\" is overridden by the simgrid model's CM02" "$work/stderr" && ok || { bad "platform config"; cat "$work/stderr"; }
+
+# Orphans: after kill -9 of a simgrid sweep's parent, its worker processes (one per run) and the
+# workers of their honest twins end too (each dies with the thread that started it).
+cat >"$work/orphan.toml" <<TOML
+scenario = "$src/$small"
+seeds = 8
+[set]
+"network.model" = "simgrid"
+"run.baseline" = true
+"run.episodes" = 400
+TOML
+"$fedrl" sweep "$work/orphan.toml" --jobs 2 --quiet --out "$work/orphan" >/dev/null 2>&1 &
+parent=$!
+kids="" twins=""
+for _ in $(seq 200); do  # until a worker has started its twin (or 20 s)
+  kids=$(pgrep -P "$parent" | tr '\n' ' ')
+  twins=""
+  for k in $kids; do twins="$twins $(pgrep -P "$k" | tr '\n' ' ')"; done
+  [[ -n ${twins// /} ]] && break
+  sleep 0.1
+done
+kill -9 "$parent"
+wait "$parent" 2>/dev/null
+running() {  # the processes of $kids $twins still running (a zombie has ended)
+  local p st out=""
+  for p in $kids $twins; do
+    st=$(ps -o stat= -p "$p" 2>/dev/null)
+    [[ -n $st && $st != Z* ]] && out="$out $p"
+  done
+  echo "$out"
+}
+for _ in $(seq 50); do  # SIGKILL is sent at once; allow a loaded machine 5 s to deliver it
+  alive=$(running)
+  [[ -z ${alive// /} ]] && break
+  sleep 0.1
+done
+if [[ -n $kids && -n ${twins// /} && -z ${alive// /} ]]; then ok; else
+  bad "kill -9 of a sweep: workers ($kids), twins ($twins), still running: ($alive)"
+  for p in $alive; do kill -9 "$p" 2>/dev/null; done
+fi
 
 echo "simgrid e2e: $pass passed, $fail failed"
 [[ $fail -eq 0 ]]
