@@ -104,14 +104,15 @@ timeout 60 "$fedrl" run "$work/plat.toml" --set network.platform="$src/tests/dat
 [[ $? -eq 0 ]] && grep -qF "fedrl: warning: $src/tests/data/platforms/config.xml:6: <config> network/model = \"LV08\" is overridden by the simgrid model's CM02" "$work/stderr" && ok || { bad "platform config"; cat "$work/stderr"; }
 
 # Orphans: after kill -9 of a simgrid sweep's parent, its worker processes (one per run) and the
-# workers of their honest twins end too (each dies with the thread that started it).
+# workers of their honest twins end too (each dies with the thread that started it). The runs are
+# long (about 2 s) so that a twin lives long enough to be seen by polling every 0.1 s.
 cat >"$work/orphan.toml" <<TOML
 scenario = "$src/$small"
 seeds = 8
 [set]
 "network.model" = "simgrid"
 "run.baseline" = true
-"run.episodes" = 400
+"run.episodes" = 5000
 TOML
 "$fedrl" sweep "$work/orphan.toml" --jobs 2 --quiet --out "$work/orphan" >/dev/null 2>&1 &
 parent=$!
