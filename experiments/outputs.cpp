@@ -48,6 +48,16 @@ std::string detection_all(const RunResult& r) {
     if (!d.detected_seconds) return "0";
   return "1";
 }
+// The share of the decisions about adversaries, from each one's attack start, that flagged it;
+// "" without detection, adversaries or such decisions.
+std::string detection_adversary_flagged(const RunResult& r) {
+  long all = 0, flagged = 0;
+  for (const auto& d : r.detection_adversaries) {
+    all += d.decisions_attacking;
+    flagged += d.decisions_attacking_flagged;
+  }
+  return r.detection && all > 0 ? csv_number(static_cast<double>(flagged) / all) : "";
+}
 }  // namespace
 
 std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult& r) {
@@ -77,6 +87,7 @@ std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult&
           {"detection_flagged_before_attack", detection_first(r, "before")},
           {"detection_all_flagged", detection_all(r)},
           {"detection_false_alarm_rate", opt(r.false_alarm_rate)},
+          {"detection_adversary_flagged_rate", detection_adversary_flagged(r)},
           {"detection_honest_flagged_at_end",
            r.detection ? std::to_string(r.honest_flagged_at_end) : std::string()},
           {"events", std::to_string(r.events)},
@@ -157,6 +168,8 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
       o["latency_adversary_episodes"] = optional_json(a.latency_adversary_episodes);
       o["latency_rounds"] = optional_json(a.latency_rounds);
       o["flagged_before_attack"] = a.flagged_before_attack;
+      o["decisions_attacking"] = a.decisions_attacking;
+      o["decisions_attacking_flagged"] = a.decisions_attacking_flagged;
       adv.push_back(std::move(o));
     }
     Json& honest = d["honest"] = Json::array();

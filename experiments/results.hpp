@@ -49,6 +49,10 @@ struct AdversaryDetection {
   std::optional<int> latency_adversary_episodes;  // its own episodes ended by then - (start - 1)
   std::optional<long> latency_rounds;  // server rounds from the attack's to the decision's
   bool flagged_before_attack = false;  // detected before it sent an attacking update
+  // Decisions about it from its attack start on, and how many of them flagged it (a detector
+  // that keeps flipping, such as fedpg_br's filter, can exclude it most rounds yet never keep it
+  // flagged to the end).
+  long decisions_attacking = 0, decisions_attacking_flagged = 0;
 };
 // An honest agent's episodes, each flagged or not by its agent's flag when it ended; ComA's
 // pre-train episodes (episode <= its pre-train length) apart.

@@ -69,6 +69,11 @@ void compute_detection(const Scenario& s, const Federation& fed, RunResult& r) {
         d.attack_start_seconds = to_seconds(*sent);
         d.attack_start_round = fed.attack_round(i);
       }
+      for (const DetectionDecision* dec : ds)
+        if (sent && dec->time >= *sent) {
+          ++d.decisions_attacking;
+          d.decisions_attacking_flagged += dec->flagged ? 1 : 0;
+        }
       // The decision from which it stays flagged: the one after its last clearing.
       std::size_t from = ds.size();
       while (from > 0 && ds[from - 1]->flagged) --from;
@@ -232,7 +237,24 @@ void compute_returns(const Scenario& s, const Federation& fed, RunResult& r) {
       break;
     }
   }
-  for (CurvePoint& c : r.curve) c.trajectories = per[static_cast<std::size_t>(c.round)];
+  if (gradients && s.params.get_string("federation.rounds") == "async") {
+    // Async: the server's curve point k is taken at its k K-th gradient, when the agents stand at
+    // different rounds: the trajectories per agent sampled by then, (all agents' + the server's)
+    // / (K + 1 if the server samples).
+    bool server_samples = false;
+    for (const RoundRecord& rr : r.rounds) server_samples |= rr.server_trajectories > 0;
+    const double m = static_cast<double>(s.n_agents) + (server_samples ? 1.0 : 0.0);
+    for (CurvePoint& c : r.curve) {
+      double total = 0.0;
+      for (const EpisodeRecord& e : r.episodes)
+        if (e.sim_time <= c.time) total += e.trajectories;
+      for (const RoundRecord& rr : r.rounds)
+        if (rr.opened <= c.time) total += static_cast<double>(rr.server_trajectories);
+      c.trajectories = total / m;
+    }
+  } else {
+    for (CurvePoint& c : r.curve) c.trajectories = per[static_cast<std::size_t>(c.round)];
+  }
   // Per curve round, the mean greedy return of the honest agents' policies (or the server's).
   std::map<int, std::pair<double, int>> sums;  // round -> (return sum, points)
   for (const CurvePoint& c : r.curve) {
@@ -244,6 +266,8 @@ void compute_returns(const Scenario& s, const Federation& fed, RunResult& r) {
   for (const auto& [round, sum] : sums)
     if (sum.first / sum.second >= s.target_return) {
       r.curve_trajectories_to_target = per[static_cast<std::size_t>(round)];
+      for (const CurvePoint& c : r.curve)  // the point's own count (async: by its time)
+        if (c.round == round && c.agent < 0) r.curve_trajectories_to_target = c.trajectories;
       break;
     }
 }

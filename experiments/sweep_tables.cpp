@@ -77,11 +77,30 @@ std::string row_csv(const Metrics& m) {
   return h + ",row_digest\n" + v + "," + row_digest(h, v) + "\n";
 }
 
+namespace {
+// The headline metrics, first in aggregate.csv in this order; the returns and trajectories to the
+// target return are the control tasks' (and the gradient strategies') headline.
+const std::vector<std::string>& headline_metrics() {
+  static const std::vector<std::string> keys = {"win_ratio",
+                                                "train_win_ratio",
+                                                "baseline_win_ratio",
+                                                "p_sa",
+                                                "consensus_std",
+                                                "consensus_norm",
+                                                "policy_disagreement",
+                                                "sim_time_seconds",
+                                                "eval_return",
+                                                "baseline_eval_return",
+                                                "trajectories_to_target",
+                                                "curve_trajectories_to_target"};
+  return keys;
+}
+}  // namespace
+
 bool aggregated_metric(const std::string& k) {
-  static const std::set<std::string> headline = {
-      "win_ratio",     "train_win_ratio", "baseline_win_ratio",  "p_sa",
-      "consensus_std", "consensus_norm",  "policy_disagreement", "sim_time_seconds"};
-  return headline.count(k) > 0 || k.rfind("detection_", 0) == 0 || k.rfind("mean_", 0) == 0 ||
+  const auto& headline = headline_metrics();
+  return std::find(headline.begin(), headline.end(), k) != headline.end() ||
+         k.rfind("detection_", 0) == 0 || k.rfind("mean_", 0) == 0 ||
          k.rfind("baseline_mean_", 0) == 0;
 }
 
@@ -212,9 +231,7 @@ void write_tables(const SweepPlan& plan, const std::vector<Row>& rows, const std
     }
   // aggregate.csv: per configuration the seeds run and, per metric, the mean, sample std, count
   // and Student-t 95% half-width over the seeds that gave a value (the headline metrics first).
-  static const std::vector<std::string> agg_keys = {
-      "win_ratio",     "train_win_ratio", "baseline_win_ratio",  "p_sa",
-      "consensus_std", "consensus_norm",  "policy_disagreement", "sim_time_seconds"};
+  const std::vector<std::string>& agg_keys = headline_metrics();
   std::vector<std::string> present;
   for (const auto& k : agg_keys)
     if (std::find(metric_keys.begin(), metric_keys.end(), k) != metric_keys.end())

@@ -313,6 +313,7 @@ class Federation {
   BeginHook begin_hook_;
   ServerHook server_hook_;
   std::unique_ptr<ServerPolicy> server_;  // gradient strategies
+  std::uint64_t async_gradients_ = 0;     // their gradients answered one by one (async rounds)
   Params zeros_;                          // gradient strategies: what an attack takes as initial
   std::function<void(const AggregationView&)> aggregation_hook_;
   std::uint32_t k_begin_, k_end_, k_send_, k_recv_, k_round_, k_eval_, k_lost_, k_timeout_;

@@ -56,7 +56,12 @@ void Federation::gradient_answer(int i, long k, const Body& p, bool step) {
   sim_.trace().record(sim_.now(), k_round_, i, k, 1);
   round_log_.push_back(RoundRecord{k, 1, 1.0, sim_.now(), sim_.now() + st.compute_time, false,
                                    st.server_trajectories});
-  if (server_hook_ && i == num_agents() - 1) server_hook_(k, *server_->policy);
+  // The server's k-th "round" under async rounds: its k K-th gradient (K = the agents), whoever
+  // sent it (a straggler's own count would lag the others').
+  ++async_gradients_;
+  if (server_hook_ && async_gradients_ % static_cast<std::uint64_t>(num_agents()) == 0)
+    server_hook_(static_cast<long>(async_gradients_ / static_cast<std::uint64_t>(num_agents())),
+                 *server_->policy);
   after(st.compute_time, [this, i, k] {
     reply(i, k, server_->policy->params(), SmoothingWeights{1.0, 0.0, 1});
   });

@@ -120,6 +120,7 @@ def write_report(paths, inputs, out):
         if is_benchmark(inp):
             benchmark_section(rep, inp)
             continue
-        (grid_section if is_grid(inp) else section)(rep, inp)
+        control = inp.configs[0].info["env"] in CONTROL_TASKS  # curves, not the GridWorld grid
+        (grid_section if is_grid(inp) and not control else section)(rep, inp)
     rep.write()
     return rep.figs

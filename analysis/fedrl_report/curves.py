@@ -20,11 +20,12 @@ def has_curves(inp):
 
 def seed_curve(run_dir, summary):
     """(rounds, trajectories, seconds, return) arrays of one run: at each curve round, the means
-    over its honest agents; None without a curve.csv."""
+    over its honest agents (the gradient strategies: the server's policy, agent -1); None without
+    a curve.csv."""
     path = os.path.join(run_dir, "curve.csv")
     if not os.path.exists(path):
         return None
-    hon = set(honest_ids(summary))
+    hon = set(honest_ids(summary)) | {-1}  # -1: the server's policy (fedpg, fedpg_br)
     by = {}
     for r in read_csv(path):
         if int(r["agent"]) in hon:
@@ -53,11 +54,18 @@ def config_curves(c):
     return traj, secs, rets
 
 
-def curves_section(rep, inp, target):
-    series = [(c, config_curves(c)) for c in inp.configs]
-    series = [(c, s) for c, s in series if s is not None]
-    if not series:
-        return
+def attack_of(c):
+    """The attack a config's adversaries run ("a, b" for several), or None without adversaries."""
+    adv = c.summary.get("config", {}).get("adversary", {})
+    if not adv.get("agents"):
+        return None
+    attacks = adv.get("attack", [])
+    attacks = attacks if isinstance(attacks, list) else [attacks]
+    return ", ".join(sorted(set(str(a) for a in attacks)))
+
+
+def curves_figure(rep, inp, series, target, what):
+    """One figure: each config's mean curve and 90% band against trajectories and seconds."""
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.3), sharey=True)
     colors = plt.cm.tab10(np.linspace(0, 1, 10))
     for idx, (c, (traj, secs, rets)) in enumerate(series):
@@ -67,39 +75,61 @@ def curves_section(rep, inp, target):
         for ax, x in zip(axes, (traj, secs)):
             ax.plot(x, mean, lw=1.3, color=col, label=f"{c.label} ({len(rets)} seeds)")
             ax.fill_between(x, lo, hi, color=col, alpha=0.15, lw=0)
-    for ax, what in zip(axes, ("trajectories per agent", "simulated time (s)")):
-        ax.set_xlabel(what)
+    for ax, xlabel in zip(axes, ("trajectories per agent", "simulated time (s)")):
+        ax.set_xlabel(xlabel)
         ax.axhline(target, color="grey", lw=0.8, ls=":")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("greedy return, honest mean")
     axes[1].legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
-    fig.suptitle(f"Learning curves ({inp.name})")
+    title = inp.name if what is None else f"{inp.name}, {what}"
+    fig.suptitle(f"Learning curves ({title})")
     fig.tight_layout()
-    rep.save(fig, f"curves-{slug(inp.name)}",
-             f"The honest agents' mean greedy return (run.curve_episodes episodes at each point) "
-             f"against trajectories per agent (left) and simulated seconds (right), {inp.name}: "
-             f"the mean over seeds and the 90% band (5th to 95th percentile over seeds); the "
-             f"dotted line is the target return {num(target, '%g')}.")
+    rep.save(fig, f"curves-{slug(title)}",
+             f"The honest agents' mean greedy return (run.curve_episodes episodes at each point; "
+             f"under fedpg and fedpg_br the server's policy) against trajectories per agent (left) "
+             f"and simulated seconds (right), {title}: the mean over seeds and the 90% band (5th "
+             f"to 95th percentile over seeds); the dotted line is the target return "
+             f"{num(target, '%g')}.")
+
+
+def curves_section(rep, inp, target):
+    series = [(c, config_curves(c)) for c in inp.configs]
+    series = [(c, s) for c, s in series if s is not None]
+    if not series:
+        return
+    # One figure per attack when the configs run several (the configs without adversaries in
+    # their own), else one.
+    groups = {}
+    for c, s in series:
+        groups.setdefault(attack_of(c), []).append((c, s))
+    if len(groups) == 1:
+        curves_figure(rep, inp, series, target, None)
+    else:
+        for attack, members in groups.items():
+            curves_figure(rep, inp, members, target,
+                          "no attack" if attack is None else f"attack {attack}")
     rows = []
     for c, (traj, secs, rets) in series:
-        reached = [d for d in c.run_dirs if reached_target(d, c.summary, target) is not None]
-        at = [reached_target(d, c.summary, target) for d in reached]
+        at = [reached_target(d, c.summary, target) for d in c.run_dirs]
+        at = [a for a in at if a is not None]
         rows.append([c.label, len(rets), c.pm("eval_return", 1, "%.1f"),
                      c.pm("baseline_eval_return", 1, "%.1f") if c.mean("baseline_eval_return")
                      is not None else "n/a", c.pm("p_sa", 100, "%.1f", "%"),
-                     f"{len(reached)} of {len(c.run_dirs)}",
-                     num(float(np.median(at)), "%.0f") if at else "n/a"])
+                     f"{len(at)} of {len(c.run_dirs)}",
+                     num(float(np.median([a[0] for a in at])), "%.0f") if at else "n/a",
+                     num(float(np.median([a[1] for a in at])), "%.1f") if at else "n/a"])
     rep.table(["config", "seeds", "final greedy return", "honest twin's", "p_sa",
-               f"reached {num(target, '%g')}", "trajectories to it (median)"], rows)
+               f"reached {num(target, '%g')}", "trajectories to it (median)",
+               "seconds to it (median)"], rows)
 
 
 def reached_target(run_dir, summary, target):
-    """The trajectories per agent at the first curve point whose honest mean greedy return
-    reaches the target, or None."""
+    """(trajectories per agent, simulated seconds) at the first curve point whose honest mean
+    greedy return reaches the target, or None."""
     curve = seed_curve(run_dir, summary)
     if curve is None:
         return None
-    for traj, ret in zip(curve[1], curve[3]):
+    for traj, secs, ret in zip(curve[1], curve[2], curve[3]):
         if ret >= target:
-            return float(traj)
+            return float(traj), float(secs)
     return None

@@ -316,3 +316,56 @@ TEST_CASE("under fedpg an adversary's attack acts on its own gradient estimate")
   CHECK(noisy.consensus_norm == doctest::Approx(honest.consensus_norm).epsilon(1e-6));
   CHECK(noisy.fingerprint != honest.fingerprint);
 }
+
+TEST_CASE("gradient strategies' curves count trajectories per agent by the clock under async") {
+  // 4 agents, agent 3 ten times slower, async fedpg, 20 rounds of B = 2, a point every 5 of the
+  // server's rounds (its 20th, 40th, ... gradient, whoever sent them: the fast agents have sent
+  // about 6 each and the straggler 1 at the first), counting every trajectory sampled by then over
+  // the 4 agents: at least k rounds x B (the 20 gradients' 40 trajectories / 4), plus batches
+  // sampled and not yet received; 2 x 20 = 40 when every agent is done.
+  const char* toml =
+      "[run]\nepisodes = 20\neval_episodes = 1\ncurve_every = 5\ncurve_episodes = 1\n"
+      "[federation]\nn_agents = 4\nstrategy = \"fedpg\"\nrounds = \"async\"\n"
+      "[env]\nkind = \"cartpole\"\n"
+      "[learner]\nbatch = 2\n"
+      "[timing]\nstep_time = [0.001, 0.001, 0.001, 0.01]\n";
+  const RunResult r = run_once(test::scenario_from(toml));
+  REQUIRE(r.curve.size() == 4);
+  double last = 0.0;
+  for (const CurvePoint& c : r.curve) {
+    CHECK(c.agent == -1);
+    CHECK(c.trajectories >= last);
+    last = c.trajectories;
+    // Every trajectory sampled by then, over 4 agents: exactly what the episode records say.
+    double total = 0.0;
+    for (const EpisodeRecord& e : r.episodes)
+      if (e.sim_time <= c.time) total += e.trajectories;
+    CHECK(c.trajectories == doctest::Approx(total / 4).epsilon(1e-15));
+    CHECK(c.trajectories >= 2.0 * c.round);
+    // The server's round k comes at its 4k-th gradient, before the straggler's k-th.
+    long straggler = 0;
+    for (const EpisodeRecord& e : r.episodes)
+      if (e.agent == 3 && e.sim_time <= c.time) ++straggler;
+    if (c.round < 20) CHECK(straggler < c.round);
+  }
+  CHECK(r.curve.front().round == 5);
+  CHECK(r.curve.back().round == 20);
+  CHECK(r.curve.back().trajectories == 40.0);
+}
+
+TEST_CASE("fedpg_br's filter decides about every gradient: the adversaries' share flagged") {
+  // Sync, 10 agents, agents 0-2 sign-flipping, 12 rounds: one decision per agent and round.
+  const char* toml =
+      "[run]\nepisodes = 12\neval_episodes = 1\n"
+      "[federation]\nn_agents = 10\nstrategy = \"fedpg_br\"\n"
+      "[env]\nkind = \"cartpole\"\n"
+      "[learner]\ngamma = 0.999\nbatch = 16\nnormalize_returns = true\naverage = \"steps\"\n"
+      "[adversary]\nagents = [0, 1, 2]\nattack = [\"sign_flip\"]\nlambda = [2.5]\n";
+  const RunResult r = run_once(test::scenario_from(toml));
+  CHECK(r.decisions == 120);
+  REQUIRE(r.detection_adversaries.size() == 3);
+  for (const AdversaryDetection& a : r.detection_adversaries) {
+    CHECK(a.decisions_attacking == 12);
+    CHECK(a.decisions_attacking_flagged > 6);  // -2.5 g lies far from the honest gradients
+  }
+}
