@@ -167,9 +167,18 @@ int cmd_run(const std::vector<std::string>& args) {
   int n_adv = static_cast<int>(s.adversaries.size());
   fmt::print("fedrl run {} (seed {})\n", path, s.seed);
   fmt::print("  {:<20} {} ({} adversarial)\n", "agents", s.n_agents, n_adv);
-  fmt::print("  {:<20} {}\n", "episodes per agent", s.episodes);
+  if (r.gradients)  // fedpg, fedpg_br: run.episodes counts each agent's gradient batches
+    fmt::print("  {:<20} {} (a batch of episodes each)\n", "rounds per agent", s.episodes);
+  else
+    fmt::print("  {:<20} {}\n", "episodes per agent", s.episodes);
   if (r.worst_return) {  // the control tasks: returns
     fmt::print("  {:<20} {:.2f}\n", "eval return", r.eval_return);
+    if (r.curve_trajectories_to_target)
+      fmt::print("  {:<20} {:.0f} trajectories per agent (greedy curve >= {})\n", "target reached",
+                 *r.curve_trajectories_to_target, s.target_return);
+    if (r.gradients)
+      fmt::print("  {:<20} {} (gradient staleness: mean {:.2f}, largest {})\n", "server steps",
+                 r.server_steps, r.staleness_mean, r.staleness_max);
     if (r.baseline_eval_return)
       fmt::print("  {:<20} {:.2f}\n", "baseline return", *r.baseline_eval_return);
     if (r.trajectories_to_target)
@@ -213,13 +222,18 @@ int cmd_run(const std::vector<std::string>& args) {
     fmt::print("  {:<20} {} retransmissions, {} lost\n", "network", r.retransmissions, r.lost);
   if (r.detection) {
     for (const auto& d : r.detection_adversaries) {
+      const std::string share =
+          d.decisions_attacking > 0
+              ? fmt::format("; flagged by {} of {} decisions since its attack",
+                            d.decisions_attacking_flagged, d.decisions_attacking)
+              : std::string();
       if (!d.detected_seconds) {
-        fmt::print("  {:<20} agent {} not flagged at the end ({})\n", "detection", d.agent,
-                   r.detector);
+        fmt::print("  {:<20} agent {} not flagged at the end ({}{})\n", "detection", d.agent,
+                   r.detector, share);
         continue;
       }
-      fmt::print("  {:<20} agent {} flagged for good at {:.3f} s, round {} ({})\n", "detection",
-                 d.agent, *d.detected_seconds, *d.detected_round, r.detector);
+      fmt::print("  {:<20} agent {} flagged for good at {:.3f} s, round {} ({}{})\n", "detection",
+                 d.agent, *d.detected_seconds, *d.detected_round, r.detector, share);
       if (d.latency_seconds)
         fmt::print(
             "  {:<20} {:.3f} s, {:g} honest episodes ({} of its own), {} rounds after its first "

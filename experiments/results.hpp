@@ -131,8 +131,8 @@ struct RunResult {
   // Replies the aggregator computed, and those of them that fell back to the agent's own
   // parameters (too few inputs for the rule; agents/aggregator.hpp).
   std::uint64_t aggregated_replies = 0, fallback_replies = 0;
-  // Gradient strategies (fedpg, fedpg_br): the server's optimizer steps and the staleness of the
-  // gradients it used (its steps since the theta a gradient was computed at was sent).
+  // Gradient strategies (fedpg, fedpg_br): the rounds (async: gradients) that moved theta, and the
+  // staleness of the gradients used (such steps since the theta a gradient was computed at).
   bool gradients = false;
   std::uint64_t server_steps = 0, staleness_max = 0;
   double staleness_mean = 0;
