@@ -97,12 +97,12 @@ def curves_section(rep, inp, target):
     series = [(c, s) for c, s in series if s is not None]
     if not series:
         return
-    # One figure per attack when the configs run several (the configs without adversaries in
-    # their own), else one.
+    # One figure per attack when the configs run several and some attack has several configs
+    # (the rules compared under it; the configs without adversaries in their own), else one.
     groups = {}
     for c, s in series:
         groups.setdefault(attack_of(c), []).append((c, s))
-    if len(groups) == 1:
+    if len(groups) == 1 or max(len(g) for g in groups.values()) == 1:
         curves_figure(rep, inp, series, target, None)
     else:
         for attack, members in groups.items():
