@@ -60,7 +60,7 @@ void Federation::begin_episode(int i) {
         const Policy* actor = atk_trains ? ag.attack->actor(*ag.env) : nullptr;
         const Policy& acting = actor != nullptr ? *actor : *ag.policy;
         const int batch = server_ ? ag.batch : ag.learner.config().batch;
-        if (server_) {  // a gradient strategy: the GPOMDP estimate, no local step
+        if (server_ || batch > 1) {  // GPOMDP over a batch of episodes
           thread_local std::vector<Trajectory> trajs;
           thread_local std::vector<EpisodeOutcome> outs;
           trajs.resize(static_cast<std::size_t>(batch));
@@ -72,20 +72,10 @@ void Federation::begin_episode(int i) {
             if (atk_trains) ag.attack->rewrite(traj, ag.rng_attack);
           }
           ag.outcome = batch_outcome(outs);
-          ag.learner.batch_gradient(*ag.policy, trajs, ag.gradient);
-        } else if (batch > 1) {  // GPOMDP over a batch of episodes, one update
-          thread_local std::vector<Trajectory> trajs;
-          thread_local std::vector<EpisodeOutcome> outs;
-          trajs.resize(static_cast<std::size_t>(batch));
-          outs.clear();
-          for (Trajectory& traj : trajs) {
-            traj.clear();
-            outs.push_back(
-                run_episode(*ag.env, acting, ag.rng_train, false, cfg_.max_steps, &traj));
-            if (atk_trains) ag.attack->rewrite(traj, ag.rng_attack);
-          }
-          ag.outcome = batch_outcome(outs);
-          ag.learner.update_batch(*ag.policy, trajs);
+          if (server_)  // a gradient strategy: the estimate is what the agent sends, no local step
+            ag.learner.batch_gradient(*ag.policy, trajs, ag.gradient);
+          else  // one update
+            ag.learner.update_batch(*ag.policy, trajs);
         } else {
           thread_local Trajectory traj;
           thread_local std::vector<double> probs;

@@ -10,27 +10,6 @@
 #include "federation/strategies/strategy.hpp"
 
 namespace fedrl {
-namespace {
-class FedpgStrategy final : public Strategy {
- public:
-  explicit FedpgStrategy(const StrategyConfig& cfg)
-      : Strategy(cfg), lr_(cfg.params.get_double("fedpg.lr")) {}
-  int initial_interval() const override { return 1; }
-  bool communicates(int interval, long k) const override { return k % interval == 0; }
-  bool aggregates(long) const override { return true; }
-  bool cross_evaluates(long, bool) const override { return false; }
-  bool mixes_stale(long) const override { return false; }
-  std::vector<int> on_evaluations(long, const std::vector<std::vector<double>>&,
-                                  const std::vector<bool>&, std::vector<int>&) const override {
-    return {};
-  }
-  bool gradients() const override { return true; }
-  double server_lr() const override { return lr_; }
-
- private:
-  double lr_;  // fedpg.lr
-};
-}  // namespace
 
 ParamSpecs fedpg_params() {
   return {make_spec("fedpg.lr", ParamType::kDouble, 1e-3, "",
@@ -39,7 +18,7 @@ ParamSpecs fedpg_params() {
 }
 
 std::unique_ptr<Strategy> make_fedpg_strategy(const StrategyConfig& cfg) {
-  return std::make_unique<FedpgStrategy>(cfg);
+  return std::make_unique<GradientStrategy>(cfg);  // the default server step: the aggregator
 }
 
 }  // namespace fedrl

@@ -102,11 +102,10 @@ int geometric_steps(Rng& rng, double p) {
 }
 
 namespace {
-class FedpgBrStrategy final : public Strategy {
+class FedpgBrStrategy final : public GradientStrategy {
  public:
   explicit FedpgBrStrategy(const StrategyConfig& cfg)
-      : Strategy(cfg),
-        lr_(cfg.params.get_double("fedpg.lr")),
+      : GradientStrategy(cfg),
         batch_min_(static_cast<int>(cfg.params.get_int("fedpg_br.batch_min"))),
         batch_max_(static_cast<int>(cfg.params.get_int("fedpg_br.batch_max"))),
         b_(static_cast<int>(cfg.params.get_int("fedpg_br.b"))),
@@ -117,18 +116,7 @@ class FedpgBrStrategy final : public Strategy {
                       "at least fedpg_br.batch_min = " + std::to_string(batch_min_),
                       std::to_string(batch_max_));
   }
-  int initial_interval() const override { return 1; }
-  bool communicates(int interval, long k) const override { return k % interval == 0; }
-  bool aggregates(long) const override { return true; }
-  bool cross_evaluates(long, bool) const override { return false; }
-  bool mixes_stale(long) const override { return false; }
-  std::vector<int> on_evaluations(long, const std::vector<std::vector<double>>&,
-                                  const std::vector<bool>&, std::vector<int>&) const override {
-    return {};
-  }
   bool flags_agents() const override { return true; }
-  bool gradients() const override { return true; }
-  double server_lr() const override { return lr_; }
   int next_batch(ServerPolicy& server, int) const override {
     return batch_min_ + static_cast<int>(server.rng.uniform_int(
                             static_cast<std::uint64_t>(batch_max_ - batch_min_ + 1)));
@@ -175,7 +163,6 @@ class FedpgBrStrategy final : public Strategy {
     out.compute_time = mul_time(server.step_time, env_steps);
   }
 
-  double lr_;
   int batch_min_, batch_max_, b_;
   FedpgBrFilter filter_;
 };

@@ -78,6 +78,29 @@ class Strategy {
   StrategyConfig cfg_;
 };
 
+// What the gradient strategies (fedpg, fedpg_br) share: every agent sends its gradient every
+// round, every round aggregates, nothing is cross-evaluated or mixed in stale; the server steps
+// with Adam at fedpg.lr.
+class GradientStrategy : public Strategy {
+ public:
+  explicit GradientStrategy(const StrategyConfig& cfg)
+      : Strategy(cfg), lr_(cfg.params.get_double("fedpg.lr")) {}
+  int initial_interval() const override { return 1; }
+  bool communicates(int interval, long k) const override { return k % interval == 0; }
+  bool aggregates(long) const override { return true; }
+  bool cross_evaluates(long, bool) const override { return false; }
+  bool mixes_stale(long) const override { return false; }
+  std::vector<int> on_evaluations(long, const std::vector<std::vector<double>>&,
+                                  const std::vector<bool>&, std::vector<int>&) const override {
+    return {};
+  }
+  bool gradients() const override { return true; }
+  double server_lr() const override { return lr_; }
+
+ private:
+  double lr_;  // fedpg.lr
+};
+
 // The registry (the table is in strategy.cpp; each strategy_<name>.cpp defines its factory).
 using StrategyEntry = RegistryEntry<Strategy, StrategyConfig>;
 const std::vector<StrategyEntry>& strategy_registry();
