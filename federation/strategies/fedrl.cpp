@@ -7,24 +7,9 @@
 #include "federation/strategies/strategy.hpp"
 
 namespace fedrl {
-namespace {
-class FedrlStrategy final : public Strategy {
- public:
-  using Strategy::Strategy;
-  int initial_interval() const override { return 1; }
-  bool communicates(int interval, long k) const override { return k % interval == 0; }
-  bool aggregates(long) const override { return true; }
-  bool cross_evaluates(long, bool) const override { return false; }
-  bool mixes_stale(long) const override { return false; }
-  std::vector<int> on_evaluations(long, const std::vector<std::vector<double>>&,
-                                  const std::vector<bool>&, std::vector<int>&) const override {
-    return {};
-  }
-};
-}  // namespace
 
 std::unique_ptr<Strategy> make_fedrl_strategy(const StrategyConfig& cfg) {
-  return std::make_unique<FedrlStrategy>(cfg);
+  return std::make_unique<EveryRoundStrategy>(cfg);
 }
 
 }  // namespace fedrl

@@ -78,13 +78,12 @@ class Strategy {
   StrategyConfig cfg_;
 };
 
-// What the gradient strategies (fedpg, fedpg_br) share: every agent sends its gradient every
-// round, every round aggregates, nothing is cross-evaluated or mixed in stale; the server steps
-// with Adam at fedpg.lr.
-class GradientStrategy : public Strategy {
+// FedRL's round rules, which the gradient strategies share: every agent sends at every episode
+// its interval allows (intervals stay 1 unless a detector's interval response raises one), every
+// round aggregates, nothing is cross-evaluated or mixed in stale.
+class EveryRoundStrategy : public Strategy {
  public:
-  explicit GradientStrategy(const StrategyConfig& cfg)
-      : Strategy(cfg), lr_(cfg.params.get_double("fedpg.lr")) {}
+  using Strategy::Strategy;
   int initial_interval() const override { return 1; }
   bool communicates(int interval, long k) const override { return k % interval == 0; }
   bool aggregates(long) const override { return true; }
@@ -94,6 +93,14 @@ class GradientStrategy : public Strategy {
                                   const std::vector<bool>&, std::vector<int>&) const override {
     return {};
   }
+};
+
+// The gradient strategies (fedpg, fedpg_br): FedRL's rounds, with gradients sent and the server
+// stepping with Adam at fedpg.lr.
+class GradientStrategy : public EveryRoundStrategy {
+ public:
+  explicit GradientStrategy(const StrategyConfig& cfg)
+      : EveryRoundStrategy(cfg), lr_(cfg.params.get_double("fedpg.lr")) {}
   bool gradients() const override { return true; }
   double server_lr() const override { return lr_; }
 
