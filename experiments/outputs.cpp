@@ -195,6 +195,9 @@ std::string summary_json(const Scenario& s, const RunResult& r) {
     d["mean_comm_interval_adversarial"] = optional_json(r.mean_comm_adversarial);
     d["mean_comm_interval_honest"] = optional_json(r.mean_comm_honest);
     d["cross_evaluations"] = r.cross_evals;
+    // Agent-rounds of them not decided on: no report on the agent arrived before the barrier
+    // closed.
+    d["unevaluated"] = r.unevaluated;
     j["detection"] = std::move(d);
   }
   j["rounds"] = static_cast<std::uint64_t>(r.rounds.size());

@@ -128,6 +128,7 @@ struct RunResult {
   std::optional<double> mean_comm_adversarial;  // mean interval (ComA: after pre-train)
   std::optional<double> mean_comm_honest;
   std::uint64_t cross_evals = 0, late_updates = 0, reply_timeouts = 0;
+  std::uint64_t unevaluated = 0;  // FederationCounters::unevaluated
   // Replies the aggregator computed, and those of them that fell back to the agent's own
   // parameters (too few inputs for the rule; agents/aggregator.hpp).
   std::uint64_t aggregated_replies = 0, fallback_replies = 0;

@@ -185,6 +185,7 @@ RunResult gather(const Scenario& s, PreparedRun& run, std::vector<CurvePoint> cu
   r.consensus = fed.consensus();
   r.cross_evals = fed.counters().cross_evals;
   r.late_updates = fed.counters().late_updates;
+  r.unevaluated = fed.counters().unevaluated;
   r.reply_timeouts = fed.counters().reply_timeouts;
   r.aggregated_replies = fed.counters().replies;
   r.fallback_replies = fed.counters().fallback_replies;

@@ -123,6 +123,13 @@ void Federation::next_or_finish(int i) {
   Agent& a = *agents_[i];
   if (a.episode >= cfg_.episodes) {
     a.done = true;
+    // Rounds after its last update may expect it if its interval was stale (a reply that came too
+    // late or was lost: only with a reply timeout); they are told not to wait.
+    if (cfg_.reply_timeout > 0 && a.sent_round < cfg_.episodes) {
+      auto body = std::make_shared<MessageBody>();
+      body->previous = a.sent_round;
+      send(i, kServerNode, kDone, cfg_.episodes, std::move(body));
+    }
     return;
   }
   begin_episode(i);
@@ -154,6 +161,8 @@ void Federation::end_episode(int i) {
     a.attack_sent = sim_.now();
     a.attack_round = k;
   }
+  body->previous = a.sent_round;
+  a.sent_round = k;
   a.waiting = true;
   a.wait_round = k;
   if (cfg_.reply_timeout > 0) {

@@ -49,6 +49,10 @@ Federation::Federation(Simulation& sim, NetworkModel& net, FederationConfig cfg,
     agents_.push_back(std::move(a));
   }
   latest_.resize(n);
+  arrived_at_.assign(n, 0);
+  arrived_round_.assign(n, 0);
+  told_max_.assign(n, initial_comm);
+  held_.assign(static_cast<std::size_t>(cfg_.episodes) + 1, false);
   // Every agent records each of its episodes: reserved once, so the log never moves.
   records_.reserve(static_cast<std::size_t>(n) * static_cast<std::size_t>(cfg_.episodes));
   comm_.assign(n, initial_comm);

@@ -88,6 +88,9 @@ struct FederationConfig {
   Time deadline = 0;         // deadline rounds: time from a round's first update to its close
   Time reply_timeout = 0;    // an agent waiting longer for a reply goes on alone (0: forever)
   Time barrier_timeout = 0;  // cross-evaluation barriers close this long after they open (0: never)
+  // With barrier_timeout 0: close each barrier when what it waits for can no longer arrive (the
+  // network's worst delivery after the longest the agents can take), the lossy transport's rule.
+  bool barrier_derived = false;
   Time server_step_time = 0;  // gradient strategies: the server's time per environment step
   int eval_every = 0;         // also cross-evaluate every eval_every-th full round (0: strategy's)
   std::uint64_t header_bytes = 64;
@@ -149,9 +152,14 @@ struct ConsensusSample {
 };
 
 struct FederationCounters {
-  std::uint64_t late_updates = 0;      // deadline: updates that missed their round
-  std::uint64_t reply_timeouts = 0;    // agents that stopped waiting for a reply
-  std::uint64_t cross_evals = 0;       // cross-evaluation rounds
+  std::uint64_t late_updates = 0;    // deadline: updates that missed their round
+  std::uint64_t reply_timeouts = 0;  // agents that stopped waiting for a reply
+  std::uint64_t cross_evals = 0;     // cross-evaluation rounds
+  // Of the agents a cross-evaluation round expected: how many were not evaluated in it (their
+  // update or the report on it did not arrive before the barrier closed), and so not decided on.
+  std::uint64_t unevaluated = 0;
+  // Open rounds that stopped waiting for an agent whose next update showed it had skipped them.
+  std::uint64_t skipped_rounds = 0;
   std::uint64_t replies = 0;           // theta^+ computed by the aggregator
   std::uint64_t fallback_replies = 0;  // of them: too few inputs for the rule (own parameters)
   // Gradient strategies: the server's optimizer steps, and each gradient's staleness when it was
@@ -260,10 +268,18 @@ class Federation {
   // Whether every agent communicates in round k (cached per round until the intervals change).
   bool all_expected(long k);
   void on_update(const Message& m);
+  // Agent i's update of round k says its previous one was of round `previous`: the rounds in
+  // between that expect it stop waiting for it.
+  void skipped(int i, long previous, long k);
   void on_eval_result(const Message& m);
   void stop_taking(long k);  // the round takes no more updates: its aggregation is scheduled
   void close_round(long k);
-  void evaluate(long k);             // sends round k's cross-evaluation requests
+  void evaluate(long k);  // sends round k's cross-evaluation requests
+  // The derived barrier (FederationConfig::barrier_derived): the latest date at which an update of
+  // round k from an agent of `waiting` can still arrive, and a report from an evaluator of
+  // `evaluators` asked now.
+  Time update_barrier_end(long k, const std::vector<int>& waiting) const;
+  Time eval_barrier_end(const std::vector<int>& evaluators) const;
   void complete_evaluation(long k);  // every report arrived, or the barrier timed out
   // The detector sees `view` (fresh: the agents whose update is new in it) and decides.
   void detect_updates(long k, const AggInputs& view, const std::vector<int>& fresh);
@@ -300,6 +316,10 @@ class Federation {
   std::vector<std::unique_ptr<Agent>> agents_;
   std::map<long, Round> rounds_;
   std::vector<Body> latest_;                  // the server's latest theta^- per agent
+  std::vector<Time> arrived_at_;              // per agent: when its latest update arrived
+  std::vector<long> arrived_round_;           // and of which round (0: none yet)
+  std::vector<int> told_max_;                 // per agent: the largest interval it was told
+  std::vector<bool> held_;                    // per round: it was held (opened) at the server
   std::vector<int> comm_;                     // the server's intervals
   std::map<long, bool> all_expected_;         // all_expected(k), for these intervals
   std::vector<std::vector<double>> rewards_;  // r[j]: cross-evaluated rewards

@@ -34,6 +34,7 @@ struct Federation::Agent {
   long comm_round = 0;  // the round of the reply it learnt it from
   bool waiting = false;
   long wait_round = 0;
+  long sent_round = 0;  // the round of its latest update (0: none)
   EventId timeout;
   // The adversary's view of its last exchange.
   bool exchanged = false;

@@ -37,6 +37,12 @@ void Federation::on_message(const Message& m) {
     case kEvalResult:
       on_eval_result(m);
       break;
+    case kDone: {
+      const auto& p = *std::static_pointer_cast<const MessageBody>(m.payload);
+      arrived_round_[m.src] = cfg_.episodes + 1L;  // past every round
+      skipped(m.src, p.previous, cfg_.episodes + 1L);
+      break;
+    }
     case kEvalRequest:
       on_eval_request(m.dst, m);
       break;

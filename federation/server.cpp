@@ -28,13 +28,18 @@ void Federation::on_update(const Message& m) {
   const long k = m.round;
   auto p = std::static_pointer_cast<const MessageBody>(m.payload);
   if (!p->deferred) latest_[i] = p;
+  arrived_at_[i] = sim_.now();
+  arrived_round_[i] = std::max(arrived_round_[i], k);
+  skipped(i, p->previous, k);
   auto it = rounds_.find(k);
-  // Whether round k expects agent i (a round's expected list is in agent order).
-  const bool expects = it == rounds_.end() ? strategy_->communicates(comm_[i], k)
+  // Whether round k expects agent i (a round's expected list is in agent order). A round that was
+  // held and is over expects no one.
+  const bool over = it == rounds_.end() && held_[static_cast<std::size_t>(k)];
+  const bool expects = it == rounds_.end() ? !over && strategy_->communicates(comm_[i], k)
                                            : std::binary_search(it->second.expected.begin(),
                                                                 it->second.expected.end(), i);
   if (!expects) {
-    // Possible only after a lost reply left the agent with a stale interval (lossy transport):
+    // Possible only after a reply lost or come too late left the agent with a stale interval:
     // answer with its own parameters and its current interval, so it resynchronises.
     ++counters_.late_updates;
     std::vector<const Params*> held;  // what an omniscient adversary sees
@@ -55,15 +60,24 @@ void Federation::on_update(const Message& m) {
       answer_async(i, k, p);
       return;
     }
+    held_[static_cast<std::size_t>(k)] = true;
     Round r;
     r.k = k;
-    r.expected = expected(k);
+    // Not waited for: an agent already past round k (its update of k came and was answered, or it
+    // skipped k; one still in flight out of order is answered as late).
+    for (int j : expected(k))
+      if (j == i || arrived_round_[j] < k) r.expected.push_back(j);
     r.opened = sim_.now();
     r.cross_eval = cross_eval;
     it = rounds_.emplace(k, std::move(r)).first;
     Round& nr = it->second;
-    if (nr.cross_eval && cfg_.barrier_timeout > 0) {
-      nr.deadline_event = after(cfg_.barrier_timeout, [this, k] {
+    if (nr.cross_eval && (cfg_.barrier_timeout > 0 || cfg_.barrier_derived)) {
+      std::vector<int> waiting;  // every expected agent but this one, whose update is here
+      for (int j : nr.expected)
+        if (j != i) waiting.push_back(j);
+      const Time end = cfg_.barrier_timeout > 0 ? add_time(sim_.now(), cfg_.barrier_timeout)
+                                                : update_barrier_end(k, waiting);
+      nr.deadline_event = at(end, [this, k] {
         if (!rounds_.at(k).closing) stop_taking(k);
       });
     }
@@ -89,6 +103,26 @@ void Federation::on_update(const Message& m) {
   if (r.got.size() == r.expected.size()) {
     sim_.cancel(r.deadline_event);
     stop_taking(k);
+  }
+}
+
+void Federation::skipped(int i, long previous, long k) {
+  // Agent i sent nothing between rounds `previous` and k (it went on with an interval the server
+  // had changed, say after a reply that came too late): an open round among them that expects
+  // it waits for it no longer, and closes if it has every other update.
+  std::vector<long> complete;
+  for (auto it = rounds_.upper_bound(previous); it != rounds_.end() && it->first < k; ++it) {
+    Round& r = it->second;
+    if (r.closing || r.got.count(i) != 0) continue;
+    const auto at = std::lower_bound(r.expected.begin(), r.expected.end(), i);
+    if (at == r.expected.end() || *at != i) continue;
+    r.expected.erase(at);
+    ++counters_.skipped_rounds;
+    if (r.got.size() == r.expected.size()) complete.push_back(it->first);
+  }
+  for (long c : complete) {
+    sim_.cancel(rounds_.at(c).deadline_event);
+    stop_taking(c);
   }
 }
 
@@ -212,16 +246,76 @@ void Federation::evaluate(long k) {
     req->target = target;
     send(kServerNode, pool[t], kEvalRequest, k, std::move(req));
   }
-  if (cfg_.barrier_timeout > 0) {
+  if (cfg_.barrier_timeout > 0 || cfg_.barrier_derived) {
     // Beyond the longest an evaluation can take, so that none is cut off for being slow.
-    Time span = 0;
-    for (const auto& a : agents_) span = std::max(span, a->step_time);
-    span *= static_cast<Time>(cfg_.max_steps) * std::max(1, cfg_.coma().eval_episodes);
-    r.eval_timer = after(cfg_.barrier_timeout + span, [this, k] {
+    Time end = 0;
+    if (cfg_.barrier_timeout > 0) {
+      Time span = 0;
+      for (const auto& a : agents_) span = std::max(span, a->step_time);
+      span *= static_cast<Time>(cfg_.max_steps) * std::max(1, cfg_.coma().eval_episodes);
+      end = add_time(sim_.now(), cfg_.barrier_timeout + span);
+    } else {
+      end = eval_barrier_end(pool);
+    }
+    r.eval_timer = at(end, [this, k] {
       const auto it = rounds_.find(k);
       if (it != rounds_.end() && !it->second.evaluated) complete_evaluation(k);
     });
   }
+}
+
+Time Federation::update_barrier_end(long k, const std::vector<int>& waiting) const {
+  // What settles whether agent j takes part in round k is its first update of a round >= k (one
+  // beyond k shows it skipped k: skipped()). With an interval of at most c (the largest it was
+  // ever told), that update is of a round < k + c, and it leaves the agent after the episodes
+  // from its latest update (round arrived_round_[j], arrived at arrived_at_[j]; none: from time
+  // 0) to that round, each at most max_steps steps per trajectory of its batch plus its update
+  // on its device, paused while it is offline, with a wait of at most reply_timeout after every
+  // one; then the network's worst delivery. (An agent that finishes sends kDone instead.)
+  const Time bytes = static_cast<Time>(initial_.size()) * static_cast<Time>(cfg_.bytes_per_value) +
+                     static_cast<Time>(cfg_.header_bytes);
+  Time end = sim_.now();
+  for (int j : waiting) {
+    const Agent& a = *agents_[j];
+    const long last = std::min<long>(cfg_.episodes, k + std::max(1, told_max_[j]) - 1);
+    const long episodes = last - arrived_round_[j];
+    if (episodes <= 0) continue;
+    const int batch = std::max(1, server_ ? a.batch : a.learner.config().batch);
+    const Time work = add_time(
+        a.update_time, mul_time(a.step_time, static_cast<std::int64_t>(cfg_.max_steps) * batch));
+    const bool sent = arrived_round_[j] > 0;
+    Time t = sent ? add_time(arrived_at_[j], cfg_.reply_timeout) : 0;
+    if (cfg_.availability.empty()) {
+      t = add_time(t,
+                   add_time(mul_time(work, episodes), mul_time(cfg_.reply_timeout, episodes - 1)));
+    } else {
+      for (long e = 0; e < episodes; ++e) {
+        if (e > 0) t = add_time(t, cfg_.reply_timeout);
+        t = cfg_.availability.finish(j, t, work);
+      }
+    }
+    t = add_time(t, net_.worst_delivery(j, true, static_cast<std::uint64_t>(bytes)));
+    end = std::max(end, t);
+  }
+  return add_time(end, 1);  // after an update arriving at the bound itself (events at one date
+                            // run in the order they were scheduled)
+}
+
+Time Federation::eval_barrier_end(const std::vector<int>& evaluators) const {
+  // The request travels down, the evaluator runs eval_episodes episodes of at most max_steps steps
+  // (paused while offline), and its one-value report travels up.
+  const auto request =
+      static_cast<std::uint64_t>(initial_.size()) * cfg_.bytes_per_value + cfg_.header_bytes;
+  const std::uint64_t report = cfg_.bytes_per_value + cfg_.header_bytes;
+  const std::int64_t steps =
+      static_cast<std::int64_t>(cfg_.max_steps) * std::max(1, cfg_.coma().eval_episodes);
+  Time end = sim_.now();
+  for (int e : evaluators) {
+    Time t = add_time(sim_.now(), net_.worst_delivery(e, false, request));
+    t = cfg_.availability.finish(e, t, mul_time(agents_[e]->step_time, steps));
+    end = std::max(end, add_time(t, net_.worst_delivery(e, true, report)));
+  }
+  return add_time(end, 1);  // after a report arriving at the bound itself
 }
 
 void Federation::on_eval_result(const Message& m) {
@@ -245,6 +339,7 @@ void Federation::complete_evaluation(long k) {
     evaluated[j] = true;
     reports.push_back(e);
   }
+  for (int j : r.expected) counters_.unevaluated += evaluated[j] ? 0 : 1;
   if (detector_ && detector_->uses_reports()) decide(k, detector_->see_reports(reports));
   const std::vector<int> decided = strategy_->on_evaluations(k, rewards_, evaluated, comm_);
   all_expected_.clear();               // the intervals may have changed
@@ -357,6 +452,7 @@ void Federation::reply(int i, long k, std::optional<Params> theta, const Smoothi
   if (theta) p->theta = std::move(*theta);
   p->weights = w;
   p->comm = comm_[i];
+  told_max_[i] = std::max(told_max_[i], comm_[i]);
   if (server_) {
     p->batch = server_->batch;
     p->version = server_->version;

@@ -54,6 +54,12 @@ void AnalyticNetwork::send(Simulation& sim, Message msg, Deliver on_delivery, Lo
   attempt(sim, std::move(t));
 }
 
+Time AnalyticNetwork::worst_delivery(int agent, bool up, std::uint64_t wire_bytes) const {
+  const Link& l = links_[2 * agent + (up ? 0 : 1)];
+  // attempt()'s delay with its jitter draw at its supremum (the sum and the rounding are monotone).
+  return from_seconds(l.p.latency + l.jitter + static_cast<double>(wire_bytes) / l.p.bandwidth);
+}
+
 void AnalyticNetwork::attempt(Simulation& sim, std::shared_ptr<Transfer> t) {
   Link& l = links_[2 * t->agent + (t->up ? 0 : 1)];
   const double jitter = l.jitter * l.rng.uniform();

@@ -30,6 +30,8 @@ class AnalyticNetwork final : public NetworkModel {
   std::string name() const override { return "analytic"; }
   // One end must be the server (kServerNode), the other an agent in [0, n_agents).
   void send(Simulation& sim, Message msg, Deliver on_delivery, Lost on_lost) override;
+  // Exact: the link's latency + its jitter + wire_bytes / its bandwidth (no sharing).
+  Time worst_delivery(int agent, bool up, std::uint64_t wire_bytes) const override;
 
   // The drawn parameters of agent i's uplink (up) or downlink.
   const LinkDraw& link(int agent, bool up) const { return links_[2 * agent + (up ? 0 : 1)].p; }

@@ -48,6 +48,11 @@ class NetworkModel {
   // Starts the transfer at sim.now(). Exactly one of on_delivery / on_lost is called later
   // (never synchronously inside send()).
   virtual void send(Simulation& sim, Message msg, Deliver on_delivery, Lost on_lost) = 0;
+  // The longest a delivered attempt of a message of `wire_bytes` between agent `agent` and the
+  // server can take (up: towards the server), loss, retransmission and outages aside: what a
+  // timeout that must not cut off a message in flight waits for (federation.barrier_timeout's
+  // default under the lossy transport). Each model states the bound it gives.
+  virtual Time worst_delivery(int agent, bool up, std::uint64_t wire_bytes) const = 0;
   const NetworkStats& stats() const { return stats_; }
 
  protected:
@@ -63,6 +68,7 @@ class IdealNetwork final : public NetworkModel {
   explicit IdealNetwork(int n_agents) : NetworkModel(n_agents) {}
   std::string name() const override { return "ideal"; }
   void send(Simulation& sim, Message msg, Deliver on_delivery, Lost on_lost) override;
+  Time worst_delivery(int, bool, std::uint64_t) const override { return 0; }
 };
 
 }  // namespace fedrl

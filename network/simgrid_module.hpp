@@ -30,7 +30,7 @@ std::unique_ptr<NetworkModel> make_simgrid_network(const NetworkSpec& spec, int 
                                                    std::uint64_t seed);
 
 // The module's entry point (C linkage, looked up by name); abi must be kSimgridModuleAbi.
-inline constexpr int kSimgridModuleAbi = 1;
+inline constexpr int kSimgridModuleAbi = 2;
 using SimgridCreateFn = NetworkModel* (*)(int abi, const NetworkSpec& spec, int n_agents,
                                           std::uint64_t seed);
 inline constexpr const char* kSimgridCreateSymbol = "fedrl_simgrid_network_create";

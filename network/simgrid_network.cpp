@@ -1,3 +1,5 @@
+#include <limits>
+
 #include "network/simgrid_network_impl.hpp"
 
 namespace fedrl {
@@ -95,6 +97,25 @@ void SimgridNetwork::advance_until(Simulation& sim, Time limit) {
                              " transfers in flight never complete (SimGrid reached the end of "
                              "fedrl's clock without finishing any)");
   m.flush(sim, limit);
+}
+
+Time SimgridNetwork::worst_delivery(int agent, bool up, std::uint64_t wire_bytes) const {
+  Impl& m = *impl_;
+  if (m.routes.empty()) {
+    for (const sg4::Host* h : m.agents) {
+      for (bool to_server : {true, false}) {
+        std::vector<sg4::Link*> links;
+        double latency = 0.0;
+        (to_server ? h : m.server)->route_to(to_server ? m.server : h, links, &latency);
+        double narrowest = std::numeric_limits<double>::infinity();
+        for (const sg4::Link* l : links) narrowest = std::min(narrowest, l->get_bandwidth());
+        m.routes.emplace_back(latency, narrowest);
+      }
+    }
+  }
+  const auto& [latency, bandwidth] = m.routes[static_cast<std::size_t>(2 * agent + (up ? 0 : 1))];
+  const double flows = 4.0 * static_cast<double>(m.agents.size());
+  return from_seconds(latency + flows * static_cast<double>(wire_bytes) / bandwidth);
 }
 
 bool SimgridNetwork::busy() const { return impl_->live > 0; }

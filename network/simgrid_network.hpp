@@ -43,6 +43,11 @@ class SimgridNetwork final : public NetworkModel, public CoSimulator {
   std::string name() const override { return "simgrid"; }
   // One end must be the server, the other an agent. All sends use the same Simulation.
   void send(Simulation& sim, Message msg, Deliver on_delivery, Lost on_lost) override;
+  // The route's latency + F * wire_bytes / the bandwidth of its narrowest link, F = 4 n_agents:
+  // a bound while no link carries more than four transfers per agent at once (each agent's update
+  // and evaluation report up, the server's reply and request down) and the platform holds no
+  // bandwidth or latency profile.
+  Time worst_delivery(int agent, bool up, std::uint64_t wire_bytes) const override;
 
   void advance_until(Simulation& sim, Time limit) override;
   bool busy() const override;

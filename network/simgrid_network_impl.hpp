@@ -108,6 +108,9 @@ struct SimgridNetwork::Impl {
   std::vector<Done> done;
   std::vector<sg4::Mailbox*> mailbox;  // 2 * agent (up), 2 * agent + 1 (down)
   std::uint64_t next_seq = 0;
+  // Per route (2 * agent up, 2 * agent + 1 down): its latency and its narrowest link's bandwidth,
+  // read from the platform at the first worst_delivery().
+  std::vector<std::pair<double, double>> routes;
 
   explicit Impl(SimgridNetwork& s) : self(s) {}
 

@@ -86,7 +86,8 @@ ParamSpecs own_specs() {
                    "a cross-evaluation round (a barrier) closes this long after its first update "
                    "with the updates that arrived, and decides with the reports that arrived this "
                    "long after the longest evaluation can end (0: wait for every message; under "
-                   "network.transport = \"lossy\": federation.reply_timeout)",
+                   "network.transport = \"lossy\": until no message it waits for can still "
+                   "arrive, docs/model.md)",
                    0.0));
   v.push_back(spec("federation.alpha_schedule", T::kString, std::string("linear"), "",
                    "linear: alpha decays from 1 to its floor at round alpha_t; constant: the floor",

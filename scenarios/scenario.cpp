@@ -210,10 +210,11 @@ FederationConfig federation_config(const ParamSet& p, const Task& task, std::uin
   f.deadline = from_seconds(p.get_double("federation.deadline"));
   const double reply_timeout = p.get_double("federation.reply_timeout");
   f.reply_timeout = from_seconds(reply_timeout);
-  // The barrier timeout: federation.barrier_timeout, or if it is 0 the reply timeout under a lossy
-  // transport (a barrier that lost a message would wait forever), else none.
+  // The barrier timeout: federation.barrier_timeout, or if it is 0 under a lossy transport (where a
+  // barrier that lost a message would wait forever) derived from what the barrier waits for.
   const double barrier = p.get_double("federation.barrier_timeout");
-  f.barrier_timeout = from_seconds(barrier > 0.0 ? barrier : lossy ? reply_timeout : 0.0);
+  f.barrier_timeout = from_seconds(barrier);
+  f.barrier_derived = barrier == 0.0 && lossy;
   f.server_step_time = from_seconds(p.get_double("timing.server_step_time"));
   f.eval_every = static_cast<int>(p.get_int("defense.eval_every"));
   f.header_bytes = static_cast<std::uint64_t>(p.get_int("network.header_bytes"));

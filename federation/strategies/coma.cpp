@@ -2,13 +2,12 @@
 // every base_comm rounds all agents communicate and the server cross-evaluates their policies.
 // After pre-train, agent i communicates at its rounds k with k % comm[i] == 0; a round in which
 // all n communicate cross-evaluates again. UpdateCommInt (Alg. 3, coma_rules.hpp) runs after the
-// last pre-train cross-evaluation and after every later one (on the agents whose policy was
-// evaluated there: a report lost on a lossy network decides nothing). An agent is flagged while its
-// interval is not low_comm. coma.stale: rounds after pre-train also aggregate the latest
-// parameters of the agents that did not communicate.
-// Example (base_comm 8, wait_train 600, low_comm 1): rounds 8, 16, ..., 600 cross-evaluate with
-// every agent (intervals first updated at 600); at round 604 the agents with interval 1, 2 or 4
-// send, those with 8 do not.
+// last pre-train cross-evaluation and after every later one, on the agents whose policy was
+// evaluated there (an update or report that missed the barrier decides nothing). An agent is
+// flagged while its interval is not low_comm. coma.stale: rounds after pre-train also aggregate the
+// latest parameters of the agents that did not communicate. Example (base_comm 8, wait_train 600,
+// low_comm 1): rounds 8, 16, ..., 600 cross-evaluate with every agent (intervals first updated at
+// 600); at round 604 the agents with interval 1, 2 or 4 send, those with 8 do not.
 #include "federation/strategies/strategy.hpp"
 
 namespace fedrl {
@@ -33,13 +32,15 @@ class ComaStrategy final : public Strategy {
     std::vector<int> decided;
     const bool last_pretrain = k == last_pretrain_eval_;
     if (!last_pretrain && pretrain(k)) return decided;
-    // At the end of pre-train every agent with an evaluation is decided on its mean; one without
-    // any (every report on it lost) is not flagged: no evidence. Later only the agents whose
-    // policy was evaluated in this round are decided (a lost report changes nothing).
+    // Only the agents whose policy was evaluated in this round are decided (on the mean of their
+    // evaluations, Alg. 3): one whose update or report did not arrive before the barrier closed is
+    // neither flagged nor cleared by it. At the end of pre-train such an agent leaves base_comm
+    // for low_comm, ComA's interval for an agent it has no evidence against (not flagged), and is
+    // decided at its next evaluation.
     std::vector<bool> decide(rewards.size());
     for (std::size_t j = 0; j < rewards.size(); ++j) {
-      decide[j] = last_pretrain ? !rewards[j].empty() : evaluated[j];
-      if (last_pretrain && rewards[j].empty()) intervals[j] = cfg_.coma.low_comm;
+      decide[j] = evaluated[j];
+      if (last_pretrain && !evaluated[j]) intervals[j] = cfg_.coma.low_comm;
       if (decide[j]) decided.push_back(static_cast<int>(j));
     }
     update_comm_intervals(rewards, cfg_.coma, intervals, &decide);

@@ -86,6 +86,21 @@ TEST_CASE(
              "federation.reply_timeout=1e6", "federation.barrier_timeout=1e6"});
 }
 
+TEST_CASE(
+    "metamorphic: a lossy transport that loses nothing, with its default barrier, is the "
+    "reliable transport under the same reply timeout, however short") {
+  // The barrier's default under the lossy transport waits until no update or report can still
+  // arrive, never for the reply timeout: with nothing lost it never closes early. A reply timeout
+  // shorter than a cross-evaluation (0.05 s) desynchronises the agents; rounds then stop waiting
+  // for an agent that skipped them or has finished, under either transport. (It used to close
+  // after the reply timeout: 60% false alarms against 9% on ComA's seed 1.)
+  // ComA's whole run (its cross-evaluations after pre-train are where rounds went astray).
+  for (const char* timeout : {"federation.reply_timeout=0.05", "federation.reply_timeout=1.0"})
+    same_bits({"run.episodes=1000", timeout},
+              {"run.episodes=1000", timeout, "network.transport=\"lossy\"", "network.loss=[0.0]"},
+              {"coma-async"});
+}
+
 TEST_CASE("metamorphic: deadline rounds with a deadline longer than any round are sync rounds") {
   // ComA's case runs async rounds of its own: the relation is for the others.
   same_bits({"federation.rounds=\"sync\""},

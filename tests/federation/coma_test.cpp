@@ -388,8 +388,9 @@ TEST_CASE("async ComA: an agent with a long interval weighs in only in rounds wh
 TEST_CASE("ComA over a lossy network: every barrier closes; loss decides no flag") {
   // r_th far below any reward: no agent deserves a flag. A lost update, request or report used to
   // leave its cross-evaluation round open forever: the end of pre-train (round 8) never decided,
-  // every interval stayed base_comm (4), ComA stopped federating. The barrier now closes after its
-  // timeout (here federation.reply_timeout, as in the run reported) with what arrived.
+  // every interval stayed base_comm (4), ComA stopped federating. The barrier now closes when no
+  // update or report it waits for can still arrive (derived, not the reply timeout), and decides
+  // only the agents evaluated in it.
   for (const char* mode : {"deadline", "async"}) {
     for (int seed = 1; seed <= 4; ++seed) {
       INFO(mode << " seed " << seed);
@@ -398,21 +399,19 @@ TEST_CASE("ComA over a lossy network: every barrier closes; loss decides no flag
                   "federation.reply_timeout=0.05", "network.model=analytic",
                   "network.transport=lossy", "network.loss=0.3", "run.episodes=60",
                   "coma.r_th=-1e9", "run.seed=" + std::to_string(seed)});
-      CHECK(s.federation.barrier_timeout == from_seconds(0.05));
+      CHECK(s.federation.barrier_timeout == 0);
+      CHECK(s.federation.barrier_derived);
       auto run = prepare_run(s);
       run->sim->run();
       const Federation& fed = *run->fed;
       REQUIRE(fed.finished());
-      // The end of pre-train decided (on every agent with an evaluation), and every agent the
-      // server holds is at low_comm; no decision flagged anyone.
-      bool decided_at_8 = false;
-      for (const auto& d : fed.decisions()) {
-        decided_at_8 = decided_at_8 || d.round == 8;
-        CHECK_FALSE(d.flagged);
-      }
-      CHECK(decided_at_8);
+      // Every agent the server holds is at low_comm (decided, or undecided at the end of
+      // pre-train); no decision flagged anyone.
+      CHECK_FALSE(fed.decisions().empty());
+      for (const auto& d : fed.decisions()) CHECK_FALSE(d.flagged);
       for (int c : fed.comm_intervals()) CHECK(c == 1);
-      std::size_t short_evaluations = 0;  // agents with fewer reports than evaluation rounds
+      CHECK(fed.counters().unevaluated > 0);  // some barrier closed without a report
+      std::size_t short_evaluations = 0;      // agents with fewer reports than evaluation rounds
       for (const auto& rw : fed.eval_rewards())
         short_evaluations += rw.size() < fed.counters().cross_evals ? 1 : 0;
       const RunResult r = run_scenario(s);
@@ -421,16 +420,15 @@ TEST_CASE("ComA over a lossy network: every barrier closes; loss decides no flag
       REQUIRE(r.false_alarm_rate.has_value());
       CHECK(*r.false_alarm_rate == 0.0);
       CHECK(r.honest_flagged_at_end == 0);
-      // Rounds after pre-train aggregated, and most of the agents' episodes after it ran at the
-      // interval the server decided (an agent that timed out learns it from a late reply).
-      int aggregated = 0, at_low = 0, after = 0;
+      // Rounds after pre-train aggregated, and some of the agents' episodes after it ran at the
+      // interval the server decided (an agent that timed out learns it from a late reply; a
+      // barrier that lost a message now waits out its bound, 100-step episodes, while these
+      // take a few steps, so the agents learn it late).
+      int aggregated = 0, at_low = 0;
       for (const auto& rr : r.rounds) aggregated += rr.round > 8 && rr.m >= 2 ? 1 : 0;
-      for (const auto& e : r.episodes) {
-        after += e.episode > 8 ? 1 : 0;
-        at_low += e.episode > 8 && e.interval == 1 ? 1 : 0;
-      }
+      for (const auto& e : r.episodes) at_low += e.episode > 8 && e.interval == 1 ? 1 : 0;
       CHECK(aggregated > 0);
-      CHECK(at_low > after / 2);
+      CHECK(at_low > 0);
       CHECK(short_evaluations > 0);  // some barrier decided without every report
     }
   }

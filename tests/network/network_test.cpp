@@ -82,6 +82,24 @@ TEST_CASE("analytic: delivery at latency + bytes / bandwidth, both directions") 
   CHECK(net.stats().retransmissions == 0);
 }
 
+TEST_CASE("worst delivery: the analytic link's latency + jitter + bytes / bandwidth; ideal 0") {
+  // 10 ms + 4 ms jitter + 250,000 B at 1 MB/s = 264 ms, in both directions; every delivery of
+  // such a message, whatever its jitter draw, within it.
+  AnalyticNetwork net(spec_for(2, "analytic", "0.01", "1e6", 0.004), 2, 3);
+  CHECK(net.worst_delivery(1, true, 250000) == milliseconds(264));
+  CHECK(net.worst_delivery(0, false, 250000) == milliseconds(264));
+  CHECK(net.worst_delivery(0, true, 0) == milliseconds(14));
+  std::vector<Message> msgs;
+  for (int i = 0; i < 50; ++i) msgs.push_back(msg(i % 2, kServerNode, 250000));
+  const Outcome o = run_messages(net, msgs, std::vector<Time>(msgs.size(), 0));
+  Time longest = 0;
+  for (Time t : o.delivered) longest = std::max(longest, t);
+  CHECK(longest <= milliseconds(264));
+  CHECK(longest > milliseconds(262));  // the jitter draws come close to it
+  IdealNetwork ideal(2);
+  CHECK(ideal.worst_delivery(0, true, 1000000) == 0);
+}
+
 TEST_CASE("analytic: reliable transport retransmits lost attempts after the timeout") {
   const std::uint64_t seed = 5;
   NetworkSpec s = spec_for(3, "analytic", "0.01", "1e6", 0.0, 0.6);

@@ -238,13 +238,20 @@ TEST_CASE("a detector without what it looks at, or a response that fights ComA, 
             .find("defense.detector: expected a string (one of "
                   "\"none\", \"cusum\", \"reward_cusum\", \"history_cusum\", \"foolsgold\", "
                   "\"dnc\", \"fldetector\")") != std::string::npos);
-  // The barrier timeout: as set, else the reply timeout under a lossy transport, else none.
+  // The barrier timeout: as set, else derived from what the barrier waits for under a lossy
+  // transport (never the reply timeout), else none.
   CHECK(scenario_from("").federation.barrier_timeout == 0);
+  CHECK_FALSE(scenario_from("").federation.barrier_derived);
   CHECK(scenario_from("", {"federation.barrier_timeout=0.7"}).federation.barrier_timeout ==
         from_seconds(0.7));
-  CHECK(scenario_from("", {"network.transport=lossy", "federation.reply_timeout=0.3",
-                           "federation.rounds=deadline"})
-            .federation.barrier_timeout == from_seconds(0.3));
+  const Scenario lossy = scenario_from(
+      "",
+      {"network.transport=lossy", "federation.reply_timeout=0.3", "federation.rounds=deadline"});
+  CHECK(lossy.federation.barrier_timeout == 0);
+  CHECK(lossy.federation.barrier_derived);
+  CHECK_FALSE(scenario_from("", {"network.transport=lossy", "federation.reply_timeout=0.3",
+                                 "federation.barrier_timeout=0.7"})
+                  .federation.barrier_derived);
 }
 
 TEST_CASE("memory estimate: the parts worked by hand, the limit checked before the run") {
