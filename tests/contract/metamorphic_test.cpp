@@ -12,7 +12,9 @@
 
 #include "envs/task.hpp"
 #include "experiments/runner.hpp"
+#include "experiments/sweep.hpp"
 #include "scenarios/scenario.hpp"
+#include "test_util.hpp"
 
 using namespace fedrl;
 
@@ -137,6 +139,55 @@ TEST_CASE(
         c, seed,
         {"adversary.agents=[3]", "adversary.attack=adaming", "adversary.start_episode=[300]"});
     CHECK(honest.fingerprint != early.fingerprint);
+  }
+}
+
+TEST_CASE("metamorphic: an empty adversary list is the honest scenario") {
+  // gridworld-adaming.toml differs from gridworld-fedrl.toml in its comments, name, twin and
+  // [adversary]; without adversaries (and its twin) it is the same run.
+  for (int seed : {1, 2, 3}) {
+    CAPTURE(seed);
+    const RunResult honest = run_with(cases()[1], seed, {});
+    const RunResult empty = run_with(cases()[0], seed, {"adversary.agents=[]"});
+    CHECK(honest.fingerprint == empty.fingerprint);
+    CHECK(honest.params_fingerprint == empty.params_fingerprint);
+    CHECK(run_with(cases()[0], seed, {}).fingerprint != honest.fingerprint);
+  }
+  // (No shipped attack is the identity at some lambda: adaming and ipm share multiples of the
+  // honest mean, sign_flip at 0 resends the last reply, noise needs sigma > 0.)
+}
+
+TEST_CASE("metamorphic: a sweep run whole and its three shards merged give the same tables") {
+  test::TempDir dir;
+  const std::string sweep = dir.file(
+      "sweep.toml", "scenario = \"" + data_root() +
+                        "/scenarios/paper/gridworld-adaming.toml\"\nseeds = [1, 2]\n[set]\n"
+                        "\"run.episodes\" = 60\n\"run.baseline\" = true\n[grid]\n"
+                        "\"adversary.lambda\" = [0.5, 1.0, 2.0]\n");
+  const SweepPlan plan = load_sweep(sweep);
+  SweepOptions whole;
+  whole.jobs = 2;
+  whole.quiet = true;
+  whole.out = (dir.path / "whole").string();
+  CHECK(run_sweep(plan, whole) == 6);
+  SweepOptions part = whole;
+  part.out = (dir.path / "sharded").string();
+  part.shards = 3;
+  int ran = 0;
+  for (part.shard = 0; part.shard < 3; ++part.shard) ran += run_sweep(plan, part);
+  CHECK(ran == 6);
+  part.shards = 0;
+  part.shard = 0;
+  CHECK(merge_sweep(plan, part) == 0);
+  auto read = [](const std::filesystem::path& p) {
+    std::ifstream in(p);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  for (const char* table : {"results.csv", "aggregate.csv"}) {
+    CAPTURE(table);
+    const std::string a = read(dir.path / "whole" / table), b = read(dir.path / "sharded" / table);
+    CHECK(a.size() > 100);
+    CHECK(a == b);
   }
 }
 
