@@ -12,6 +12,8 @@
 #include <optional>
 #include <stdexcept>
 
+#include "engine/fmath.hpp"
+
 namespace fedrl {
 
 using Time = std::int64_t;  // nanoseconds
@@ -38,7 +40,7 @@ constexpr Time milliseconds(std::int64_t v) { return v * 1000 * 1000; }
 // |s| > kClockMaxSeconds.
 inline std::optional<Time> seconds_to_time(double s) {
   if (!(std::fabs(s) <= kClockMaxSeconds)) return std::nullopt;  // also NaN
-  return static_cast<Time>(std::llround(s * 1e9));
+  return static_cast<Time>(fm::llround(s * 1e9));
 }
 // The same; throws ClockOverflow if s does not fit.
 inline Time from_seconds(double s) {

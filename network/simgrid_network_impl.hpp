@@ -25,6 +25,7 @@
 #include <unordered_map>
 
 #include "engine/check.hpp"
+#include "engine/fmath.hpp"
 #include "engine/input_error.hpp"
 #include "engine/rng.hpp"
 #include "network/link_params.hpp"
@@ -66,7 +67,7 @@ constexpr int kHeapMapThreshold = 32 * 1024 * 1024;
 constexpr double kFarSeconds = 9.2e9;
 
 // Seconds (SimGrid clock) to ns, rounded to nearest.
-inline Time to_ns(double s) { return static_cast<Time>(std::llround(s * 1e9)); }
+inline Time to_ns(double s) { return static_cast<Time>(fm::llround(s * 1e9)); }
 }  // namespace simgrid_detail
 using namespace simgrid_detail;  // (only the simgrid module's two files include this header)
 

@@ -9,6 +9,7 @@
 
 #include "engine/check.hpp"
 #include "engine/files.hpp"
+#include "engine/fmath.hpp"
 #include "engine/input_error.hpp"
 #include "engine/rng.hpp"
 
@@ -182,8 +183,8 @@ void action_angles(int action, double& pitch, double& yaw_change) {
 }
 
 double center_clearance(const std::vector<float>& depth, int width, int height, double window) {
-  const int ww = std::max(1, static_cast<int>(std::lround(width * window)));
-  const int wh = std::max(1, static_cast<int>(std::lround(height * window)));
+  const int ww = std::max(1, static_cast<int>(fm::lround(width * window)));
+  const int wh = std::max(1, static_cast<int>(fm::lround(height * window)));
   const int c0 = (width - ww) / 2, r0 = (height - wh) / 2;
   std::vector<float> v;
   v.reserve(static_cast<std::size_t>(ww * wh));

@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "engine/check.hpp"
+#include "engine/fmath.hpp"
 #include "engine/rng.hpp"
 
 namespace fedrl {
@@ -27,7 +28,7 @@ PendulumModel::PendulumModel(const PendulumConfig& c)
 double pendulum_angle_normalize(double x) {
   // NumPy's float remainder: fmod, moved into [0, 2 pi) when it is negative.
   constexpr double kTwoPi = 2 * kPi;
-  double r = std::fmod(x + kPi, kTwoPi);
+  double r = fm::fmod(x + kPi, kTwoPi);
   if (r < 0) r += kTwoPi;
   return r - kPi;
 }
