@@ -19,13 +19,33 @@ endif()
 add_compile_options(-Wall -Wextra -ffp-contract=off)
 
 include(GNUInstallDirs)
+# FEDRL_LIBCXX: build against libc++ (clang++ only) the library layers and fedrl-fingerprints
+# alone, for the comparison of tools/compilers.sh: the SimGrid module, the command line (Boost's
+# compiled program_options), the allocator build and the tests need libraries built for
+# libstdc++; fmt and toml++ are used header-only.
+option(FEDRL_LIBCXX "Build the layers and fedrl-fingerprints against libc++ (clang++)" OFF)
+if(FEDRL_LIBCXX)
+  add_compile_options(-stdlib=libc++)
+  add_link_options(-stdlib=libc++)
+endif()
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(SIMGRID REQUIRED IMPORTED_TARGET simgrid)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
-find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+if(FEDRL_LIBCXX)
+  find_package(Boost 1.74 REQUIRED)
+  add_library(fedrl_toml INTERFACE)
+  target_include_directories(fedrl_toml INTERFACE ${TOMLPP_INCLUDE_DIRS})
+  target_compile_definitions(fedrl_toml INTERFACE TOML_HEADER_ONLY=1)
+  set(FEDRL_TOML fedrl_toml)
+  set(FEDRL_FMT fmt::fmt-header-only)
+else()
+  pkg_check_modules(SIMGRID REQUIRED IMPORTED_TARGET simgrid)
+  find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+  set(FEDRL_TOML PkgConfig::TOMLPP)
+  set(FEDRL_FMT fmt::fmt)
+endif()
 find_package(Threads REQUIRED)
 find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h REQUIRED)
 # fedrl-mimalloc: the fedrl program linked with mimalloc, on 2 MiB pages where the kernel grants
@@ -33,7 +53,7 @@ find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h REQUIRED)
 # simgrid ones): a federation of 100,000 agents holds about 1.4 GB of parameters and messages in
 # blocks of a few kB, and under glibc's malloc on 4 kB pages most of a round went to malloc's bins,
 # page faults and TLB misses. Not with the sanitizers, which bring their own allocator.
-if(FEDRL_SANITIZE)
+if(FEDRL_SANITIZE OR FEDRL_LIBCXX)
   set(FEDRL_MIMALLOC_DEFAULT OFF)
 else()
   set(FEDRL_MIMALLOC_DEFAULT ON)
@@ -62,7 +82,7 @@ function(fedrl_layer folder)
   target_link_libraries(fedrl_${folder} PUBLIC ${L_DEPS} PRIVATE ${L_PRIVATE_DEPS})
 endfunction()
 
-fedrl_layer(engine DEPS fmt::fmt PkgConfig::TOMLPP Threads::Threads ${CMAKE_DL_LIBS})
+fedrl_layer(engine DEPS ${FEDRL_FMT} ${FEDRL_TOML} Threads::Threads ${CMAKE_DL_LIBS})
 target_compile_definitions(fedrl_engine PUBLIC
   FEDRL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}" FEDRL_VERSION="${PROJECT_VERSION}"
   PRIVATE FEDRL_HELPER_INSTALL_DIR="${CMAKE_INSTALL_FULL_LIBDIR}/fedrl")
@@ -82,6 +102,7 @@ set(FEDRL_LAYERS fedrl_engine fedrl_network fedrl_envs fedrl_agents fedrl_federa
 # process would cost each start-up tens of milliseconds of static initialisers. Only the module
 # links SimGrid; it resolves fedrl's own symbols against the executable that loads it (hence
 # ENABLE_EXPORTS on the executables). Built next to the fedrl binary, where the loader looks first.
+if(NOT FEDRL_LIBCXX)
 add_library(fedrl_simgrid MODULE network/simgrid_network.cpp network/simgrid_platform.cpp)
 target_include_directories(fedrl_simgrid PRIVATE ${FEDRL_INCLUDE_ROOT}/engine
                            ${FEDRL_INCLUDE_ROOT}/network)
@@ -92,6 +113,7 @@ set_target_properties(fedrl_simgrid PROPERTIES PREFIX "lib" OUTPUT_NAME fedrl_si
 # Every object of every layer goes into the executables (not only those an archive would give
 # them), so that every symbol the module needs is there; linking the top layer brings the usage
 # requirements (include roots, external libraries).
+endif()
 set(FEDRL_OBJECTS "")
 foreach(layer ${FEDRL_LAYERS})
   list(APPEND FEDRL_OBJECTS $<TARGET_OBJECTS:${layer}>)
@@ -105,8 +127,14 @@ function(fedrl_program name)
   target_link_libraries(${name} PRIVATE ${ARGN} fedrl_experiments Boost::program_options)
   set_target_properties(${name} PROPERTIES ENABLE_EXPORTS ON)
 endfunction()
+# fedrl-fingerprints (cli/fingerprints/): one run's fingerprints, from the layers alone.
+add_executable(fedrl-fingerprints cli/fingerprints/main.cpp ${FEDRL_OBJECTS})
+target_link_libraries(fedrl-fingerprints PRIVATE fedrl_experiments)
+if(FEDRL_LIBCXX)
+  return()
+endif()
 fedrl_program(fedrl)
-add_dependencies(fedrl fedrl_simgrid)
+add_dependencies(fedrl fedrl_simgrid fedrl-fingerprints)
 if(FEDRL_MIMALLOC)
   # mimalloc first among the libraries, so that its malloc and free serve the whole process.
   fedrl_program(fedrl-mimalloc mimalloc)

@@ -27,6 +27,7 @@
 #include "cli/command_line.hpp"
 #include "cli/worker.hpp"
 #include "engine/files.hpp"
+#include "engine/fingerprint.hpp"
 #include "engine/input_error.hpp"
 #include "engine/process.hpp"
 #include "engine/workers.hpp"
@@ -400,7 +401,8 @@ int run_command(const std::string& cmd, const std::vector<std::string>& args) {
     std::vector<std::string> all = {cmd};
     all.insert(all.end(), args.begin(), args.end());
     CommandLine cl = fedrl_options();
-    if (cl.parse(all) && cl.has("version")) fmt::print("fedrl {}\n", FEDRL_VERSION);
+    if (cl.parse(all) && cl.has("version"))
+      fmt::print("fedrl {} (fingerprint epoch {})\n", FEDRL_VERSION, fedrl::kFingerprintEpoch);
     return 0;
   }
   throw UsageError("", fmt::format("unknown command '{}'", cmd));

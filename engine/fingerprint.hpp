@@ -9,6 +9,12 @@
 
 namespace fedrl {
 
+// The fingerprint epoch: which arithmetic produced a run's fingerprints. Fingerprints of one epoch
+// compare; a change that moves every result on purpose (the elementary functions, say) starts the
+// next one (docs/determinism.md). Epoch 1: exp, log, sin, cos, tan and tanh from the platform's C
+// library (fmod and the roundings are fedrl's own, exactly as C's).
+inline constexpr int kFingerprintEpoch = 1;
+
 class Fingerprint {
  public:
   void add_u64(std::uint64_t v) {

@@ -16,6 +16,7 @@
 #include "analysis/json.hpp"
 #include "engine/csv.hpp"
 #include "engine/files.hpp"
+#include "engine/fingerprint.hpp"
 #include "engine/process.hpp"
 
 namespace fedrl {
@@ -100,6 +101,7 @@ std::vector<std::pair<std::string, std::string>> metric_columns(const RunResult&
 std::string summary_json(const Scenario& s, const RunResult& r) {
   Json j;
   j["fedrl_version"] = FEDRL_VERSION;
+  j["fingerprint_epoch"] = kFingerprintEpoch;
   j["allocator"] = allocator_name();
   j["scenario"] = s.params.file();
   j["name"] = s.name;

@@ -156,6 +156,7 @@ std::string blame_key(const ParamSet& p, const std::vector<std::string>& keys) {
 // (coma.eval_episodes x env.max_steps x timing.step_time). Sums over a run are checked as it runs.
 void check_episode_times(const ParamSet& p, const Scenario& s) {
   const std::string clock = fmt::format("the clock's range ({} s)", kClockMaxSeconds);
+  const bool cross_evaluates = s.strategy_sets_intervals();  // (builds a strategy: once)
   for (std::size_t i = 0; i < s.step_time.size(); ++i) {
     const Time step = from_seconds(s.step_time[i]), update = from_seconds(s.update_time[i]);
     try {
@@ -166,7 +167,7 @@ void check_episode_times(const ParamSet& p, const Scenario& s) {
              fmt::format("{} x {} s + {} s for agent {}", s.max_steps(), s.step_time[i],
                          s.update_time[i], i));
     }
-    if (!s.strategy_sets_intervals()) continue;
+    if (!cross_evaluates) continue;
     try {
       mul_time(mul_time(step, s.max_steps()), s.federation.coma().eval_episodes);
     } catch (const ClockOverflow&) {

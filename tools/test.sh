@@ -6,6 +6,8 @@ cd "$(dirname "$0")/.."
 bash tools/setup.sh
 bash tools/build.sh
 (cd build && ctest --output-on-failure)
+echo "fedrl: the same fingerprints under clang++ and libc++ (tools/compilers.sh)"
+bash tools/compilers.sh
 echo "fedrl: sanitizer build (ASan + UBSan)"
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DFEDRL_SANITIZE=ON >/dev/null
 cmake --build build-asan -j "$(nproc)" --target fedrl_tests fedrl

@@ -88,10 +88,12 @@ TEST_CASE("summary.json: keys in order, numbers read back exactly, non-finite as
 
   std::vector<std::string> keys;
   for (const auto& [k, v] : j.items()) keys.push_back(k);
-  REQUIRE(keys.size() > 9);
-  CHECK(std::vector<std::string>(keys.begin(), keys.begin() + 9) ==
-        std::vector<std::string>{"fedrl_version", "allocator", "scenario", "name", "seed", "config",
-                                 "win_ratio", "train_win_ratio", "baseline_win_ratio"});
+  REQUIRE(keys.size() > 10);
+  CHECK(std::vector<std::string>(keys.begin(), keys.begin() + 10) ==
+        std::vector<std::string>{"fedrl_version", "fingerprint_epoch", "allocator", "scenario",
+                                 "name", "seed", "config", "win_ratio", "train_win_ratio",
+                                 "baseline_win_ratio"});
+  CHECK(j["fingerprint_epoch"] == 1);
   CHECK(j["allocator"] == "glibc");  // the test binary is not linked with mimalloc
   CHECK(keys.back() == "params_fingerprint");
   // Config sections and their keys sorted.

@@ -167,7 +167,7 @@ help_lists bench --quick --help
 # --help wins over a missing argument; --version prints the CMake project version.
 "$fedrl" run --help >/dev/null 2>&1 && ok || bad "run --help without a scenario"
 want_version=$(sed -n 's/^project(fedrl VERSION \([0-9.]*\).*/\1/p' CMakeLists.txt)
-[[ -n $want_version && $("$fedrl" --version) == "fedrl $want_version" ]] && ok || bad "fedrl --version: $("$fedrl" --version)"
+[[ -n $want_version && $("$fedrl" --version) == "fedrl $want_version (fingerprint epoch "[0-9]*")" ]] && ok || bad "fedrl --version: $("$fedrl" --version)"
 grep -q "\"fedrl_version\": \"$want_version\"" "$work/good/summary.json" && ok || bad "summary.json fedrl_version"
 # --set key=value and --set=key=value, repeatable; --seed wins over --set run.seed.
 "$fedrl" run "$small" --set=run.episodes=4 --set run.eval_episodes=2 --set run.seed=5 --seed 7 \
