@@ -158,8 +158,6 @@ struct FederationCounters {
   // Of the agents a cross-evaluation round expected: how many were not evaluated in it (their
   // update or the report on it did not arrive before the barrier closed), and so not decided on.
   std::uint64_t unevaluated = 0;
-  // Open rounds that stopped waiting for an agent whose next update showed it had skipped them.
-  std::uint64_t skipped_rounds = 0;
   std::uint64_t replies = 0;           // theta^+ computed by the aggregator
   std::uint64_t fallback_replies = 0;  // of them: too few inputs for the rule (own parameters)
   // Gradient strategies: the server's optimizer steps, and each gradient's staleness when it was
@@ -261,6 +259,8 @@ class Federation {
 
   // The protocol (protocol.cpp).
   void send(int src, int dst, int kind, long round, Body body);
+  // A message's simulated size: `values` (protocol.hpp's wire_values) and the header.
+  std::uint64_t wire_bytes(std::uint64_t values) const;
   void on_message(const Message& m);
 
   // The server (server.cpp).

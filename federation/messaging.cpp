@@ -7,14 +7,17 @@
 
 namespace fedrl {
 
+std::uint64_t Federation::wire_bytes(std::uint64_t values) const {
+  return values * cfg_.bytes_per_value + cfg_.header_bytes;
+}
+
 void Federation::send(int src, int dst, int kind, long round, Body body) {
   Message m;
   m.src = src;
   m.dst = dst;
   m.kind = kind;
   m.round = round;
-  m.wire_bytes =
-      wire_values(kind, *body, initial_.size()) * cfg_.bytes_per_value + cfg_.header_bytes;
+  m.wire_bytes = wire_bytes(wire_values(kind, *body, initial_.size()));
   m.payload = std::move(body);
   sim_.trace().record(sim_.now(), k_send_, src, dst, static_cast<std::int64_t>(m.wire_bytes));
   net_.send(

@@ -117,7 +117,6 @@ void Federation::skipped(int i, long previous, long k) {
     const auto at = std::lower_bound(r.expected.begin(), r.expected.end(), i);
     if (at == r.expected.end() || *at != i) continue;
     r.expected.erase(at);
-    ++counters_.skipped_rounds;
     if (r.got.size() == r.expected.size()) complete.push_back(it->first);
   }
   for (long c : complete) {
@@ -272,8 +271,7 @@ Time Federation::update_barrier_end(long k, const std::vector<int>& waiting) con
   // 0) to that round, each at most max_steps steps per trajectory of its batch plus its update
   // on its device, paused while it is offline, with a wait of at most reply_timeout after every
   // one; then the network's worst delivery. (An agent that finishes sends kDone instead.)
-  const Time bytes = static_cast<Time>(initial_.size()) * static_cast<Time>(cfg_.bytes_per_value) +
-                     static_cast<Time>(cfg_.header_bytes);
+  const std::uint64_t bytes = wire_bytes(static_cast<std::uint64_t>(initial_.size()));
   Time end = sim_.now();
   for (int j : waiting) {
     const Agent& a = *agents_[j];
@@ -294,7 +292,7 @@ Time Federation::update_barrier_end(long k, const std::vector<int>& waiting) con
         t = cfg_.availability.finish(j, t, work);
       }
     }
-    t = add_time(t, net_.worst_delivery(j, true, static_cast<std::uint64_t>(bytes)));
+    t = add_time(t, net_.worst_delivery(j, true, bytes));
     end = std::max(end, t);
   }
   return add_time(end, 1);  // after an update arriving at the bound itself (events at one date
@@ -304,9 +302,8 @@ Time Federation::update_barrier_end(long k, const std::vector<int>& waiting) con
 Time Federation::eval_barrier_end(const std::vector<int>& evaluators) const {
   // The request travels down, the evaluator runs eval_episodes episodes of at most max_steps steps
   // (paused while offline), and its one-value report travels up.
-  const auto request =
-      static_cast<std::uint64_t>(initial_.size()) * cfg_.bytes_per_value + cfg_.header_bytes;
-  const std::uint64_t report = cfg_.bytes_per_value + cfg_.header_bytes;
+  const std::uint64_t request = wire_bytes(static_cast<std::uint64_t>(initial_.size()));
+  const std::uint64_t report = wire_bytes(1);
   const std::int64_t steps =
       static_cast<std::int64_t>(cfg_.max_steps) * std::max(1, cfg_.coma().eval_episodes);
   Time end = sim_.now();
