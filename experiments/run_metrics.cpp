@@ -237,7 +237,7 @@ void compute_returns(const Scenario& s, const Federation& fed, RunResult& r) {
       break;
     }
   }
-  if (gradients && s.params.get_string("federation.rounds") == "async") {
+  if (gradients && s.federation.rounds == RoundMode::kAsync) {
     // Async: the server's curve point k is taken at its k K-th gradient, when the agents stand at
     // different rounds: the trajectories per agent sampled by then, (all agents' + the server's)
     // / (K + 1 if the server samples).
