@@ -47,18 +47,35 @@ else()
   set(FEDRL_FMT fmt::fmt)
 endif()
 find_package(Threads REQUIRED)
+# The sanitizer and libc++ builds build the layers and their tests only (no module, no allocator
+# build): what they link needs libraries built for them.
+if(FEDRL_SANITIZE OR FEDRL_LIBCXX)
+  set(FEDRL_EXTRAS_DEFAULT OFF)
+else()
+  set(FEDRL_EXTRAS_DEFAULT ON)
+endif()
+# FEDRL_PYTHON: the Python module (python/), built against Debian's python3 by default
+# (-DPython_EXECUTABLE=... for another interpreter of the same kind). The layers are then compiled
+# position-independent, as a shared module needs; without semantic interposition, so that calls
+# within the library are inlined as in an executable.
+option(FEDRL_PYTHON "Build the fedrl Python module" ${FEDRL_EXTRAS_DEFAULT})
+if(FEDRL_PYTHON)
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 2.6 CONFIG REQUIRED)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  add_compile_options(-fno-semantic-interposition)
+endif()
 find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h REQUIRED)
 # fedrl-mimalloc: the fedrl program linked with mimalloc, on 2 MiB pages where the kernel grants
 # them (scenarios/fedrl_main.cpp). `fedrl run` hands it runs of 10,000 agents or more (not
 # simgrid ones): a federation of 100,000 agents holds about 1.4 GB of parameters and messages in
 # blocks of a few kB, and under glibc's malloc on 4 kB pages most of a round went to malloc's bins,
 # page faults and TLB misses. Not with the sanitizers, which bring their own allocator.
-if(FEDRL_SANITIZE OR FEDRL_LIBCXX)
-  set(FEDRL_MIMALLOC_DEFAULT OFF)
-else()
-  set(FEDRL_MIMALLOC_DEFAULT ON)
-endif()
-option(FEDRL_MIMALLOC "Build fedrl-mimalloc for large runs" ${FEDRL_MIMALLOC_DEFAULT})
+option(FEDRL_MIMALLOC "Build fedrl-mimalloc for large runs" ${FEDRL_EXTRAS_DEFAULT})
 if(FEDRL_MIMALLOC)
   find_package(mimalloc 2.0 REQUIRED)
 endif()
@@ -159,6 +176,25 @@ install(DIRECTORY ${FEDRL_SCENARIO_DIRS} DESTINATION ${CMAKE_INSTALL_DATADIR}/fe
 install(FILES analysis/report.py analysis/gfunc.py DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/analysis)
 install(DIRECTORY analysis/fedrl_report DESTINATION ${CMAKE_INSTALL_DATADIR}/fedrl/analysis
         FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
+
+# The Python package: build/python/fedrl/ (python/fedrl/*.py and the _fedrl module), importable
+# with PYTHONPATH=build/python (tools/build.sh adds it to Debian's python3); `cmake --install`
+# puts it in PREFIX/lib/pythonX.Y/dist-packages.
+if(FEDRL_PYTHON)
+  pybind11_add_module(_fedrl NO_EXTRAS python/module.cpp ${FEDRL_OBJECTS})
+  target_link_libraries(_fedrl PRIVATE fedrl_experiments)
+  set_target_properties(_fedrl PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/fedrl)
+  file(GLOB FEDRL_PY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/fedrl/*.py)
+  add_custom_target(fedrl_python ALL
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/python/fedrl
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different ${FEDRL_PY_SOURCES} ${CMAKE_BINARY_DIR}/python/fedrl/
+    DEPENDS ${FEDRL_PY_SOURCES})
+  add_dependencies(_fedrl fedrl_python)
+  add_dependencies(fedrl _fedrl)
+  set(FEDRL_PY_DEST ${CMAKE_INSTALL_LIBDIR}/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages/fedrl)
+  install(TARGETS _fedrl LIBRARY DESTINATION ${FEDRL_PY_DEST})
+  install(FILES ${FEDRL_PY_SOURCES} DESTINATION ${FEDRL_PY_DEST})
+endif()
 
 enable_testing()
 add_subdirectory(tests)

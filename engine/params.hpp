@@ -89,6 +89,9 @@ class ParamSet {
   void reset(const std::string& key);
 
   const ParamTable& table() const { return *table_; }
+  // The same values under `table`, a newer table of the same keys whose accepted values include
+  // these (a component added at run time widens a key's choices: scenarios/params.hpp).
+  void rebind(std::shared_ptr<const ParamTable> table);
   bool get_bool(const std::string& k) const;
   std::int64_t get_int(const std::string& k) const;
   double get_double(const std::string& k) const;

@@ -25,7 +25,17 @@ extern "C" int mi_version(void) __attribute__((weak));
 
 namespace fedrl {
 
+namespace {
+std::string& program_override() {
+  static std::string path;
+  return path;
+}
+}  // namespace
+
+void set_executable_path(std::string path) { program_override() = std::move(path); }
+
 std::string executable_path() {
+  if (!program_override().empty()) return program_override();
   char buf[PATH_MAX];
   const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
   if (n <= 0) return "";

@@ -8,8 +8,11 @@
 
 namespace fedrl {
 
-// Absolute path of the running executable (/proc/self/exe), "" if unknown.
+// Absolute path of the running executable (/proc/self/exe), "" if unknown; or the fedrl program a
+// host that embeds fedrl (the Python module, whose process is python) named with
+// set_executable_path: the program its worker processes run and its helpers are found beside.
 std::string executable_path();
+void set_executable_path(std::string path);
 // Its directory, "" if unknown.
 std::string executable_dir();
 // Where a helper installed with this program (the SimGrid module, fedrl-mimalloc) is looked for,

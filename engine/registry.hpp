@@ -6,7 +6,10 @@
 // reference (scenarios/params.hpp).
 #pragma once
 
+#include <cstddef>
+#include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -16,11 +19,27 @@ namespace fedrl {
 
 template <class T, class Config>
 struct RegistryEntry {
-  const char* name;
-  std::unique_ptr<T> (*make)(const Config&);
-  const char* summary;
+  std::string name;
+  std::function<std::unique_ptr<T>(const Config&)> make;
+  std::string summary;
   ParamSpecs (*params)() = nullptr;  // the keys the component declares (null: none)
 };
+
+// Adds a component defined at run time (outside C++: the Python module's rules and tasks) to
+// `table`, whose first `builtin` entries are the compiled-in ones: a built-in name is refused
+// (std::invalid_argument), a name added before is replaced. Not while a run reads the table: the
+// caller (python/) refuses to register during a run.
+template <class T, class Config>
+void add_registered(std::vector<RegistryEntry<T, Config>>& table, std::size_t builtin,
+                    RegistryEntry<T, Config> e) {
+  for (std::size_t i = 0; i < table.size(); ++i) {
+    if (table[i].name != e.name) continue;
+    if (i < builtin) throw std::invalid_argument("'" + e.name + "' is a built-in component");
+    table[i] = std::move(e);
+    return;
+  }
+  table.push_back(std::move(e));
+}
 
 // The component registered as `name` in `table`, configured with `cfg`; null if unknown.
 template <class T, class Config>

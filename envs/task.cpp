@@ -29,8 +29,10 @@ ParamSpecs acrobot_params();
 ParamSpecs mountain_car_params();
 ParamSpecs pendulum_params();
 
-const std::vector<TaskEntry>& task_registry() {
-  static const std::vector<TaskEntry> table = {
+namespace {
+// The compiled-in components, then those added at run time (add_task).
+std::vector<TaskEntry>& task_table() {
+  static std::vector<TaskEntry> table = {
       {"gridworld", make_gridworld_task, "SPEC 5: 10x10 mazes, SONAR states, 4 actions",
        gridworld_params},
       {"autonav", make_autonav_task,
@@ -52,6 +54,14 @@ const std::vector<TaskEntry>& task_registry() {
        pendulum_params},
   };
   return table;
+}
+}  // namespace
+
+const std::vector<TaskEntry>& task_registry() { return task_table(); }
+
+void add_task(TaskEntry e) {
+  static const std::size_t builtin = task_table().size();
+  add_registered(task_table(), builtin, std::move(e));
 }
 
 std::unique_ptr<Task> make_task(const std::string& kind, const TaskConfig& cfg) {

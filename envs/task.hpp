@@ -64,6 +64,8 @@ class Task {
 // The registry (the table is in task.cpp; each task's file defines its factory and keys).
 using TaskEntry = RegistryEntry<Task, TaskConfig>;
 const std::vector<TaskEntry>& task_registry();
+// Adds a component defined at run time (a built-in name is refused: engine/registry.hpp).
+void add_task(TaskEntry e);
 std::unique_ptr<Task> make_task(const std::string& kind, const TaskConfig& cfg);  // null if unknown
 std::vector<std::string> task_names();
 

@@ -254,12 +254,21 @@ ParamSpecs all_specs() {
 
 }  // namespace
 
-const std::shared_ptr<const ParamTable>& scenario_table() {
+namespace {
+std::shared_ptr<const ParamTable> build_table() {
   // The seeds are 64-bit; every other int key a C++ int (ParamTable).
-  static const std::shared_ptr<const ParamTable> table = std::make_shared<const ParamTable>(
+  return std::make_shared<const ParamTable>(
       all_specs(), std::vector<std::string>{"run.seed", "autonav.init_seed", "policy.init_seed"});
+}
+std::shared_ptr<const ParamTable>& table_slot() {
+  static std::shared_ptr<const ParamTable> table = build_table();
   return table;
 }
+}  // namespace
+
+const std::shared_ptr<const ParamTable>& scenario_table() { return table_slot(); }
+
+void refresh_scenario_table() { table_slot() = build_table(); }
 
 const ParamSpecs& param_specs() { return scenario_table()->specs(); }
 const ParamSpec* find_spec(const std::string& key) { return scenario_table()->find(key); }

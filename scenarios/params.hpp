@@ -13,6 +13,9 @@
 namespace fedrl {
 
 const std::shared_ptr<const ParamTable>& scenario_table();
+// Rebuilds the table after a component was added at run time (add_aggregator, ...: its name becomes
+// an accepted value). ParamSets made before keep the table they were made with.
+void refresh_scenario_table();
 const ParamSpecs& param_specs();  // scenario_table()->specs(), in reference order
 const ParamSpec* find_spec(const std::string& key);
 // Every key at its default.

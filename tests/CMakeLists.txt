@@ -47,6 +47,18 @@ if(NOT FEDRL_SANITIZE)
   set_tests_properties(e2e-slurm e2e-parallel PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
 endif()
 
+# The Python module (python/): tests/python/ under pytest, and every script of examples/python/,
+# with Debian's python3 (label python).
+if(FEDRL_PYTHON)
+  set(FEDRL_PY_ENV PYTHONPATH=${CMAKE_BINARY_DIR}/python PYTHONDONTWRITEBYTECODE=1
+      FEDRL_SOURCE_DIR=${CMAKE_SOURCE_DIR} FEDRL_PROGRAM=$<TARGET_FILE:fedrl>)
+  add_test(NAME python COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
+           ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  fedrl_e2e(python-examples python_examples.sh ${Python_EXECUTABLE} ${CMAKE_SOURCE_DIR})
+  set_tests_properties(python python-examples PROPERTIES LABELS python
+                       ENVIRONMENT "${FEDRL_PY_ENV}")
+endif()
+
 # No two modules include each other (the layers themselves are enforced by the build).
 add_test(NAME includes COMMAND python3 ${CMAKE_SOURCE_DIR}/tools/check_includes.py ${CMAKE_SOURCE_DIR})
 set_tests_properties(includes PROPERTIES LABELS contract)

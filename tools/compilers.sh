@@ -28,7 +28,7 @@ for c in "${configs[@]}"; do
   dir=build-compilers/$name
   echo "compilers: building $name"
   CXX=$cxx cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="$opt -DNDEBUG" \
-    -DFEDRL_LIBCXX="$libcxx" -DFEDRL_MIMALLOC=OFF >/dev/null
+    -DFEDRL_LIBCXX="$libcxx" -DFEDRL_MIMALLOC=OFF -DFEDRL_PYTHON=OFF >/dev/null
   cmake --build "$dir" --target fedrl-fingerprints -j "$(nproc)" >/dev/null
   bash tools/fingerprints.sh --runner "$dir/fedrl-fingerprints" > "$reference.$name"
   if diff -q "$reference" "$reference.$name" >/dev/null; then

@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(build-essential cmake pkg-config libeigen3-dev libsimgrid-dev libboost-dev
           libboost-program-options-dev libfmt-dev nlohmann-json3-dev doctest-dev
           libtomlplusplus-dev libmimalloc-dev python3-matplotlib python3-numpy clang-16 libc++-16-dev
-          libc++abi-16-dev "$@")
+          libc++abi-16-dev python3-dev pybind11-dev python3-pytest python3-pandas "$@")
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

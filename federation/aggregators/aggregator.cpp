@@ -19,8 +19,10 @@ ParamSpecs multi_krum_params();
 ParamSpecs geometric_median_params();
 ParamSpecs centered_clipping_params();
 
-const std::vector<AggregatorEntry>& aggregator_registry() {
-  static const std::vector<AggregatorEntry> table = {
+namespace {
+// The compiled-in components, then those added at run time (add_aggregator).
+std::vector<AggregatorEntry>& aggregator_table() {
+  static std::vector<AggregatorEntry> table = {
       {"mean", make_mean_aggregator, "the paper's smoothing average: R = the mean"},
       {"median", make_median_aggregator,
        "coordinate-wise median (even c: mean of the two middle values); needs c > 2f"},
@@ -43,6 +45,14 @@ const std::vector<AggregatorEntry>& aggregator_registry() {
        "the mean of the inputs scaled to at most the median input norm; needs c > 2f"},
   };
   return table;
+}
+}  // namespace
+
+const std::vector<AggregatorEntry>& aggregator_registry() { return aggregator_table(); }
+
+void add_aggregator(AggregatorEntry e) {
+  static const std::size_t builtin = aggregator_table().size();
+  add_registered(aggregator_table(), builtin, std::move(e));
 }
 
 const ParamSet& aggregator_defaults() {

@@ -121,6 +121,8 @@ class FromMedian : public Aggregator {
 // The registry (the table is in aggregator.cpp; each aggregator_<name>.cpp defines its factory).
 using AggregatorEntry = RegistryEntry<Aggregator, AggregatorConfig>;
 const std::vector<AggregatorEntry>& aggregator_registry();
+// Adds a component defined at run time (a built-in name is refused: engine/registry.hpp).
+void add_aggregator(AggregatorEntry e);
 std::unique_ptr<Aggregator> make_aggregator(const AggregatorConfig& cfg);  // null if unknown
 std::vector<std::string> aggregator_names();
 

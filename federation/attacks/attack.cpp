@@ -109,8 +109,10 @@ std::unique_ptr<Attack> make_perturbed_mean_attack(const AttackConfig& cfg, Hone
   return std::make_unique<PerturbedMeanAttack>(cfg, measure);
 }
 
-const std::vector<AttackEntry>& attack_registry() {
-  static const std::vector<AttackEntry> table = {
+namespace {
+// The compiled-in components, then those added at run time (add_attack).
+std::vector<AttackEntry>& attack_table() {
+  static std::vector<AttackEntry> table = {
       {"random", make_random_attack, "a fresh N(0, sigma) draw each round, norm-matched",
        random_params},
       {"random_fixed", make_random_fixed_attack,
@@ -147,6 +149,14 @@ const std::vector<AttackEntry>& attack_registry() {
        "trains with each episode's rewards shuffled among its steps and shares the result"},
   };
   return table;
+}
+}  // namespace
+
+const std::vector<AttackEntry>& attack_registry() { return attack_table(); }
+
+void add_attack(AttackEntry e) {
+  static const std::size_t builtin = attack_table().size();
+  add_registered(attack_table(), builtin, std::move(e));
 }
 
 const ParamSet& attack_defaults() {

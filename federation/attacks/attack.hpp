@@ -108,6 +108,8 @@ class Attack {
 // attack_<name>.cpp defines its factory).
 using AttackEntry = RegistryEntry<Attack, AttackConfig>;
 const std::vector<AttackEntry>& attack_registry();
+// Adds a component defined at run time (a built-in name is refused: engine/registry.hpp).
+void add_attack(AttackEntry e);
 std::unique_ptr<Attack> make_attack(const AttackConfig& cfg);  // null if the name is unknown
 std::vector<std::string> attack_names();
 

@@ -57,8 +57,10 @@ std::vector<std::pair<int, double>> median_distance_scores(const AggInputs& upda
 std::vector<int> Detector::see_updates(const AggInputs&, const std::vector<int>&) { return {}; }
 std::vector<int> Detector::see_reports(const std::vector<EvalReport>&) { return {}; }
 
-const std::vector<DetectorEntry>& detector_registry() {
-  static const std::vector<DetectorEntry> table = {
+namespace {
+// The compiled-in components, then those added at run time (add_detector).
+std::vector<DetectorEntry>& detector_table() {
+  static std::vector<DetectorEntry> table = {
       {"cusum", make_cusum_detector,
        "CUSUM of each update's distance to the round's coordinate-wise median over the median "
        "distance (defense.cusum_kappa, defense.cusum_h)",
@@ -85,6 +87,14 @@ const std::vector<DetectorEntry>& detector_registry() {
        fldetector_params},
   };
   return table;
+}
+}  // namespace
+
+const std::vector<DetectorEntry>& detector_registry() { return detector_table(); }
+
+void add_detector(DetectorEntry e) {
+  static const std::size_t builtin = detector_table().size();
+  add_registered(detector_table(), builtin, std::move(e));
 }
 
 const ParamSet& detector_defaults() {

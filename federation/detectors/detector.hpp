@@ -125,6 +125,8 @@ std::size_t two_means_split(const std::vector<double>& sorted);
 // key's value `none` (no detector) is not a component.
 using DetectorEntry = RegistryEntry<Detector, DetectorConfig>;
 const std::vector<DetectorEntry>& detector_registry();
+// Adds a component defined at run time (a built-in name is refused: engine/registry.hpp).
+void add_detector(DetectorEntry e);
 std::unique_ptr<Detector> make_detector(const DetectorConfig& cfg);  // null if unknown or none
 std::vector<std::string> detector_names();                           // "none" first
 
