@@ -7,6 +7,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <optional>
@@ -405,6 +406,90 @@ void add_python_task(const std::string& name, py::object factory, int max_steps,
   registered("env.kind", name);
 }
 
+// ---- attacks: an object per adversary whose share(view) -> theta^- ----
+py::object array_of(const Params& x) {
+  py::array_t<double> a(x.size());
+  std::copy(x.data(), x.data() + x.size(), a.mutable_data());
+  return std::move(a);
+}
+
+class PyAttack : public Attack {
+ public:
+  PyAttack(AttackConfig cfg, PyHandle obj, KnowledgeUse use, bool trains)
+      : Attack(std::move(cfg)), obj_(std::move(obj)), use_(use), trains_(trains) {}
+  KnowledgeUse knowledge_use() const override { return use_; }
+  bool trains() const override { return trains_; }
+  Params share(const AttackInput& in) override {
+    py::gil_scoped_acquire gil;
+    py::dict v;
+    v["initial"] = array_of(in.initial);
+    v["own"] = array_of(in.own);
+    v["exchanged"] = in.exchanged;
+    v["last_sent"] = in.exchanged ? array_of(in.last_sent) : py::none();
+    v["last_received"] = in.exchanged ? array_of(in.last_received) : py::none();
+    v["alpha"] = in.last_weights.alpha;
+    v["beta"] = in.last_weights.beta;
+    v["m"] = in.last_weights.m;
+    // The honest mean the adversary knows: the round's (omniscient), else recovered from its
+    // last exchange (recover_mean), else None.
+    Params mu;
+    if (in.honest != nullptr)
+      v["mean"] = array_of(in.honest->mean);
+    else
+      v["mean"] = recover_mean(in, mu) ? array_of(mu) : py::none();
+    if (in.honest != nullptr) {
+      AggInputs xs;
+      for (std::size_t j = 0; j < in.honest->updates.size(); ++j)
+        xs.push_back(AggInput{static_cast<int>(j), in.honest->updates[j]});
+      v["honest"] = as_arrays(xs).first;
+    } else {
+      v["honest"] = py::none();
+    }
+    auto rng = std::make_shared<RngView>(&in.rng);
+    v["rng"] = py::cast(rng);
+    py::object r;
+    try {
+      r = (*obj_).attr("share")(v);
+    } catch (...) {
+      rng->expire();
+      throw;
+    }
+    rng->expire();
+    return as_params(r, static_cast<py::ssize_t>(in.own.size()),
+                     "attack '" + cfg_.name + "'.share");
+  }
+
+ private:
+  PyHandle obj_;
+  KnowledgeUse use_;
+  bool trains_;
+};
+
+void add_python_attack(const std::string& name, py::object maker, const std::string& knowledge,
+                       bool trains, const std::string& summary) {
+  const KnowledgeUse use = knowledge == "omniscient" ? KnowledgeUse::kOmniscient
+                           : knowledge == "either"   ? KnowledgeUse::kEither
+                                                     : KnowledgeUse::kOwn;
+  PyHandle h = hold(std::move(maker));
+  add_attack({name,
+              [h, use, trains](const AttackConfig& c) -> std::unique_ptr<Attack> {
+                py::object obj;
+                {
+                  py::gil_scoped_acquire gil;
+                  py::dict cfg;
+                  cfg["lam"] = c.lambda;
+                  cfg["knowledge"] = c.knowledge;
+                  cfg["norm_match"] = c.norm_match;
+                  cfg["n_agents"] = c.n_agents;
+                  cfg["n_adversaries"] = c.n_adversaries;
+                  obj = (*h)(cfg);
+                }
+                return std::make_unique<PyAttack>(c, hold(std::move(obj)), use, trains);
+              },
+              summary});
+  registered("adversary.attack", name);
+}
+
 // ---- scenarios, runs, sweeps ----
 // A scenario's values, kept under the newest table (a Python component registered after the
 // scenario was made is an accepted value).
@@ -424,7 +509,10 @@ ParamSet python_override(ParamSet p, const std::string& key, const std::string& 
 bool uses_python(const Scenario& s) {
   return is_python("env.kind", s.env_kind) ||
          is_python("defense.aggregator", s.federation.aggregator.name) ||
-         is_python("defense.detector", s.federation.detector.name);
+         is_python("defense.detector", s.federation.detector.name) ||
+         std::any_of(s.adversaries.begin(), s.adversaries.end(), [](const AdversarySpec& a) {
+           return is_python("adversary.attack", a.attack.name);
+         });
 }
 
 struct PyRunResult {
@@ -577,4 +665,5 @@ PYBIND11_MODULE(_fedrl, m) {
   m.def("add_aggregator", &add_python_aggregator);
   m.def("add_detector", &add_python_detector);
   m.def("add_task", &add_python_task);
+  m.def("add_attack", &add_python_attack);
 }

@@ -39,7 +39,7 @@ import numpy as np
 
 from .spaces import Box, Discrete  # noqa: F401  (simple spaces for environments)
 
-__all__ = ["InputError", "Scenario", "load", "run", "sweep", "explain", "aggregator",
+__all__ = ["InputError", "Scenario", "load", "run", "sweep", "explain", "aggregator", "attack",
            "detector", "environment", "Result", "SweepResult", "Box", "Discrete"]
 
 InputError = _fedrl.InputError
@@ -409,3 +409,35 @@ class _EnvAdapter:
         obs, reward, terminated, truncated, info = self.env.step(action)
         win = bool(info.get("is_success", False)) if info else False
         return obs, float(reward), bool(terminated), bool(truncated), win
+
+
+def attack(name, knowledge="own", trains=False, summary=None):
+    """Registers an attack class as adversary.attack = name.
+
+    fedrl makes one instance per adversary, without arguments, and sets its attributes lam
+    (adversary.lambda), knowledge, norm_match, n_agents and n_adversaries. Each round it calls
+    share(view) -> the d parameters the adversary sends, view a dict: initial, own (its own
+    parameters; trained each episode if trains=True), exchanged, last_sent, last_received (None
+    before its first exchange), alpha, beta, m (the weights of the server's last reply to it),
+    mean (the honest mean it knows: the round's under knowledge "omniscient", else recovered from
+    its last exchange, else None), honest (omniscient: the round's honest updates, c x d) and
+    rng (its own stream, valid during the call). knowledge: "own", "omniscient" or "either",
+    the values of adversary.knowledge it accepts."""
+    if knowledge not in ("own", "omniscient", "either"):
+        raise ValueError('knowledge must be "own", "omniscient" or "either"')
+
+    def register(cls):
+        if not inspect.isclass(cls) or not hasattr(cls, "share"):
+            raise TypeError("fedrl.attack decorates a class with a share(view) method")
+
+        def make(config):
+            obj = cls()
+            for k, v in config.items():
+                setattr(obj, k, v)
+            return obj
+
+        _fedrl.add_attack(name, make, knowledge, bool(trains),
+                          summary or _summary(cls, "a Python attack"))
+        return cls
+
+    return register

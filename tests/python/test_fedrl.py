@@ -222,3 +222,42 @@ def test_a_simgrid_run_loads_the_module_in_the_python_process(tmp_path):
     cli = cli_summary(tmp_path, scenario, "--set", "run.episodes=20")
     r = fedrl.run(fedrl.load(scenario, {"run.episodes": 20}))
     assert r.fingerprint == cli["fingerprint"]
+
+
+@fedrl.attack("py_adaming")
+class PyAdaming:
+    """AdAMInG in Python: -lambda times the honest mean recovered from the last exchange"""
+
+    def share(self, view):
+        if view["mean"] is None:
+            return view["initial"]
+        return -self.lam * view["mean"]
+
+
+@pytest.mark.parametrize("rounds", ["sync", "async"])
+def test_python_adaming_gives_the_adaming_fingerprint(rounds):
+    s = fedrl.load(PAPER, {"federation.rounds": rounds, "run.episodes": 300,
+                           "adversary.lambda": 2.0})
+    c = fedrl.run(s)
+    p = fedrl.run(s.copy().set("adversary.attack", "py_adaming"))
+    assert p.fingerprint == c.fingerprint
+    assert p.summary["p_sa"] == c.summary["p_sa"]
+
+
+def test_python_omniscient_attack_sees_the_honest_round():
+    calls = []
+
+    @fedrl.attack("py_alie_like", knowledge="omniscient")
+    class MeanMinusStd:
+        def share(self, view):
+            h = view["honest"]
+            calls.append(h.shape)
+            assert np.allclose(view["mean"], h.mean(axis=0))
+            return view["mean"] - 1.0 * h.std(axis=0, ddof=1)
+
+    s = fedrl.load(PAPER, {"adversary.attack": "py_alie_like", "adversary.knowledge": "omniscient",
+                           "run.episodes": 30, "run.baseline": False})
+    fedrl.run(s)
+    assert calls and all(c[0] == 11 for c in calls)  # the 11 honest agents of 12, every round
+    with pytest.raises(fedrl.InputError, match="adversary.knowledge"):
+        fedrl.run(s.copy().set("adversary.knowledge", "own"))
