@@ -261,3 +261,13 @@ def test_python_omniscient_attack_sees_the_honest_round():
     assert calls and all(c[0] == 11 for c in calls)  # the 11 honest agents of 12, every round
     with pytest.raises(fedrl.InputError, match="adversary.knowledge"):
         fedrl.run(s.copy().set("adversary.knowledge", "own"))
+
+
+def test_a_mean_function_gives_the_mean_fingerprint_under_scope_all():
+    # Scope all: one R = the mean of all m inputs for every reply, which both rules compute as a
+    # sum in agent order over m (NumPy's mean over axis 0 adds the rows in order).
+    fedrl.aggregator("py_mean_fn")(lambda thetas, agents, f: thetas.mean(axis=0))
+    s = fedrl.load(PAPER, {"defense.scope": "all", "run.episodes": 300})
+    c = fedrl.run(s)
+    p = fedrl.run(s.copy().set("defense.aggregator", "py_mean_fn"))
+    assert p.fingerprint == c.fingerprint
