@@ -70,7 +70,8 @@ def cells_of(inp):
             "learner": learner_of(s),
             "population": f"n={n} adv={n_adv}",
             "n": n, "n_adv": n_adv,
-            "attack": cfg.get("adversary", {}).get("attack", ["?"])[0],
+            # A mixed set (benchmark-mixed.toml): its attacks in order of first use, joined by +.
+            "attack": "+".join(dict.fromkeys(cfg.get("adversary", {}).get("attack", ["?"]))),
             "start": int(cfg.get("adversary", {}).get("start_episode", [1])[0]),
             "rounds": cfg.get("federation", {}).get("rounds"),
             "seeds": len(seeds), "detected": len(det),
