@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <csignal>
 #include <optional>
 #include <set>
 #include <string>
@@ -519,18 +520,22 @@ struct PyRunResult {
   std::string summary_json, episodes_csv, fingerprint, params_fingerprint, out;
 };
 
-// Checks for Ctrl-C at most every 50 ms of the run (the GIL is taken to ask).
+// Every 50 ms of a run at most: checks for Ctrl-C and calls the caller's progress function (the
+// fraction of training episodes begun, in [0, 1]), under the GIL.
 class Interrupts {
  public:
-  void operator()(double /*fraction*/) {
+  explicit Interrupts(const py::object* progress) : progress_(progress) {}
+  void operator()(double fraction) {
     const auto now = std::chrono::steady_clock::now();
     if (now - last_ < std::chrono::milliseconds(50)) return;
     last_ = now;
     py::gil_scoped_acquire gil;
     if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+    if (progress_ != nullptr) (*progress_)(fraction);
   }
 
  private:
+  const py::object* progress_;
   std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
 };
 
@@ -540,7 +545,7 @@ struct ActiveRun {
 };
 
 PyRunResult run(PyScenario& sc, std::optional<std::uint64_t> seed, std::optional<std::string> out,
-                std::optional<int> jobs) {
+                std::optional<int> jobs, const py::object& progress) {
   ParamSet p = sc.current();
   if (seed) p.apply_override("run.seed=" + std::to_string(*seed), ParamOrigin{"seed", 0});
   Scenario s = build_scenario(p);
@@ -553,7 +558,7 @@ PyRunResult run(PyScenario& sc, std::optional<std::uint64_t> seed, std::optional
   RunResult r;
   {
     py::gil_scoped_release release;
-    Interrupts check;
+    Interrupts check(progress.is_none() ? nullptr : &progress);
     r = run_scenario(s, [&check](double f) { check(f); });
     if (dir) write_outputs(dir->path(), s, r);
   }
@@ -578,8 +583,17 @@ std::string sweep(const std::string& path, std::optional<int> jobs, std::optiona
   }
   opt.quiet = quiet;
   ActiveRun active;
-  py::gil_scoped_release release;
-  run_sweep(plan, opt);
+  // Ctrl-C ends the process, as it ends `fedrl sweep` (nothing in a sweep asks Python's flag):
+  // every finished run is kept, and the same call resumes the sweep.
+  const PyOS_sighandler_t before = PyOS_setsig(SIGINT, SIG_DFL);
+  try {
+    py::gil_scoped_release release;
+    run_sweep(plan, opt);
+  } catch (...) {
+    PyOS_setsig(SIGINT, before);
+    throw;
+  }
+  PyOS_setsig(SIGINT, before);
   return opt.out;
 }
 
@@ -658,7 +672,7 @@ PYBIND11_MODULE(_fedrl, m) {
       .def("normal", &RngView::normal);
 
   m.def("run", &run, py::arg("scenario"), py::arg("seed") = py::none(), py::arg("out") = py::none(),
-        py::arg("jobs") = py::none());
+        py::arg("jobs") = py::none(), py::arg("progress") = py::none());
   m.def("sweep", &sweep, py::arg("path"), py::arg("jobs") = py::none(), py::arg("out") = py::none(),
         py::arg("quiet") = true);
   m.def("explain", &explain);

@@ -228,19 +228,32 @@ class Result:
         return f"fedrl.Result(fingerprint={self.fingerprint!r})"
 
 
-def run(scenario, seed=None, out=None, jobs=None):
+def _bar(fraction):
+    sys.stderr.write(f"\rfedrl: {100 * fraction:5.1f}%")
+    sys.stderr.flush()
+
+
+def run(scenario, seed=None, out=None, jobs=None, progress=None):
     """Runs a scenario (a Scenario, a file path or a dict of values) once, with its honest twin
     if run.baseline is set. seed: run.seed. out: also write the CLI's outputs (summary.json,
     episodes.csv, ...) into that folder. jobs: threads for the agents' episodes (default: the
-    number of cores; no result depends on it; a run with a Python component uses one)."""
+    number of cores; no result depends on it; a run with a Python component uses one).
+    progress: a function called with the fraction of training episodes begun, at most every
+    50 ms, or True for a percentage on stderr."""
     if isinstance(scenario, (str, os.PathLike)):
         scenario = load(scenario)
     elif isinstance(scenario, dict):
         scenario = Scenario(scenario)
     if not isinstance(scenario, Scenario):
         raise TypeError("run() takes a fedrl.Scenario, a scenario file or a dict")
-    return Result(_fedrl.run(scenario._p, seed=seed, out=None if out is None else os.fspath(out),
-                             jobs=jobs))
+    cb = _bar if progress is True else (progress or None)
+    try:
+        return Result(_fedrl.run(scenario._p, seed=seed,
+                                 out=None if out is None else os.fspath(out), jobs=jobs,
+                                 progress=cb))
+    finally:
+        if cb is _bar:
+            sys.stderr.write("\n")
 
 
 class SweepResult:
@@ -271,7 +284,8 @@ class SweepResult:
 
 def sweep(path, jobs=None, out=None, quiet=True):
     """Runs a sweep file as `fedrl sweep` does (resumable: finished runs in `out` are reused;
-    default out: runs/<sweep name>); quiet=False prints its progress and table."""
+    default out: runs/<sweep name>); quiet=False prints its progress and table. Ctrl-C ends the
+    process, as it ends `fedrl sweep`: the finished runs are kept, and the same call resumes."""
     return SweepResult(_fedrl.sweep(os.fspath(path), jobs=jobs,
                                     out=None if out is None else os.fspath(out), quiet=quiet))
 

@@ -271,3 +271,11 @@ def test_a_mean_function_gives_the_mean_fingerprint_under_scope_all():
     c = fedrl.run(s)
     p = fedrl.run(s.copy().set("defense.aggregator", "py_mean_fn"))
     assert p.fingerprint == c.fingerprint
+
+
+def test_progress_is_reported_in_order():
+    seen = []
+    s = fedrl.load(PAPER, {"run.episodes": 20000, "run.baseline": False})
+    fedrl.run(s, jobs=1, progress=seen.append)
+    assert seen and all(0.0 <= f <= 1.0 for f in seen)
+    assert seen == sorted(seen)
