@@ -25,11 +25,13 @@ namespace fedrl {
 PreparedRun::PreparedRun() = default;
 PreparedRun::~PreparedRun() = default;
 
-std::unique_ptr<PreparedRun> prepare_run(const Scenario& s) {
+std::unique_ptr<PreparedRun> prepare_run(const Scenario& s) { return prepare_run(s, nullptr); }
+
+std::unique_ptr<PreparedRun> prepare_run(const Scenario& s, std::unique_ptr<NetworkModel> net) {
   auto run = std::make_unique<PreparedRun>();
   run->sim = std::make_unique<Simulation>();
   run->sim->set_workers(s.threads);
-  run->net = make_network(s.network, s.n_agents, s.seed);
+  run->net = net ? std::move(net) : make_network(s.network, s.n_agents, s.seed);
   std::vector<AgentSetup> setups;
   for (int i = 0; i < s.n_agents; ++i) {
     AgentSetup a;

@@ -27,6 +27,8 @@ struct PreparedRun {
 };
 // Builds everything for one run; the federation is started (its first events are queued).
 std::unique_ptr<PreparedRun> prepare_run(const Scenario& s);
+// The same on a network of the caller's in place of the scenario's (tests script deliveries).
+std::unique_ptr<PreparedRun> prepare_run(const Scenario& s, std::unique_ptr<NetworkModel> net);
 
 // Progress: fraction of training episodes done, in [0, 1].
 using ProgressFn = std::function<void(double)>;

@@ -1,6 +1,11 @@
 #include <doctest/doctest.h>
 
+#include <map>
+
+#include "engine/simulation.hpp"
 #include "experiments/runner.hpp"
+#include "federation/protocol.hpp"
+#include "network/network_model.hpp"
 #include "test_util.hpp"
 
 using namespace fedrl;
@@ -124,4 +129,71 @@ TEST_CASE("a robust rule in rounds too small for it answers with own parameters,
   // Either way every update gets one reply from the aggregator: 4 agents x 60 episodes.
   CHECK(mean.aggregated_replies == 240);
   CHECK(d.aggregated_replies == 240);
+}
+
+namespace {
+// Delivers every message after 1 ms, except the updates `slow` names: (agent, round) -> delay.
+class ScriptedNetwork final : public NetworkModel {
+ public:
+  ScriptedNetwork(int n, std::map<std::pair<int, std::int64_t>, Time> slow)
+      : NetworkModel(n), slow_(std::move(slow)) {}
+  std::string name() const override { return "scripted"; }
+  void send(Simulation& sim, Message msg, Deliver on_delivery, Lost) override {
+    count_sent(msg);
+    Time delay = from_seconds(0.001);
+    if (msg.kind == kUpdate && msg.dst == kServerNode) {
+      const auto it = slow_.find({msg.src, msg.round});
+      if (it != slow_.end()) delay = it->second;
+    }
+    sim.schedule_in(delay, [this, &sim, msg, cb = std::move(on_delivery)] {
+      count_delivered(msg);
+      if (msg.kind == kUpdate) arrived[{msg.src, msg.round}] = sim.now();
+      cb(msg);
+    });
+  }
+  Time worst_delivery(int, bool, std::uint64_t) const override { return from_seconds(2.0); }
+  std::map<std::pair<int, std::int64_t>, Time> arrived;  // update (agent, round) -> delivery
+
+ private:
+  std::map<std::pair<int, std::int64_t>, Time> slow_;
+};
+}  // namespace
+
+TEST_CASE("a round does not wait for an agent already past it") {
+  // Two agents, sync rounds, a reply timeout of 50 ms. Both updates of round 2 are held up in the
+  // network (agent 0's 1 s, agent 1's 2 s): both agents time out and go on, rounds 3 to 5 close
+  // among them. Agent 0's round-2 update then opens round 2 at t0 + 1 s; agent 1 is past round 2
+  // (its round-5 update came), so round 2 closes at once with agent 0 alone (after the server's
+  // aggregation time, federation.aggregation_time), and agent 1's
+  // round-2 update, a second later, is answered as late. (Waiting for it would close round 2 at
+  // t0 + 2 s with both: the filter at round creation is what decides, not skipped(), since agent
+  // 1's next update says it sent round 2.)
+  const Scenario s = test::scenario_from(
+      "[run]\nepisodes = 5\neval_episodes = 0\n"
+      "[federation]\nn_agents = 2\nreply_timeout = 0.05\n"
+      "[env]\nmazes = [\"maze00\", \"maze01\"]\n");
+  auto owned = std::make_unique<ScriptedNetwork>(
+      2, std::map<std::pair<int, std::int64_t>, Time>{{{0, 2}, from_seconds(1.0)},
+                                                      {{1, 2}, from_seconds(2.0)}});
+  ScriptedNetwork* net = owned.get();
+  auto run = prepare_run(s, std::move(owned));
+  std::map<long, std::pair<Time, std::vector<int>>> rounds;  // kRound aggregations
+  run->fed->set_aggregation_hook([&](const AggregationView& v) {
+    if (v.kind != AggregationKind::kRound) return;
+    std::vector<int> who;
+    for (const AggInput& x : v.inputs) who.push_back(x.agent);
+    rounds[v.round] = {run->sim->now(), who};
+  });
+  run->sim->run();
+  REQUIRE(run->fed->finished());
+  REQUIRE(net->arrived.count({0, 2}) == 1);
+  REQUIRE(net->arrived.count({1, 2}) == 1);
+  REQUIRE(net->arrived.count({1, 5}) == 1);
+  CHECK(net->arrived.at({1, 5}) < net->arrived.at({0, 2}));  // agent 1 past round 2 by then
+  REQUIRE(rounds.count(2) == 1);
+  CHECK(rounds.at(2).second == std::vector<int>{0});
+  // It closes when agent 0's update is in: the server's aggregation time after it.
+  CHECK(rounds.at(2).first == net->arrived.at({0, 2}) + s.federation.aggregation_time);
+  for (long k = 3; k <= 5; ++k) CHECK(rounds.at(k).second == std::vector<int>{0, 1});
+  CHECK(run->fed->counters().late_updates == 1);  // agent 1's round-2 update
 }
