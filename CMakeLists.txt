@@ -181,7 +181,10 @@ install(DIRECTORY analysis/fedrl_report DESTINATION ${CMAKE_INSTALL_DATADIR}/fed
 # with PYTHONPATH=build/python (tools/build.sh adds it to Debian's python3); `cmake --install`
 # puts it in PREFIX/lib/pythonX.Y/dist-packages.
 if(FEDRL_PYTHON)
-  pybind11_add_module(_fedrl NO_EXTRAS python/module.cpp ${FEDRL_OBJECTS})
+  pybind11_add_module(_fedrl NO_EXTRAS python/module.cpp python/components.cpp ${FEDRL_OBJECTS})
+  file(MAKE_DIRECTORY ${FEDRL_INCLUDE_ROOT}/python)
+  file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/python ${FEDRL_INCLUDE_ROOT}/python/python SYMBOLIC)
+  target_include_directories(_fedrl PRIVATE ${FEDRL_INCLUDE_ROOT}/python)
   target_link_libraries(_fedrl PRIVATE fedrl_experiments)
   set_target_properties(_fedrl PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/fedrl)
   file(GLOB FEDRL_PY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/fedrl/*.py)

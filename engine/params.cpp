@@ -10,7 +10,6 @@
 #include <limits>
 #include <set>
 
-#include "engine/check.hpp"
 #include "engine/files.hpp"
 #include "engine/input_error.hpp"
 #include "engine/time.hpp"
@@ -343,11 +342,6 @@ std::string ParamTable::closest_section(const std::string& prefix) const {
     }
   }
   return best;
-}
-
-void ParamSet::rebind(std::shared_ptr<const ParamTable> table) {
-  FEDRL_CHECK(table->specs().size() == table_->specs().size());
-  table_ = std::move(table);
 }
 
 ParamSet::ParamSet(std::shared_ptr<const ParamTable> table) : table_(std::move(table)) {

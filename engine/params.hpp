@@ -91,7 +91,7 @@ class ParamSet {
   const ParamTable& table() const { return *table_; }
   // The same values under `table`, a newer table of the same keys whose accepted values include
   // these (a component added at run time widens a key's choices: scenarios/params.hpp).
-  void rebind(std::shared_ptr<const ParamTable> table);
+  void rebind(std::shared_ptr<const ParamTable> table) { table_ = std::move(table); }
   bool get_bool(const std::string& k) const;
   std::int64_t get_int(const std::string& k) const;
   double get_double(const std::string& k) const;
