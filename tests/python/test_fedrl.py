@@ -40,6 +40,9 @@ def test_run_gives_the_cli_fingerprint(tmp_path):
     assert len(r.episodes["agent"]) == 12000
     assert r.episodes["episode"].min() == 1 and r.episodes["episode"].max() == 1000
     assert np.all(np.bincount(r.episodes["agent"]) == 1000)
+    df = r.to_pandas()
+    assert list(df.columns) == list(r.episodes) and len(df) == 12000
+    assert df.groupby("agent")["win"].mean()[1] == pytest.approx(r.episodes["win"][1::12].mean())
 
 
 def test_scenario_values_and_jobs_do_not_change_results():
