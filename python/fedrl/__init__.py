@@ -414,6 +414,15 @@ class _EnvAdapter:
             self.num_states, self.feature_shape = 0, [int(v) for v in o.shape]
         if self.num_actions <= 0 and self.action_dim <= 0:
             raise ValueError(f"environment {name!r}: an action space of no action")
+        # The policy follows the observation (agents/policies.cpp): a vector feeds the MLP, a
+        # (channels, height, width) array the CNN, a state index the tabular policy.
+        if self.num_states == 0 and len(self.feature_shape) not in (1, 3):
+            raise ValueError(f"environment {name!r}: observations of shape "
+                             f"{tuple(self.feature_shape)}; fedrl's policies take a vector, a "
+                             "(channels, height, width) array or a Discrete state")
+        if self.num_states > 0 and self.num_actions == 0:
+            raise ValueError(f"environment {name!r}: the tabular policy (a Discrete observation "
+                             "space) needs a Discrete action space")
 
     def reset(self, seed, rng):
         obs, _info = self.env.reset(seed=seed, options={"fedrl_rng": rng})

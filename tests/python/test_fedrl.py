@@ -282,3 +282,19 @@ def test_progress_is_reported_in_order():
     fedrl.run(s, jobs=1, progress=seen.append)
     assert seen and all(0.0 <= f <= 1.0 for f in seen)
     assert seen == sorted(seen)
+
+
+def test_an_environment_no_policy_can_take_is_refused():
+    @fedrl.environment("py_matrix_obs")
+    class MatrixObs:
+        action_space = fedrl.Discrete(2)
+        observation_space = fedrl.Box(0.0, 1.0, shape=(3, 4))
+
+        def reset(self, seed=None, options=None):
+            return np.zeros((3, 4), dtype=np.float32), {}
+
+        def step(self, action):
+            return np.zeros((3, 4), dtype=np.float32), 0.0, True, False, {}
+
+    with pytest.raises(ValueError, match=r"observations of shape \(3, 4\)"):
+        fedrl.run({"env.kind": "py_matrix_obs", "federation.n_agents": 2, "run.episodes": 2})
