@@ -310,11 +310,21 @@ class PyEnvironment : public Environment {
   void observe(const py::object& obs) {
     if (num_states_ > 0) {
       obs_.index = obs.cast<int>();
+      if (obs_.index < 0 || obs_.index >= num_states_)
+        throw py::value_error("environment '" + spec_->name + "': observation " +
+                              std::to_string(obs_.index) + " outside its Discrete(" +
+                              std::to_string(num_states_) + ")");
       return;
     }
     auto a = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(obs);
     if (!a)
       throw py::type_error("environment '" + spec_->name + "': an observation is not an array");
+    py::ssize_t size = 1;
+    for (int d : shape_) size *= d;
+    if (a.size() != size)
+      throw py::value_error("environment '" + spec_->name + "': an observation of " +
+                            std::to_string(a.size()) + " values, its observation_space has " +
+                            std::to_string(size));
     obs_.features.assign(a.data(), a.data() + a.size());
   }
   StepResult result(const py::object& r) {

@@ -298,3 +298,19 @@ def test_an_environment_no_policy_can_take_is_refused():
 
     with pytest.raises(ValueError, match=r"observations of shape \(3, 4\)"):
         fedrl.run({"env.kind": "py_matrix_obs", "federation.n_agents": 2, "run.episodes": 2})
+
+
+def test_an_observation_unlike_its_space_is_refused():
+    @fedrl.environment("py_short_obs")
+    class ShortObs:
+        action_space = fedrl.Discrete(2)
+        observation_space = fedrl.Box(0.0, 1.0, shape=(4,))
+
+        def reset(self, seed=None, options=None):
+            return np.zeros(3, dtype=np.float32), {}
+
+        def step(self, action):
+            return np.zeros(3, dtype=np.float32), 0.0, True, False, {}
+
+    with pytest.raises(ValueError, match="an observation of 3 values, its observation_space has 4"):
+        fedrl.run({"env.kind": "py_short_obs", "federation.n_agents": 2, "run.episodes": 2})
