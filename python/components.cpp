@@ -55,9 +55,12 @@ std::set<std::pair<std::string, std::string>>& python_names() {
 bool is_python(const std::string& key, const std::string& name) {
   return python_names().count({key, name}) > 0;
 }
-void registered(const std::string& key, const std::string& name) {
+// Before a registry changes: refused while a run reads the registries.
+void refuse_during_run(const std::string& name) {
   if (g_active_runs.load() > 0)
     throw std::runtime_error("fedrl: cannot register '" + name + "' while a run is in progress");
+}
+void registered(const std::string& key, const std::string& name) {
   python_names().insert({key, name});
   refresh_scenario_table();
 }
@@ -471,18 +474,22 @@ void add_python_attack(const std::string& name, py::object maker, const std::str
 }  // namespace
 
 void add_aggregator(const std::string& name, py::object maker, const std::string& summary) {
+  refuse_during_run(name);
   add_python_aggregator(name, std::move(maker), summary);
 }
 void add_detector(const std::string& name, py::object cls, bool reports,
                   const std::string& summary) {
+  refuse_during_run(name);
   add_python_detector(name, std::move(cls), reports, summary);
 }
 void add_attack(const std::string& name, py::object maker, const std::string& knowledge,
                 bool trains, const std::string& summary) {
+  refuse_during_run(name);
   add_python_attack(name, std::move(maker), knowledge, trains, summary);
 }
 void add_task(const std::string& name, py::object factory, int max_steps,
               std::optional<double> worst_return, const std::string& summary) {
+  refuse_during_run(name);
   add_python_task(name, std::move(factory), max_steps, worst_return, summary);
 }
 

@@ -314,3 +314,15 @@ def test_an_observation_unlike_its_space_is_refused():
 
     with pytest.raises(ValueError, match="an observation of 3 values, its observation_space has 4"):
         fedrl.run({"env.kind": "py_short_obs", "federation.n_agents": 2, "run.episodes": 2})
+
+
+def test_no_component_is_registered_during_a_run():
+    @fedrl.aggregator("py_registers")
+    def registers(thetas, agents, f):
+        fedrl.aggregator("py_late")(lambda t, a, f: t[0])
+        return thetas.mean(axis=0)
+
+    s = fedrl.load(PAPER, {"defense.aggregator": "py_registers", "run.episodes": 5})
+    with pytest.raises(RuntimeError, match="cannot register 'py_late' while a run is in progress"):
+        fedrl.run(s)
+    assert "py_late" not in [n for n, _ in fedrl.explain()["components"]["defense.aggregator"]]
