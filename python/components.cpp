@@ -21,29 +21,31 @@
 namespace fedrl::python {
 namespace {
 
-// A Python object that a run may drop without the GIL (components are destroyed with their run):
-// the reference is released under the GIL, and not at all once the interpreter is gone.
-class PyRef {
- public:
-  explicit PyRef(py::object o) : o_(new py::object(std::move(o))) {}
-  ~PyRef() {
-    if (o_ == nullptr || !Py_IsInitialized()) return;
+// A Python object that a run may drop without the GIL (components are destroyed with their run),
+// shared by the copies of a component's factory: the reference is released under the GIL, and not
+// at all once the interpreter is gone.
+using PyHandle = std::shared_ptr<const py::object>;
+PyHandle hold(py::object o) {
+  return PyHandle(new py::object(std::move(o)), [](const py::object* p) {
+    if (!Py_IsInitialized()) return;
     py::gil_scoped_acquire gil;
-    delete o_;
-  }
-  PyRef(const PyRef&) = delete;
-  PyRef& operator=(const PyRef&) = delete;
-  const py::object& operator*() const { return *o_; }
+    delete p;
+  });
+}
+
+// The agent's stream lent to Python for one call (a reset, an attack's share): expired when the
+// call returns or throws, so that a Python object keeping it cannot reach a stream that is gone.
+class LentRng {
+ public:
+  explicit LentRng(Rng& rng) : view_(std::make_shared<RngView>(&rng)) {}
+  ~LentRng() { view_->expire(); }
+  LentRng(const LentRng&) = delete;
+  LentRng& operator=(const LentRng&) = delete;
+  py::object object() const { return py::cast(view_); }
 
  private:
-  py::object* o_;
+  std::shared_ptr<RngView> view_;
 };
-// A shared reference to one (copies of a component's factory share it).
-struct PyHandle {
-  std::shared_ptr<PyRef> ref;
-  const py::object& operator*() const { return **ref; }
-};
-PyHandle hold(py::object o) { return PyHandle{std::make_shared<PyRef>(std::move(o))}; }
 
 // Runs in progress (no component may be registered meanwhile: the registries are read unlocked).
 std::atomic<int> g_active_runs{0};
@@ -88,20 +90,31 @@ py::array_t<std::int64_t> int_array(const std::vector<int>& v) {
   return out;
 }
 
-// A 1-D float64 vector of `size` values from what a Python rule returned; else TypeError naming it.
-Params as_params(const py::handle& r, py::ssize_t size, const std::string& what) {
-  py::array_t<double, py::array::c_style | py::array::forcecast> a;
-  try {
-    a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(r);
-  } catch (const py::error_already_set&) {
+// What a Python rule returned, as a float64 array of `shape`; else TypeError naming the rule.
+py::array_t<double, py::array::c_style | py::array::forcecast> returned_array(
+    const py::handle& r, const std::vector<py::ssize_t>& shape, const std::string& what) {
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(r);
+  bool ok = a && a.ndim() == static_cast<py::ssize_t>(shape.size());
+  for (std::size_t k = 0; ok && k < shape.size(); ++k) ok = a.shape(k) == shape[k];
+  if (!ok) {
+    std::string dims;
+    for (py::ssize_t n : shape) dims += (dims.empty() ? "" : " x ") + std::to_string(n);
+    throw py::type_error(what + " must return a " + std::to_string(shape.size()) + "-D array of " +
+                         dims + " numbers, got " + py::str(py::repr(r)).cast<std::string>());
   }
-  if (!a || a.ndim() != 1 || a.shape(0) != size)
-    throw py::type_error(what + " must return a 1-D array of " + std::to_string(size) +
-                         " numbers, got " + py::str(py::repr(r)).cast<std::string>());
-  Params out(size);
-  auto v = a.unchecked<1>();
-  for (py::ssize_t i = 0; i < size; ++i) out[i] = v(i);
-  return out;
+  return a;
+}
+
+// Row `row` of a returned array as parameters.
+Params params_of(const py::array_t<double, py::array::c_style | py::array::forcecast>& a,
+                 py::ssize_t row = 0) {
+  const py::ssize_t d = a.shape(a.ndim() - 1);
+  return Eigen::Map<const Params>(a.data() + row * d, d);
+}
+
+// A 1-D float64 vector of `size` values from what a Python rule returned.
+Params as_params(const py::handle& r, py::ssize_t size, const std::string& what) {
+  return params_of(returned_array(r, {size}, what));
 }
 
 // ---- aggregators: an object per run with aggregate(thetas, agents, f) -> R, and optionally the
@@ -133,15 +146,11 @@ class PyAggregator : public Aggregator {
     auto [thetas, agents] = as_arrays(inputs);
     const py::ssize_t d = thetas.shape(1);
     py::object r = (*obj_).attr("replies")(thetas, agents, w.alpha, w.beta, int_array(targets));
-    const std::string what = "aggregator '" + cfg_.name + "'.replies";
-    auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(r);
-    if (!a || a.ndim() != 2 || a.shape(0) != static_cast<py::ssize_t>(targets.size()) ||
-        a.shape(1) != d)
-      throw py::type_error(what + " must return an array of " + std::to_string(targets.size()) +
-                           " x " + std::to_string(d) + " numbers (a row per target)");
+    const auto a = returned_array(r, {static_cast<py::ssize_t>(targets.size()), d},
+                                  "aggregator '" + cfg_.name + "'.replies");  // a row per target
     std::vector<Reply> out;
     for (std::size_t k = 0; k < targets.size(); ++k)
-      out.push_back(Reply{targets[k], as_params(a[py::int_(k)], d, what), w, false});
+      out.push_back(Reply{targets[k], params_of(a, static_cast<py::ssize_t>(k)), w, false});
     return out;
   }
   Reply reply(AggInputs inputs, const SmoothingWeights& w, int target) const override {
@@ -160,7 +169,10 @@ class PyAggregator : public Aggregator {
   bool has_replies_ = false, has_reply_ = false;
 };
 
-void add_python_aggregator(const std::string& name, py::object maker, const std::string& summary) {
+}  // namespace
+
+void add_aggregator(const std::string& name, py::object maker, const std::string& summary) {
+  refuse_during_run(name);
   PyHandle h = hold(std::move(maker));
   fedrl::add_aggregator({name,
                          [h](const AggregatorConfig& c) -> std::unique_ptr<Aggregator> {
@@ -174,6 +186,8 @@ void add_python_aggregator(const std::string& name, py::object maker, const std:
                          summary});
   registered("defense.aggregator", name);
 }
+
+namespace {
 
 // ---- detectors: an instance of a class per run ----
 class PyDetector : public Detector {
@@ -227,8 +241,11 @@ class PyDetector : public Detector {
   bool reports_;
 };
 
-void add_python_detector(const std::string& name, py::object cls, bool reports,
-                         const std::string& summary) {
+}  // namespace
+
+void add_detector(const std::string& name, py::object cls, bool reports,
+                  const std::string& summary) {
+  refuse_during_run(name);
   PyHandle h = hold(std::move(cls));
   fedrl::add_detector({name,
                        [h, reports](const DetectorConfig& c) -> std::unique_ptr<Detector> {
@@ -241,12 +258,14 @@ void add_python_detector(const std::string& name, py::object cls, bool reports,
   registered("defense.detector", name);
 }
 
+namespace {
+
 // ---- tasks: environments with Gymnasium's API (_EnvAdapter in python/fedrl/__init__.py adapts
 // them) ----
 
 struct PyTaskSpec {
   std::string name;
-  PyHandle factory;  // agent -> adapter (python/fedrl/_env.py EnvAdapter)
+  PyHandle factory;  // agent -> adapter (_EnvAdapter in python/fedrl/__init__.py)
   int max_steps = 500;
   std::optional<double> worst_return;
 };
@@ -284,10 +303,8 @@ class PyEnvironment : public Environment {
                       1);
       seeded_ = true;
     }
-    auto view = std::make_shared<RngView>(&rng);
-    py::object obs = (*adapter_).attr("reset")(seed, py::cast(view));
-    view->expire();
-    observe(obs);
+    const LentRng lent(rng);
+    observe((*adapter_).attr("reset")(seed, lent.object()));
   }
   const Observation& observation() const override { return obs_; }
   StepResult step(int action, Rng& /*rng*/) override {
@@ -370,8 +387,11 @@ class PyTask : public Task {
   std::uint64_t seed_;
 };
 
-void add_python_task(const std::string& name, py::object factory, int max_steps,
-                     std::optional<double> worst_return, const std::string& summary) {
+}  // namespace
+
+void add_task(const std::string& name, py::object factory, int max_steps,
+              std::optional<double> worst_return, const std::string& summary) {
+  refuse_during_run(name);
   if (max_steps < 1) throw py::value_error("max_steps must be at least 1");
   auto spec = std::make_shared<PyTaskSpec>();
   spec->name = name;
@@ -386,6 +406,8 @@ void add_python_task(const std::string& name, py::object factory, int max_steps,
                    summary});
   registered("env.kind", name);
 }
+
+namespace {
 
 // ---- attacks: an object per adversary whose share(view) -> theta^- ----
 py::object array_of(const Params& x) {
@@ -426,17 +448,9 @@ class PyAttack : public Attack {
     } else {
       v["honest"] = py::none();
     }
-    auto rng = std::make_shared<RngView>(&in.rng);
-    v["rng"] = py::cast(rng);
-    py::object r;
-    try {
-      r = (*obj_).attr("share")(v);
-    } catch (...) {
-      rng->expire();
-      throw;
-    }
-    rng->expire();
-    return as_params(r, static_cast<py::ssize_t>(in.own.size()),
+    const LentRng lent(in.rng);
+    v["rng"] = lent.object();
+    return as_params((*obj_).attr("share")(v), static_cast<py::ssize_t>(in.own.size()),
                      "attack '" + cfg_.name + "'.share");
   }
 
@@ -446,8 +460,11 @@ class PyAttack : public Attack {
   bool trains_;
 };
 
-void add_python_attack(const std::string& name, py::object maker, const std::string& knowledge,
-                       bool trains, const std::string& summary) {
+}  // namespace
+
+void add_attack(const std::string& name, py::object maker, const std::string& knowledge,
+                bool trains, const std::string& summary) {
+  refuse_during_run(name);
   const KnowledgeUse use = knowledge == "omniscient" ? KnowledgeUse::kOmniscient
                            : knowledge == "either"   ? KnowledgeUse::kEither
                                                      : KnowledgeUse::kOwn;
@@ -469,28 +486,6 @@ void add_python_attack(const std::string& name, py::object maker, const std::str
                      },
                      summary});
   registered("adversary.attack", name);
-}
-
-}  // namespace
-
-void add_aggregator(const std::string& name, py::object maker, const std::string& summary) {
-  refuse_during_run(name);
-  add_python_aggregator(name, std::move(maker), summary);
-}
-void add_detector(const std::string& name, py::object cls, bool reports,
-                  const std::string& summary) {
-  refuse_during_run(name);
-  add_python_detector(name, std::move(cls), reports, summary);
-}
-void add_attack(const std::string& name, py::object maker, const std::string& knowledge,
-                bool trains, const std::string& summary) {
-  refuse_during_run(name);
-  add_python_attack(name, std::move(maker), knowledge, trains, summary);
-}
-void add_task(const std::string& name, py::object factory, int max_steps,
-              std::optional<double> worst_return, const std::string& summary) {
-  refuse_during_run(name);
-  add_python_task(name, std::move(factory), max_steps, worst_return, summary);
 }
 
 bool uses_python(const Scenario& s) {
