@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <initializer_list>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -25,21 +26,30 @@ struct RegistryEntry {
   ParamSpecs (*params)() = nullptr;  // the keys the component declares (null: none)
 };
 
-// Adds a component defined at run time (outside C++: the Python module's rules and tasks) to
-// `table`, whose first `builtin` entries are the compiled-in ones: a built-in name is refused
-// (std::invalid_argument), a name added before is replaced. Not while a run reads the table: the
-// caller (python/) refuses to register during a run.
+// A kind's table: the compiled-in entries, then those added at run time (outside C++: the Python
+// module's rules and tasks). add() refuses a compiled-in name (std::invalid_argument) and replaces
+// one added before. Not while a run reads the table: the caller (python/) refuses to add during a
+// run.
 template <class T, class Config>
-void add_registered(std::vector<RegistryEntry<T, Config>>& table, std::size_t builtin,
-                    RegistryEntry<T, Config> e) {
-  for (std::size_t i = 0; i < table.size(); ++i) {
-    if (table[i].name != e.name) continue;
-    if (i < builtin) throw std::invalid_argument("'" + e.name + "' is a built-in component");
-    table[i] = std::move(e);
-    return;
+class Registry {
+ public:
+  using Entry = RegistryEntry<T, Config>;
+  Registry(std::initializer_list<Entry> builtin) : entries_(builtin), builtin_(entries_.size()) {}
+  const std::vector<Entry>& entries() const { return entries_; }
+  void add(Entry e) {
+    for (std::size_t i = 0; i < entries_.size(); ++i) {
+      if (entries_[i].name != e.name) continue;
+      if (i < builtin_) throw std::invalid_argument("'" + e.name + "' is a built-in component");
+      entries_[i] = std::move(e);
+      return;
+    }
+    entries_.push_back(std::move(e));
   }
-  table.push_back(std::move(e));
-}
+
+ private:
+  std::vector<Entry> entries_;
+  std::size_t builtin_;
+};
 
 // The component registered as `name` in `table`, configured with `cfg`; null if unknown.
 template <class T, class Config>

@@ -31,8 +31,8 @@ ParamSpecs pendulum_params();
 
 namespace {
 // The compiled-in components, then those added at run time (add_task).
-std::vector<TaskEntry>& task_table() {
-  static std::vector<TaskEntry> table = {
+Registry<Task, TaskConfig>& task_table() {
+  static Registry<Task, TaskConfig> table = {
       {"gridworld", make_gridworld_task, "SPEC 5: 10x10 mazes, SONAR states, 4 actions",
        gridworld_params},
       {"autonav", make_autonav_task,
@@ -57,12 +57,9 @@ std::vector<TaskEntry>& task_table() {
 }
 }  // namespace
 
-const std::vector<TaskEntry>& task_registry() { return task_table(); }
+const std::vector<TaskEntry>& task_registry() { return task_table().entries(); }
 
-void add_task(TaskEntry e) {
-  static const std::size_t builtin = task_table().size();
-  add_registered(task_table(), builtin, std::move(e));
-}
+void add_task(TaskEntry e) { task_table().add(std::move(e)); }
 
 std::unique_ptr<Task> make_task(const std::string& kind, const TaskConfig& cfg) {
   return make_registered(task_registry(), kind, cfg);

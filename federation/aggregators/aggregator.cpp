@@ -21,8 +21,8 @@ ParamSpecs centered_clipping_params();
 
 namespace {
 // The compiled-in components, then those added at run time (add_aggregator).
-std::vector<AggregatorEntry>& aggregator_table() {
-  static std::vector<AggregatorEntry> table = {
+Registry<Aggregator, AggregatorConfig>& aggregator_table() {
+  static Registry<Aggregator, AggregatorConfig> table = {
       {"mean", make_mean_aggregator, "the paper's smoothing average: R = the mean"},
       {"median", make_median_aggregator,
        "coordinate-wise median (even c: mean of the two middle values); needs c > 2f"},
@@ -48,12 +48,9 @@ std::vector<AggregatorEntry>& aggregator_table() {
 }
 }  // namespace
 
-const std::vector<AggregatorEntry>& aggregator_registry() { return aggregator_table(); }
+const std::vector<AggregatorEntry>& aggregator_registry() { return aggregator_table().entries(); }
 
-void add_aggregator(AggregatorEntry e) {
-  static const std::size_t builtin = aggregator_table().size();
-  add_registered(aggregator_table(), builtin, std::move(e));
-}
+void add_aggregator(AggregatorEntry e) { aggregator_table().add(std::move(e)); }
 
 const ParamSet& aggregator_defaults() {
   static const ParamSet defaults = defaults_of(registered_params(aggregator_registry()));

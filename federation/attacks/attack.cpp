@@ -111,8 +111,8 @@ std::unique_ptr<Attack> make_perturbed_mean_attack(const AttackConfig& cfg, Hone
 
 namespace {
 // The compiled-in components, then those added at run time (add_attack).
-std::vector<AttackEntry>& attack_table() {
-  static std::vector<AttackEntry> table = {
+Registry<Attack, AttackConfig>& attack_table() {
+  static Registry<Attack, AttackConfig> table = {
       {"random", make_random_attack, "a fresh N(0, sigma) draw each round, norm-matched",
        random_params},
       {"random_fixed", make_random_fixed_attack,
@@ -152,12 +152,9 @@ std::vector<AttackEntry>& attack_table() {
 }
 }  // namespace
 
-const std::vector<AttackEntry>& attack_registry() { return attack_table(); }
+const std::vector<AttackEntry>& attack_registry() { return attack_table().entries(); }
 
-void add_attack(AttackEntry e) {
-  static const std::size_t builtin = attack_table().size();
-  add_registered(attack_table(), builtin, std::move(e));
-}
+void add_attack(AttackEntry e) { attack_table().add(std::move(e)); }
 
 const ParamSet& attack_defaults() {
   static const ParamSet defaults = defaults_of(registered_params(attack_registry()));

@@ -59,8 +59,8 @@ std::vector<int> Detector::see_reports(const std::vector<EvalReport>&) { return 
 
 namespace {
 // The compiled-in components, then those added at run time (add_detector).
-std::vector<DetectorEntry>& detector_table() {
-  static std::vector<DetectorEntry> table = {
+Registry<Detector, DetectorConfig>& detector_table() {
+  static Registry<Detector, DetectorConfig> table = {
       {"cusum", make_cusum_detector,
        "CUSUM of each update's distance to the round's coordinate-wise median over the median "
        "distance (defense.cusum_kappa, defense.cusum_h)",
@@ -90,12 +90,9 @@ std::vector<DetectorEntry>& detector_table() {
 }
 }  // namespace
 
-const std::vector<DetectorEntry>& detector_registry() { return detector_table(); }
+const std::vector<DetectorEntry>& detector_registry() { return detector_table().entries(); }
 
-void add_detector(DetectorEntry e) {
-  static const std::size_t builtin = detector_table().size();
-  add_registered(detector_table(), builtin, std::move(e));
-}
+void add_detector(DetectorEntry e) { detector_table().add(std::move(e)); }
 
 const ParamSet& detector_defaults() {
   static const ParamSet defaults = defaults_of(registered_params(detector_registry()));
