@@ -83,14 +83,19 @@ class Interrupts {
   std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
 };
 
+// jobs= of run and sweep, as the CLI's --jobs: 1 to 256, by default the number of cores.
+int jobs_of(std::optional<int> jobs) {
+  if (jobs && (*jobs < 1 || *jobs > 256))
+    throw InputError("jobs: expected a number in [1, 256], found " + std::to_string(*jobs));
+  return jobs.value_or(hardware_threads());
+}
+
 PyRunResult run(PyScenario& sc, std::optional<std::uint64_t> seed, std::optional<std::string> out,
                 std::optional<int> jobs, const py::object& progress) {
   ParamSet p = sc.current();
   if (seed) p.apply_override("run.seed=" + std::to_string(*seed), ParamOrigin{"seed", 0});
   Scenario s = build_scenario(p);
-  if (jobs && (*jobs < 1 || *jobs > 256))
-    throw InputError("jobs: expected a number in [1, 256], found " + std::to_string(*jobs));
-  s.threads = uses_python(s) ? 1 : jobs ? *jobs : hardware_threads();
+  s.threads = uses_python(s) ? 1 : jobs_of(jobs);
   std::optional<OutputDir> dir;
   if (out) dir.emplace(*out, "out");
   ActiveRun active;
@@ -109,9 +114,7 @@ PyRunResult run(PyScenario& sc, std::optional<std::uint64_t> seed, std::optional
 std::string sweep(const std::string& path, std::optional<int> jobs, std::optional<std::string> out,
                   bool quiet) {
   SweepOptions opt;
-  opt.jobs = jobs.value_or(hardware_threads());
-  if (opt.jobs < 1 || opt.jobs > 256)
-    throw InputError("jobs: expected a number in [1, 256], found " + std::to_string(opt.jobs));
+  opt.jobs = jobs_of(jobs);
   const SweepPlan plan = load_sweep(path);
   if (out) {
     opt.out = *out;
