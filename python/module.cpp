@@ -95,7 +95,8 @@ PyRunResult run(PyScenario& sc, std::optional<std::uint64_t> seed, std::optional
   ParamSet p = sc.current();
   if (seed) p.apply_override("run.seed=" + std::to_string(*seed), ParamOrigin{"seed", 0});
   Scenario s = build_scenario(p);
-  s.threads = uses_python(s) ? 1 : jobs_of(jobs);
+  const int threads = jobs_of(jobs);  // checked even where a Python component makes it 1
+  s.threads = uses_python(s) ? 1 : threads;
   std::optional<OutputDir> dir;
   if (out) dir.emplace(*out, "out");
   ActiveRun active;
